@@ -1,0 +1,1 @@
+"""Demonstration data: the built-in tabletop simulator, collection, segmentation and triplets."""

@@ -1,0 +1,33 @@
+"""Dataset key constants shared by every module (the simulator, collect, segment, fit, inference).
+
+Names follow LeRobot's conventions where LeRobot has one (``observation.images.<cam>``,
+``observation.state``, ``action``, ``task``); the rest are ours and documented in the README's
+"Dataset layout" section.
+"""
+
+OBS_PREFIX = "observation"
+OBS_IMAGES = "observation.images"
+OBS_STATE = "observation.state"
+ACTION = "action"
+TASK = "task"
+
+# Per-frame sub-task labels written by collect (and by segment for external datasets).
+SUBTASK_INDEX = "subtask_index"
+# (2,) int64: instance ids of the sub-task's target object and of the object it is about
+# (the receptacle / base during a place), 0 where there is none.
+SUBTASK_OBJECTS = "subtask_objects"
+
+# Ground truth from the simulator; never an input to a policy.
+GT_PREFIX = "ground_truth"
+# (N_max, 3) float32: world position of each object instance (row i is instance id i + 1).
+GT_OBJECT_POSITIONS = "ground_truth.object_positions"
+
+
+def image_key(camera: str) -> str:
+    """``observation.images.<camera>``: (H, W, 3) uint8 RGB."""
+    return f"{OBS_IMAGES}.{camera}"
+
+
+def mask_key(camera: str) -> str:
+    """``ground_truth.masks.<camera>``: (H, W) uint8 instance ids, 0 = no object (table, gripper, sky)."""
+    return f"{GT_PREFIX}.masks.{camera}"
