@@ -1,0 +1,84 @@
+"""The Hydra entry point, composed in-process and run end to end in a subprocess."""
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from hydra import compose, initialize_config_dir
+from omegaconf import OmegaConf
+
+from train.config import Config, Stage, register_configs
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def run_cli(*overrides: str, cwd: Path) -> subprocess.CompletedProcess:
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    return subprocess.run(
+        [sys.executable, "-m", "train", *overrides],
+        cwd=cwd,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+
+
+def test_compose_gives_typed_config():
+    register_configs()
+    with initialize_config_dir(config_dir=str(ROOT / "configs"), version_base="1.3"):
+        cfg = compose("config", overrides=["stage=collect", "collect.episodes=3", "seed=5"])
+    obj = OmegaConf.to_object(cfg)
+    assert isinstance(obj, Config)
+    assert obj.stage is Stage.collect and obj.collect.episodes == 3 and obj.seed == 5
+
+
+def test_compose_rejects_unknown_stage_and_key():
+    register_configs()
+    with initialize_config_dir(config_dir=str(ROOT / "configs"), version_base="1.3"):
+        with pytest.raises(Exception, match="stage"):
+            compose("config", overrides=["stage=fly"])
+        with pytest.raises(Exception, match="colect"):
+            compose("config", overrides=["colect.episodes=3"])
+        with pytest.raises(Exception, match="episodes"):
+            compose("config", overrides=["collect.episodes=many"])
+
+
+@pytest.mark.parametrize(
+    ("override", "message"),
+    [
+        (
+            "collect.task=juggle",
+            "collect.task='juggle' is not a task family; allowed: pick_place, stack, two_pick_place",
+        ),
+        ("collect.episodes=0", "collect.episodes=0 must be at least 1"),
+        ("env.height=8", "env.height=8 is out of range; allowed: 32..1024"),
+        ("env.width=4096", "env.width=4096 is out of range; allowed: 32..1024"),
+        ("env.n_distractors=9", "env.n_distractors=9 is out of range; allowed: 0..8"),
+        ("collect.shift=fog", "collect.shift='fog' is not a shift preset"),
+    ],
+)
+def test_bad_input_stops_with_one_line(tmp_path, override, message):
+    proc = run_cli("stage=collect", f"workdir={tmp_path / 'w'}", override, cwd=tmp_path)
+    assert proc.returncode == 2, proc.stderr
+    lines = [line for line in proc.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and lines[0].startswith(f"error: {message}"), proc.stderr
+    assert not (tmp_path / "w" / "collect").exists()
+    assert not list((tmp_path / "w").glob(".collect.tmp-*"))
+
+
+def test_foreign_output_folder_stops(tmp_path):
+    (tmp_path / "w" / "collect").mkdir(parents=True)
+    (tmp_path / "w" / "collect" / "notes.txt").write_text("mine")
+    proc = run_cli("stage=collect", f"workdir={tmp_path / 'w'}", "debug=true", cwd=tmp_path)
+    assert proc.returncode == 2
+    assert "is not a completed 'collect' output" in proc.stderr
+    assert (tmp_path / "w" / "collect" / "notes.txt").read_text() == "mine"
+
+
+def test_unbuilt_stage_says_so(tmp_path):
+    proc = run_cli("stage=fit", f"workdir={tmp_path / 'w'}", cwd=tmp_path)
+    assert proc.returncode == 2
+    assert "stage=fit is not built yet" in proc.stderr

@@ -1,0 +1,1 @@
+"""The pipeline's entry point (`python -m train`), stage dispatch, and (later) the one training loop."""
