@@ -1,0 +1,360 @@
+"""`stage=collect`: roll the scripted expert out in the tabletop and write a LeRobotDataset v3.
+
+Episodes are seeded by their attempt index (not by worker), so the dataset is the same for any number
+of workers. Workers simulate and render; the main process writes with lerobot's own writer, in
+attempt order, keeping the first `episodes` successful attempts (failed ones too with `keep_failed`).
+
+Besides lerobot's own files the dataset holds (see README, "Dataset layout"):
+    meta/tabletop/info.json       what the ground-truth features mean, the env settings
+    meta/tabletop/episodes.jsonl  per episode: seed, success, instruction, sub-tasks (frame ranges,
+                                  object ids), object metadata (name, colour, shape, size, role)
+    contact_sheet.png             a few frames per camera with the ground-truth masks overlaid
+"""
+
+from __future__ import annotations
+
+import json
+import multiprocessing as mp
+import os
+import shutil
+import time
+from collections.abc import Iterator
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from tqdm import tqdm
+
+from data import keys
+from data.sim.limits import MAX_OBJECTS
+from train.config import CollectConfig, EnvConfig
+
+SIDECAR = Path("meta") / "tabletop"
+
+
+@dataclass
+class EpisodeRecord:
+    """One expert rollout. `frames[key]` stacks a per-frame feature along axis 0 (T, ...)."""
+
+    attempt: int
+    seed: int
+    success: bool
+    instruction: str
+    frames: dict[str, np.ndarray]
+    subtasks: list[dict[str, Any]]
+    objects: list[dict[str, Any]]
+    subtask_success: list[bool]
+    sim_seconds: float
+
+    @property
+    def length(self) -> int:
+        return len(self.frames[keys.ACTION])
+
+
+@dataclass
+class CollectSummary:
+    episodes: int
+    frames: int
+    attempts: int
+    expert_successes: int
+    seconds: float
+    root: str
+    per_episode_length: list[int] = field(default_factory=list)
+
+    @property
+    def expert_success_rate(self) -> float:
+        return self.expert_successes / max(self.attempts, 1)
+
+    @property
+    def frames_per_second(self) -> float:
+        return self.frames / max(self.seconds, 1e-9)
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            **asdict(self),
+            "expert_success_rate": self.expert_success_rate,
+            "frames_per_second": self.frames_per_second,
+        }
+
+
+def episode_seed(seed: int, attempt: int) -> np.random.SeedSequence:
+    """The seed sequence of one attempt: independent of worker count and of every other attempt."""
+    return np.random.SeedSequence([seed, attempt])
+
+
+def make_env(env_cfg: EnvConfig, task: str, shift: str):
+    from data.sim import TabletopEnv
+
+    return TabletopEnv(
+        task=task,
+        n_distractors=env_cfg.n_distractors,
+        shift=shift,
+        height=env_cfg.height,
+        width=env_cfg.width,
+        cameras=tuple(env_cfg.cameras),
+        render_masks=True,
+        control_hz=env_cfg.control_hz,
+    )
+
+
+def rollout_expert(env, attempt: int, seed: int, noise: float) -> EpisodeRecord:
+    """Run the scripted expert for one episode and record every frame (observation before its action)."""
+    from data.sim import ScriptedExpert
+
+    seq = episode_seed(seed, attempt)
+    env_seed = int(seq.generate_state(1)[0])
+    started = time.perf_counter()
+    obs, info = env.reset(seed=env_seed)
+    expert = ScriptedExpert(env, rng=np.random.default_rng(seq.spawn(1)[0]), noise=noise)
+    expert.reset()
+    spec = env.task_spec
+    cameras = list(info["masks"])
+    n_objects = len(env.objects)
+    if n_objects > MAX_OBJECTS:
+        raise RuntimeError(f"scene has {n_objects} objects, more than MAX_OBJECTS={MAX_OBJECTS}")
+
+    rows: dict[str, list[np.ndarray]] = {}
+
+    def record(name: str, value: np.ndarray) -> None:
+        rows.setdefault(name, []).append(value)
+
+    subtask_index = 0
+    while True:
+        action, subtask_index, done = expert.act()
+        if done:
+            break
+        for cam in cameras:
+            record(keys.image_key(cam), obs[keys.image_key(cam)])
+            record(keys.mask_key(cam), info["masks"][cam])
+        record(keys.OBS_STATE, np.asarray(obs[keys.OBS_STATE], dtype=np.float32))
+        record(keys.ACTION, np.asarray(action, dtype=np.float32))
+        record(keys.SUBTASK_INDEX, np.array([subtask_index], dtype=np.int64))
+        record(keys.SUBTASK_OBJECTS, np.asarray(spec.subtasks[subtask_index].objects, dtype=np.int64))
+        positions = np.zeros((MAX_OBJECTS, 3), dtype=np.float32)
+        positions[:n_objects] = info["object_positions"]
+        record(keys.GT_OBJECT_POSITIONS, positions)
+        obs, _, _, truncated, info = env.step(action)
+        if truncated:
+            break
+
+    frames = {name: np.stack(values) for name, values in rows.items()}
+    labels = frames[keys.SUBTASK_INDEX][:, 0] if frames else np.zeros(0, dtype=np.int64)
+    subtasks = []
+    for index, sub in enumerate(spec.subtasks):
+        where = np.flatnonzero(labels == index)
+        subtasks.append(
+            {
+                "index": index,
+                "kind": sub.kind,
+                "instruction": sub.instruction,
+                "objects": [int(o) for o in sub.objects],
+                # Inclusive frame range the expert spent on it; None if it never got there.
+                "start": int(where[0]) if len(where) else None,
+                "end": int(where[-1]) if len(where) else None,
+            }
+        )
+    return EpisodeRecord(
+        attempt=attempt,
+        seed=env_seed,
+        success=bool(info["success"]),
+        instruction=spec.instruction,
+        frames=frames,
+        subtasks=subtasks,
+        objects=[asdict(o) for o in env.objects],
+        subtask_success=[bool(s) for s in info["subtask_success"]],
+        sim_seconds=time.perf_counter() - started,
+    )
+
+
+# --- worker processes: one env (and so one MuJoCo renderer) per process --------------------------
+_WORKER: dict[str, Any] = {}
+
+
+def _init_worker(env_cfg: EnvConfig, task: str, shift: str, seed: int, noise: float) -> None:
+    from data.sim.gl import ensure_gl
+
+    ensure_gl()
+    _WORKER.update(env=make_env(env_cfg, task, shift), seed=seed, noise=noise)
+
+
+def _worker_rollout(attempt: int) -> EpisodeRecord:
+    return rollout_expert(_WORKER["env"], attempt, _WORKER["seed"], _WORKER["noise"])
+
+
+def _rollouts(
+    cfg: CollectConfig, env_cfg: EnvConfig, seed: int, max_attempts: int
+) -> Iterator[EpisodeRecord]:
+    """Episodes in attempt order; the caller stops iterating once it has enough."""
+    if cfg.workers == 0:
+        _init_worker(env_cfg, cfg.task, cfg.shift, seed, cfg.noise)
+        try:
+            for attempt in range(max_attempts):
+                yield _worker_rollout(attempt)
+        finally:
+            _WORKER.pop("env").close()
+        return
+    # spawn: a fresh interpreter per worker, so no GL context or renderer is inherited through fork.
+    ctx = mp.get_context("spawn")
+    with ctx.Pool(cfg.workers, _init_worker, (env_cfg, cfg.task, cfg.shift, seed, cfg.noise)) as pool:
+        yield from pool.imap(_worker_rollout, range(max_attempts))
+        # Leaving the `with` terminates the workers still simulating attempts we no longer need.
+
+
+def dataset_features(env_cfg: EnvConfig) -> dict[str, dict[str, Any]]:
+    h, w = env_cfg.height, env_cfg.width
+    features: dict[str, dict[str, Any]] = {}
+    for cam in env_cfg.cameras:
+        features[keys.image_key(cam)] = {
+            "dtype": "video",
+            "shape": (h, w, 3),
+            "names": ["height", "width", "channels"],
+        }
+    for cam in env_cfg.cameras:
+        features[keys.mask_key(cam)] = {"dtype": "uint8", "shape": (h, w), "names": ["height", "width"]}
+    xyzg = ["x", "y", "z", "gripper"]
+    features[keys.OBS_STATE] = {"dtype": "float32", "shape": (4,), "names": xyzg}
+    features[keys.ACTION] = {"dtype": "float32", "shape": (4,), "names": xyzg}
+    features[keys.SUBTASK_INDEX] = {"dtype": "int64", "shape": (1,), "names": None}
+    features[keys.SUBTASK_OBJECTS] = {"dtype": "int64", "shape": (2,), "names": ["target", "related"]}
+    features[keys.GT_OBJECT_POSITIONS] = {
+        "dtype": "float32",
+        "shape": (MAX_OBJECTS, 3),
+        "names": ["object", "xyz"],
+    }
+    return features
+
+
+def _sidecar_info(cfg: CollectConfig, env_cfg: EnvConfig, seed: int) -> dict[str, Any]:
+    return {
+        "format": "tabletop-ground-truth/1",
+        "task_family": cfg.task,
+        "shift": cfg.shift,
+        "seed": seed,
+        "noise": cfg.noise,
+        "env": asdict(env_cfg),
+        "max_objects": MAX_OBJECTS,
+        "state": "end-effector position x, y, z (m, world frame) + gripper closure (0 open .. 1 closed)",
+        "action": "absolute end-effector target x, y, z (m, world frame) + gripper command (0 open .. 1 closed)",
+        "features": {
+            keys.mask_key(
+                "<camera>"
+            ): "(H, W) uint8 object instance ids; 0 = no object; id i is objects[i-1]",
+            keys.GT_OBJECT_POSITIONS: "(max_objects, 3) float32 world positions; row i is instance id i+1; "
+            "rows past the episode's object count are zero",
+            keys.SUBTASK_INDEX: "(1,) int64 index into the episode's sub-tasks (episodes.jsonl)",
+            keys.SUBTASK_OBJECTS: "(2,) int64 instance ids (target, related object of a place); 0 = none",
+        },
+    }
+
+
+def collect_demonstrations(out: Path, cfg: CollectConfig, env_cfg: EnvConfig, seed: int) -> CollectSummary:
+    """Write `cfg.episodes` expert demonstrations to a new LeRobotDataset at `out` (must not exist)."""
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    from data.language import write_subtask_language
+
+    out = Path(out)
+    # SVT-AV1 (lerobot's default video encoder) prints its whole configuration per video otherwise.
+    os.environ.setdefault("SVT_LOG", "1")
+    _quiet_encoders()
+    started = time.perf_counter()
+    dataset = LeRobotDataset.create(
+        repo_id=cfg.repo_id,
+        fps=env_cfg.control_hz,
+        features=dataset_features(env_cfg),
+        root=out,
+        robot_type="tabletop_floating_gripper",
+        use_videos=True,
+    )
+    max_attempts = max(cfg.episodes, int(np.ceil(cfg.episodes * cfg.max_attempts_per_episode)))
+    kept: list[EpisodeRecord] = []
+    attempts = successes = 0
+    (out / SIDECAR).mkdir(parents=True, exist_ok=True)
+    bar = tqdm(total=cfg.episodes, desc=f"collect {cfg.task}", unit="ep", dynamic_ncols=True)
+    with open(out / SIDECAR / "episodes.jsonl", "w") as sidecar:
+        for record in _rollouts(cfg, env_cfg, seed, max_attempts):
+            attempts += 1
+            successes += record.success
+            bar.set_postfix(expert_success=f"{successes}/{attempts}", refresh=False)
+            if record.success or cfg.keep_failed:
+                _write_episode(dataset, record)
+                sidecar.write(json.dumps(_episode_metadata(len(kept), record)) + "\n")
+                kept.append(record)
+                bar.update(1)
+            if len(kept) == cfg.episodes:
+                break
+    bar.close()
+    dataset.finalize()
+    # lerobot stages frames as PNGs under images/ for the video encoder and leaves the empty folders.
+    if (out / "images").is_dir() and not any(p.is_file() for p in (out / "images").rglob("*")):
+        shutil.rmtree(out / "images")
+    if len(kept) < cfg.episodes:
+        raise RuntimeError(
+            f"the expert solved only {successes} of {attempts} attempts of '{cfg.task}', fewer than "
+            f"collect.episodes={cfg.episodes}; raise collect.max_attempts_per_episode or lower collect.noise"
+        )
+    fps = env_cfg.control_hz
+    write_subtask_language(out, {i: _language_rows(r, fps) for i, r in enumerate(kept)})
+    (out / SIDECAR / "info.json").write_text(json.dumps(_sidecar_info(cfg, env_cfg, seed), indent=2))
+    if cfg.contact_sheet:
+        from data.contact_sheet import save_contact_sheet
+
+        save_contact_sheet(kept[0], out / "contact_sheet.png", cameras=list(env_cfg.cameras))
+
+    summary = CollectSummary(
+        episodes=len(kept),
+        frames=sum(r.length for r in kept),
+        attempts=attempts,
+        expert_successes=successes,
+        seconds=time.perf_counter() - started,
+        root=str(out),
+        per_episode_length=[r.length for r in kept],
+    )
+    print(
+        f"[collect] {summary.episodes} episodes, {summary.frames} frames, expert success "
+        f"{summary.expert_successes}/{summary.attempts} ({100 * summary.expert_success_rate:.0f}%), "
+        f"{summary.frames_per_second:.1f} frames/s"
+    )
+    return summary
+
+
+def _quiet_encoders() -> None:
+    """Keep FFmpeg's per-file notes ("moving the moov atom") and datasets' map bars off the console."""
+    import av
+    import datasets
+
+    av.logging.set_libav_level(av.logging.ERROR)
+    datasets.disable_progress_bars()
+
+
+def _write_episode(dataset, record: EpisodeRecord) -> None:
+    for t in range(record.length):
+        frame = {name: values[t] for name, values in record.frames.items()}
+        frame[keys.TASK] = record.instruction
+        dataset.add_frame(frame)
+    # In-process encoding: with two small cameras a process pool per episode costs more than it saves.
+    dataset.save_episode(parallel_encoding=False)
+
+
+def _episode_metadata(episode_index: int, record: EpisodeRecord) -> dict[str, Any]:
+    return {
+        "episode_index": episode_index,
+        "attempt": record.attempt,
+        "seed": record.seed,
+        "success": record.success,
+        "length": record.length,
+        "instruction": record.instruction,
+        "subtasks": record.subtasks,
+        "subtask_success": record.subtask_success,
+        "objects": record.objects,
+    }
+
+
+def _language_rows(record: EpisodeRecord, fps: int) -> list[dict[str, Any]]:
+    """lerobot `language_persistent` rows of style `subtask`: each active from its first frame on."""
+    return [
+        {"content": sub["instruction"], "timestamp": sub["start"] / fps}
+        for sub in record.subtasks
+        if sub["start"] is not None
+    ]
