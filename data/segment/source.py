@@ -1,0 +1,150 @@
+"""Read access to the source LeRobotDataset v3: per-episode tabular columns, decoded frames, our sidecar.
+
+Tabular columns come from `ds.hf_dataset` (parquet through pyarrow) a whole episode at a time; video
+frames are decoded per episode with lerobot's PyAV decoder, never through `ds[i]` (which decodes every
+camera of every frame it is asked for).
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from data import keys
+from data.segment.config import SegmentConfigError
+
+SIDECAR = Path("meta") / "tabletop"
+
+
+@dataclass
+class SourceDataset:
+    root: Path
+    repo_id: str
+    dataset: Any  # lerobot LeRobotDataset
+    sidecar: dict[int, dict[str, Any]]  # episode index -> meta/tabletop/episodes.jsonl row ({} if none)
+
+    @classmethod
+    def open(cls, root: Path, repo_id: str) -> SourceDataset:
+        from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+        root = Path(root)
+        if not (root / "meta" / "info.json").is_file():
+            raise SegmentConfigError(f"source={root} is not a LeRobotDataset v3 (no meta/info.json)")
+        dataset = LeRobotDataset(repo_id, root=root)
+        sidecar: dict[int, dict[str, Any]] = {}
+        path = root / SIDECAR / "episodes.jsonl"
+        if path.is_file():
+            for line in path.read_text().splitlines():
+                if line.strip():
+                    row = json.loads(line)
+                    sidecar[int(row["episode_index"])] = row
+        return cls(root, repo_id, dataset, sidecar)
+
+    # ------------------------------------------------------------------ what the dataset holds
+    @property
+    def features(self) -> dict[str, dict[str, Any]]:
+        return self.dataset.meta.features
+
+    @property
+    def fps(self) -> int:
+        return int(self.dataset.meta.fps)
+
+    @property
+    def num_episodes(self) -> int:
+        return int(self.dataset.meta.total_episodes)
+
+    def has(self, key: str) -> bool:
+        return key in self.features
+
+    def visual_keys(self) -> list[str]:
+        """Every `observation.images.*` key stored as video or image."""
+        return [k for k, f in self.features.items()
+                if k.startswith(keys.OBS_IMAGES + ".") and f["dtype"] in ("video", "image")]
+
+    def image_shape(self, key: str) -> tuple[int, int]:
+        """(H, W) of an image/video key, from the feature's declared shape and names."""
+        feature = self.features[key]
+        shape = tuple(feature["shape"])
+        names = feature.get("names") or []
+        if len(shape) == 3 and list(names)[:1] in (["channels"], ["channel"]):
+            return int(shape[1]), int(shape[2])
+        return int(shape[0]), int(shape[1])
+
+    def require(self, key: str, why: str) -> None:
+        if not self.has(key):
+            raise SegmentConfigError(
+                f"source {self.root} has no key '{key}', needed by {why}; it has: {', '.join(sorted(self.features))}"
+            )
+
+    # ------------------------------------------------------------------ one episode
+    def episode_range(self, episode: int) -> tuple[int, int]:
+        row = self.dataset.meta.episodes[episode]
+        return int(row["dataset_from_index"]), int(row["dataset_to_index"])
+
+    def episode_instruction(self, episode: int) -> str:
+        if episode in self.sidecar:
+            return str(self.sidecar[episode]["instruction"])
+        tasks = self.dataset.meta.episodes[episode]["tasks"]
+        return str(tasks[0]) if len(tasks) else ""
+
+    def columns(self, episode: int, names: list[str]) -> dict[str, np.ndarray]:
+        """Tabular columns of one episode: name -> (T, ...) array."""
+        names = [n for n in names if self.has(n)]
+        if not names:
+            return {}
+        start, stop = self.episode_range(episode)
+        table = self.dataset.hf_dataset.select_columns(names).with_format("numpy")
+        rows = table[start:stop]
+        return {n: np.asarray(rows[n]) for n in names}
+
+    def frames(self, episode: int, key: str) -> np.ndarray:
+        """(T, H, W, C) uint8 frames of an image or video key."""
+        feature = self.features[key]
+        start, stop = self.episode_range(episode)
+        if feature["dtype"] == "video":
+            from lerobot.datasets.video_utils import decode_video_frames
+
+            meta = self.dataset.meta
+            timestamps = np.asarray(self.dataset.hf_dataset.select_columns(["timestamp"])
+                                    .with_format("numpy")[start:stop]["timestamp"], dtype=np.float64)
+            offset = float(meta.episodes[episode][f"videos/{key}/from_timestamp"])
+            path = self.root / meta.get_video_file_path(episode, key)
+            frames = decode_video_frames(path, (offset + timestamps).tolist(), self.dataset.tolerance_s,
+                                         backend="pyav", return_uint8=True)
+            return np.ascontiguousarray(frames.numpy().transpose(0, 2, 3, 1))
+        rows = self.dataset.hf_dataset.select_columns([key])[start:stop][key]
+        images = [np.asarray(img) for img in rows]
+        out = np.stack(images) if images else np.zeros((0, 1, 1, 3), np.uint8)
+        if out.ndim == 3:
+            out = out[..., None]
+        if out.dtype != np.uint8:  # float images in [0, 1]
+            out = np.clip(np.round(out * 255.0 if out.max() <= 1.0 else out), 0, 255).astype(np.uint8)
+        if out.shape[-1] not in (1, 3, 4) and out.shape[1] in (1, 3, 4):  # channel-first storage
+            out = out.transpose(0, 2, 3, 1)
+        return out
+
+
+def camera_name(image_key: str) -> str:
+    """`observation.images.top` -> `top`."""
+    return image_key[len(keys.OBS_IMAGES) + 1:]
+
+
+def default_mask_key(camera: str) -> str:
+    return f"{keys.image_key(camera)}_mask"
+
+
+def object_names_from_ids(ids: list[int]) -> list[dict[str, Any]]:
+    """Object metadata for external data without names: "object 1", ..."""
+    return [{"instance_id": int(i), "name": f"object {int(i)}"} for i in sorted(set(ids)) if int(i) > 0]
+
+
+_ID = re.compile(r"^object (\d+)$")
+
+
+def is_unnamed(obj: dict[str, Any]) -> bool:
+    return bool(_ID.match(str(obj.get("name", ""))))

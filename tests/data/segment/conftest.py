@@ -1,0 +1,81 @@
+"""Shared fixtures of the segment tests: tiny collect runs (once per session) and an external dataset."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from data import keys
+from data.collect import collect_demonstrations
+from train.config import CollectConfig, EnvConfig
+
+ENV = EnvConfig()
+EPISODES = {"pick_place": 2, "stack": 2, "two_pick_place": 2}
+
+
+def collect(root: Path, task: str, episodes: int, seed: int = 3) -> Path:
+    cfg = CollectConfig(task=task, episodes=episodes, workers=0, contact_sheet=False)
+    collect_demonstrations(root, cfg, ENV, seed=seed)
+    return root
+
+
+@pytest.fixture(scope="session")
+def tabletop(tmp_path_factory):
+    """task family -> root of a tiny collect run (lazily, so a test file that needs one family makes one)."""
+    roots: dict[str, Path] = {}
+
+    def get(task: str = "pick_place") -> Path:
+        if task not in roots:
+            roots[task] = collect(tmp_path_factory.mktemp(f"collect_{task}") / "ds", task, EPISODES[task])
+        return roots[task]
+
+    return get
+
+
+def write_external(root: Path, source: Path, mask_dtypes: dict[str, str]) -> dict:
+    """Re-write a tabletop dataset as 'any LeRobotDataset': cameras, state, action and task only, plus the
+    sub-task target's binary mask (0/255 RGB) under `observation.images.<cam>_mask` for each camera of
+    `mask_dtypes` (camera -> "image" | "video"). No sub-task labels, no ground truth, no sidecar.
+    Returns {episode: {cam: (T, H, W) bool target mask}}."""
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    from data.segment.source import SourceDataset
+
+    src = SourceDataset.open(source, "local/tabletop")
+    h, w = ENV.height, ENV.width
+    cams = list(mask_dtypes)
+    image = {"shape": (h, w, 3), "names": ["height", "width", "channels"]}
+    features = {keys.image_key(c): {"dtype": "video", **image} for c in ENV.cameras}
+    for cam in cams:
+        features[f"{keys.image_key(cam)}_mask"] = {"dtype": mask_dtypes[cam], **image}
+    features[keys.OBS_STATE] = {"dtype": "float32", "shape": (4,), "names": ["x", "y", "z", "gripper"]}
+    features[keys.ACTION] = {"dtype": "float32", "shape": (4,), "names": ["x", "y", "z", "gripper"]}
+    ds = LeRobotDataset.create(repo_id="local/external", fps=ENV.control_hz, features=features, root=root,
+                               use_videos=True)
+    truth = {}
+    for ep in range(src.num_episodes):
+        cols = src.columns(ep, [keys.OBS_STATE, keys.ACTION, keys.SUBTASK_OBJECTS]
+                           + [keys.mask_key(c) for c in cams])
+        images = {c: src.frames(ep, keys.image_key(c)) for c in ENV.cameras}
+        target = cols[keys.SUBTASK_OBJECTS][:, 0]
+        truth[ep] = {c: cols[keys.mask_key(c)] == target[:, None, None] for c in cams}
+        for t in range(len(target)):
+            frame = {keys.image_key(c): images[c][t] for c in ENV.cameras}
+            for c in cams:
+                frame[f"{keys.image_key(c)}_mask"] = np.repeat(truth[ep][c][t][..., None] * np.uint8(255), 3, axis=2)
+            frame[keys.OBS_STATE] = cols[keys.OBS_STATE][t]
+            frame[keys.ACTION] = cols[keys.ACTION][t]
+            frame[keys.TASK] = src.episode_instruction(ep)
+            ds.add_frame(frame)
+        ds.save_episode(parallel_encoding=False)
+    ds.finalize()
+    return truth
+
+
+@pytest.fixture(scope="session")
+def external(tabletop, tmp_path_factory):
+    """(root, truth) of an external dataset built from the pick_place run (image-dtype top mask,
+    video-dtype wrist mask)."""
+    root = tmp_path_factory.mktemp("external") / "ds"
+    truth = write_external(root, tabletop("pick_place"), {"top": "image", "wrist": "video"})
+    return root, truth

@@ -1,0 +1,110 @@
+"""Temporal segmentation: labels reproduce the sidecar, the gripper heuristic recovers the expert, the hook."""
+
+import json
+
+import numpy as np
+import pytest
+
+from data import keys
+from data.segment import SegmentConfig, segment_dataset
+from data.segment.layout import read_segments, read_summary
+from data.segment.source import SIDECAR, SourceDataset
+from data.segment.temporal import from_heuristic, gripper_events
+
+# The heuristic must land within this many frames of the expert's own phase boundaries.
+MAX_BOUNDARY_ERROR = 3
+
+
+def _sidecar(root):
+    return [json.loads(line) for line in (root / SIDECAR / "episodes.jsonl").read_text().splitlines()]
+
+
+def test_labels_reproduce_sidecar(tabletop, tmp_path):
+    root = tabletop("two_pick_place")
+    summary = segment_dataset(tmp_path / "seg", SegmentConfig(), root)
+    assert summary["temporal_source"] == "labels" and summary["mask_backend"] == "sim"
+    episodes = read_segments(tmp_path / "seg")
+    assert read_summary(tmp_path / "seg") == summary
+    for ep, meta in zip(episodes, _sidecar(root), strict=True):
+        assert ep.temporal_source == "labels" and ep.instruction == meta["instruction"]
+        got = [(s.index, s.kind, s.instruction, s.start, s.end, [s.target_id, s.related_id])
+               for s in ep.subtasks]
+        assert got == [(m["index"], m["kind"], m["instruction"], m["start"], m["end"], m["objects"])
+                       for m in meta["subtasks"]]
+        assert ep.objects == meta["objects"]
+        for sub in ep.subtasks:
+            names = {o["instance_id"]: o["name"] for o in ep.objects}
+            if sub.kind == "grasp":
+                assert sub.relevant_ids == [sub.target_id] and sub.local_goal == f"{names[sub.target_id]} lifted"
+            else:
+                assert sub.relevant_ids == sorted([sub.target_id, sub.related_id])
+                goal = sub.local_goal
+                assert goal.startswith(names[sub.target_id]) and goal.endswith(names[sub.related_id])
+
+
+@pytest.mark.parametrize("task", ["pick_place", "stack", "two_pick_place"])
+def test_heuristic_recovers_expert_boundaries(tabletop, task):
+    root = tabletop(task)
+    source = SourceDataset.open(root, "local/tabletop")
+    worst = 0
+    for ep, meta in enumerate(_sidecar(root)):
+        frames = source.columns(ep, [keys.OBS_STATE, keys.GT_OBJECT_POSITIONS])
+        found = from_heuristic(ep, frames, meta["objects"], SegmentConfig())
+        assert [s.kind for s in found] == [m["kind"] for m in meta["subtasks"]]
+        for sub, m in zip(found, meta["subtasks"], strict=True):
+            worst = max(worst, abs(sub.start - m["start"]), abs(sub.end - m["end"]))
+            # target: nearest object at the close event; related: nearest to it at the open event
+            assert [sub.target_id, sub.related_id] == m["objects"]
+            assert sub.instruction == m["instruction"]
+    print(f"{task}: worst boundary error {worst} frames")
+    assert worst <= MAX_BOUNDARY_ERROR
+
+
+def test_heuristic_through_the_stage_without_positions(external, tmp_path):
+    """External data (no labels, no positions): the heuristic still cuts grasp/place; the single object
+    of a dataset_key mask is the target."""
+    root, _ = external
+    summary = segment_dataset(tmp_path / "seg", SegmentConfig(), root, repo_id="local/external")
+    assert summary["temporal_source"] == "heuristic" and summary["mask_backend"] == "dataset_key"
+    for ep in read_segments(tmp_path / "seg"):
+        assert [s.kind for s in ep.subtasks] == ["grasp", "place"]
+        assert ep.subtasks[0].instruction == "grasp object 1" and ep.subtasks[0].local_goal == "object 1 lifted"
+        assert ep.subtasks[1].relevant_ids == [1]
+
+
+def test_gripper_events_debounce():
+    g = np.array([0, 0.3, 0, 0, 0.4, 0.4, 0.4, 0.1, 0.4, 0.4, 0, 0, 0])
+    assert gripper_events(g, 0.2, 2) == [(4, "close"), (10, "open")]
+    assert gripper_events(g, 0.2, 1) == [(1, "close"), (2, "open"), (4, "close"), (7, "open"), (8, "close"),
+                                         (10, "open")]
+
+
+def halves(frames):
+    """A test segmenter: two halves, the second a place of object 1 on object 2."""
+    n = len(frames[keys.OBS_STATE])
+    assert frames[keys.image_key("top")].shape[1:] == (96, 128, 3)
+    return [{"start": 0, "end": n // 2 - 1, "kind": "grasp", "target_id": 1},
+            {"start": n // 2, "end": n - 1, "target_id": 1, "related_id": 2, "instruction": "put it down"}]
+
+
+def overlapping(frames):
+    return [{"start": 0, "end": 5}, {"start": 3, "end": len(frames[keys.OBS_STATE]) - 1}]
+
+
+def test_callable_segmenter(tabletop, tmp_path):
+    root = tabletop("pick_place")
+    cfg = SegmentConfig(temporal="callable", segmenter=f"{__name__}:halves", cameras=["top"])
+    summary = segment_dataset(tmp_path / "seg", cfg, root)
+    assert summary["temporal_source"] == "callable"
+    for ep, meta in zip(read_segments(tmp_path / "seg"), _sidecar(root), strict=True):
+        names = {o["instance_id"]: o["name"] for o in meta["objects"]}
+        grasp, place = ep.subtasks
+        assert (grasp.start, grasp.end, place.end) == (0, ep.length // 2 - 1, ep.length - 1)
+        assert grasp.instruction == f"grasp the {names[1]}" and place.kind == "place"
+        assert place.instruction == "put it down" and place.relevant_ids == [1, 2]
+
+
+def test_callable_segmenter_must_tile_the_episode(tabletop, tmp_path):
+    cfg = SegmentConfig(temporal="callable", segmenter=f"{__name__}:overlapping", cameras=["top"])
+    with pytest.raises(ValueError, match=r"episode 0: segmenter .*overlapping.* sub-task 1 spans frames 3\.\."):
+        segment_dataset(tmp_path / "seg", cfg, tabletop("pick_place"))
