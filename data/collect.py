@@ -15,8 +15,6 @@ from __future__ import annotations
 
 import json
 import multiprocessing as mp
-import os
-import shutil
 import time
 from collections.abc import Iterator
 from dataclasses import asdict, dataclass, field
@@ -28,6 +26,7 @@ from tqdm import tqdm
 
 from data import keys
 from data.sim.limits import MAX_OBJECTS
+from data.writer import quiet_encoders, remove_staging_images
 from train.config import CollectConfig, EnvConfig
 
 SIDECAR = Path("meta") / "tabletop"
@@ -255,9 +254,7 @@ def collect_demonstrations(out: Path, cfg: CollectConfig, env_cfg: EnvConfig, se
     from data.language import write_subtask_language
 
     out = Path(out)
-    # SVT-AV1 (lerobot's default video encoder) prints its whole configuration per video otherwise.
-    os.environ.setdefault("SVT_LOG", "1")
-    _quiet_encoders()
+    quiet_encoders()
     started = time.perf_counter()
     dataset = LeRobotDataset.create(
         repo_id=cfg.repo_id,
@@ -286,9 +283,7 @@ def collect_demonstrations(out: Path, cfg: CollectConfig, env_cfg: EnvConfig, se
                 break
     bar.close()
     dataset.finalize()
-    # lerobot stages frames as PNGs under images/ for the video encoder and leaves the empty folders.
-    if (out / "images").is_dir() and not any(p.is_file() for p in (out / "images").rglob("*")):
-        shutil.rmtree(out / "images")
+    remove_staging_images(out)
     if len(kept) < cfg.episodes:
         raise RuntimeError(
             f"the expert solved only {successes} of {attempts} attempts of '{cfg.task}', fewer than "
@@ -317,15 +312,6 @@ def collect_demonstrations(out: Path, cfg: CollectConfig, env_cfg: EnvConfig, se
         f"{summary.frames_per_second:.1f} frames/s"
     )
     return summary
-
-
-def _quiet_encoders() -> None:
-    """Keep FFmpeg's per-file notes ("moving the moov atom") and datasets' map bars off the console."""
-    import av
-    import datasets
-
-    av.logging.set_libav_level(av.logging.ERROR)
-    datasets.disable_progress_bars()
 
 
 def _write_episode(dataset, record: EpisodeRecord) -> None:

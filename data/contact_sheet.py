@@ -48,7 +48,7 @@ def overlay_mask(image: np.ndarray, mask: np.ndarray, alpha: float = 0.55) -> np
     return out
 
 
-def _label(tile: np.ndarray, text: str) -> np.ndarray:
+def label_tile(tile: np.ndarray, text: str) -> np.ndarray:
     bar = np.full((14, tile.shape[1], 3), 32, dtype=np.uint8)
     cv2.putText(bar, text, (3, 10), cv2.FONT_HERSHEY_SIMPLEX, 0.33, (255, 255, 255), 1, cv2.LINE_AA)
     return np.concatenate([bar, tile], axis=0)
@@ -67,8 +67,8 @@ def save_contact_sheet(record, path: Path, cameras: list[str], n_frames: int = 5
             mask = record.frames[keys.mask_key(cam)][t]
             big = cv2.resize(image, None, fx=scale, fy=scale, interpolation=cv2.INTER_NEAREST)
             big_mask = cv2.resize(mask, None, fx=scale, fy=scale, interpolation=cv2.INTER_NEAREST)
-            plain.append(_label(big, f"{cam} t={t} sub-task {subtasks[t]}"))
-            tinted.append(_label(overlay_mask(big, big_mask), f"{cam} masks"))
+            plain.append(label_tile(big, f"{cam} t={t} sub-task {subtasks[t]}"))
+            tinted.append(label_tile(overlay_mask(big, big_mask), f"{cam} masks"))
         rows += [np.concatenate(plain, axis=1), np.concatenate(tinted, axis=1)]
     sheet = np.concatenate(rows, axis=0)
     title = np.full((18, sheet.shape[1], 3), 0, dtype=np.uint8)

@@ -12,6 +12,9 @@ from enum import Enum
 
 from hydra.core.config_store import ConfigStore
 
+from data.segment.config import SegmentConfig
+from data.triplets import TripletsConfig
+
 
 class Stage(Enum):
     collect = "collect"
@@ -72,6 +75,8 @@ class Config:
     overwrite: bool = False
     env: EnvConfig = field(default_factory=EnvConfig)
     collect: CollectConfig = field(default_factory=CollectConfig)
+    segment: SegmentConfig = field(default_factory=SegmentConfig)
+    triplets: TripletsConfig = field(default_factory=TripletsConfig)
 
 
 def register_configs() -> None:
