@@ -263,6 +263,8 @@ def collect_demonstrations(out: Path, cfg: CollectConfig, env_cfg: EnvConfig, se
         root=out,
         robot_type="tabletop_floating_gripper",
         use_videos=True,
+        # Encode frames as they are added instead of staging PNGs for an encoder run per episode.
+        streaming_encoding=True,
     )
     max_attempts = max(cfg.episodes, int(np.ceil(cfg.episodes * cfg.max_attempts_per_episode)))
     kept: list[EpisodeRecord] = []

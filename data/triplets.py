@@ -231,6 +231,7 @@ def build_triplets(out: Path, cfg: TripletsConfig, segment_root: Path, seed: int
         root=out,
         robot_type=src.meta.robot_type,
         use_videos=True,
+        streaming_encoding=True,
         features=_features(src.meta.features, camera_keys, masked_cams, as_episodes=False),
     )
     per_view = None
@@ -241,6 +242,7 @@ def build_triplets(out: Path, cfg: TripletsConfig, segment_root: Path, seed: int
             root=out / VIEWS_AS_EPISODES,
             robot_type=src.meta.robot_type,
             use_videos=True,
+            streaming_encoding=True,
             features=_features(src.meta.features, camera_keys, masked_cams, as_episodes=True),
         )
     frames = episodes = empty_crops = 0

@@ -16,12 +16,15 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from data.sim.gl import ensure_gl  # noqa: E402
+
+ensure_gl()  # MuJoCo reads MUJOCO_GL once, when first imported: choose it before that
 
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
 from data.collect import collect_demonstrations, make_env  # noqa: E402
-from data.sim import ScriptedExpert  # noqa: E402  (first: it picks MUJOCO_GL before mujoco loads)
+from data.sim import ScriptedExpert  # noqa: E402
 from train.config import CollectConfig, EnvConfig  # noqa: E402
 
 
