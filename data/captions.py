@@ -16,7 +16,6 @@ above / below (smaller / larger row) / near / overlapping.
 
 from __future__ import annotations
 
-import importlib
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -24,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from data.hooks import load_callable
 from data.segment.layout import EpisodeSegments, Subtask
 
 PER_CHOICES = ("frame", "subtask")
@@ -427,14 +427,7 @@ def seed_caption(subtask: Subtask, graph: SceneGraph, max_landmarks: int = 3, me
 
 def load_refiner(spec: str) -> Callable[[str, SceneGraph], str]:
     """The function named by ``triplets.captions.refiner`` ("package.module:function")."""
-    module_name, _, func_name = spec.partition(":")
-    try:
-        func = getattr(importlib.import_module(module_name), func_name)
-    except (ImportError, AttributeError) as err:
-        raise ValueError(f"triplets.captions.refiner={spec!r} cannot be imported: {err}") from err
-    if not callable(func):
-        raise ValueError(f"triplets.captions.refiner={spec!r} is not callable")
-    return func
+    return load_callable(spec, "triplets.captions.refiner")
 
 
 def visible_ids(masks: Mapping[str, np.ndarray], frame: int, min_px: int) -> set[int]:

@@ -25,13 +25,13 @@ need): a grasp keeps its target only, a place keeps target ∪ destination; a `m
 
 from __future__ import annotations
 
-import importlib
 from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
 from data import keys
+from data.hooks import load_callable
 from data.segment.config import SegmentConfig, SegmentConfigError
 from data.segment.layout import Subtask
 
@@ -299,14 +299,7 @@ def _centroid(mask: np.ndarray) -> np.ndarray:
 
 
 def load_segmenter(spec: str) -> Callable[[dict[str, np.ndarray]], list[dict[str, Any]]]:
-    module_name, _, attr = spec.partition(":")
-    try:
-        fn = getattr(importlib.import_module(module_name), attr)
-    except (ImportError, AttributeError) as err:
-        raise SegmentConfigError(f"segment.segmenter={spec!r} cannot be imported: {err}") from err
-    if not callable(fn):
-        raise SegmentConfigError(f"segment.segmenter={spec!r} is not callable")
-    return fn
+    return load_callable(spec, "segment.segmenter", SegmentConfigError)
 
 
 def from_callable(episode: int, frames: dict[str, np.ndarray], objects: list[dict[str, Any]],

@@ -53,6 +53,7 @@ def _lab(image):
 
 # --- feathering and compositing --------------------------------------------------------------------
 
+
 def test_feather_alpha_band():
     _, mask = _scene()
     inside, outside = _distances(mask)
@@ -122,14 +123,16 @@ def test_composite_colour_matching_scales_light_only():
 
 # --- backgrounds, recolouring ----------------------------------------------------------------------
 
+
 def test_random_background_kinds_and_determinism():
     outs = [random_background(np.random.default_rng(s), (H, W, 3)) for s in range(40)]
     for out in outs:
         assert out.shape == (H, W, 3) and out.dtype == np.uint8
     flat = sum(int(np.ptp(o.reshape(-1, 3), axis=0).max() == 0) for o in outs)
     assert 0 < flat < len(outs)  # flat colours and textured ones both occur
-    assert np.array_equal(random_background(np.random.default_rng(7), (H, W)),
-                          random_background(np.random.default_rng(7), (H, W)))
+    assert np.array_equal(
+        random_background(np.random.default_rng(7), (H, W)), random_background(np.random.default_rng(7), (H, W))
+    )
 
 
 def test_random_background_exemplar_crop_is_a_window_of_the_exemplar():
@@ -159,8 +162,7 @@ def test_recolour_changes_only_feathered_mask_pixels_and_keeps_shading():
     assert np.abs(hsv_out[:, 2] - hsv_in[:, 2]).max() <= 1
     assert np.abs(hsv_out[:, 1] - hsv_in[:, 1]).max() <= 3
     # Texture overlay: still only the feathered mask, and the hue is what the shift made it.
-    tex = recolour_object(image, mask, np.random.default_rng(1), FEATHER, 0.0, texture_prob=1.0,
-                          texture_strength=0.5)
+    tex = recolour_object(image, mask, np.random.default_rng(1), FEATHER, 0.0, texture_prob=1.0, texture_strength=0.5)
     assert np.array_equal(tex[a == 0], image[a == 0])
     assert not np.array_equal(tex[far_in], image[far_in])
 
@@ -177,6 +179,7 @@ def test_small_hue_jitter_keeps_the_colour_name():
 
 
 # --- whole frames ----------------------------------------------------------------------------------
+
 
 def test_augment_frame_deterministic_and_varied():
     image, mask = _scene()
@@ -228,6 +231,7 @@ def test_extra_frames_ratio():
 
 # --- exemplars --------------------------------------------------------------------------------------
 
+
 def test_load_exemplars_reads_rgb_and_covers_size(tmp_path):
     red = np.zeros((40, 50, 3), np.uint8)
     red[..., 0] = 255  # RGB red
@@ -256,14 +260,18 @@ def test_load_exemplars_errors(tmp_path):
 
 # --- bad input --------------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("kwargs, setting", [
-    ({"ratio": -0.5}, "augment.ratio"),
-    ({"ratio": float("inf")}, "augment.ratio"),
-    ({"recolour_prob": 1.5}, "augment.recolour_prob"),
-    ({"feather_px": -1}, "augment.feather_px"),
-    ({"max_hue_shift_deg": 200.0}, "augment.max_hue_shift_deg"),
-    ({"exemplar_dir": "/nonexistent/exemplars"}, "augment.exemplar_dir"),
-])
+
+@pytest.mark.parametrize(
+    "kwargs, setting",
+    [
+        ({"ratio": -0.5}, "augment.ratio"),
+        ({"ratio": float("inf")}, "augment.ratio"),
+        ({"recolour_prob": 1.5}, "augment.recolour_prob"),
+        ({"feather_px": -1}, "augment.feather_px"),
+        ({"max_hue_shift_deg": 200.0}, "augment.max_hue_shift_deg"),
+        ({"exemplar_dir": "/nonexistent/exemplars"}, "augment.exemplar_dir"),
+    ],
+)
 def test_bad_settings_name_the_setting(kwargs, setting):
     cfg = AugmentConfig(**kwargs)
     with pytest.raises(ValueError, match=setting):

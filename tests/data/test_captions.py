@@ -25,8 +25,15 @@ PLATE = (0.14, 0.14, 0.008)
 
 
 def _obj(iid, name, kind="object", shape=None, size=CUBE):
-    return {"instance_id": iid, "name": name, "colour": name.split()[0], "shape": shape or name.split()[1],
-            "kind": kind, "role": "distractor", "size": list(size)}
+    return {
+        "instance_id": iid,
+        "name": name,
+        "colour": name.split()[0],
+        "shape": shape or name.split()[1],
+        "kind": kind,
+        "role": "distractor",
+        "size": list(size),
+    }
 
 
 # World frame as the top camera sees it: +x right, +y behind (away from the robot).
@@ -37,19 +44,20 @@ OBJECTS = [
     _obj(4, "yellow cube"),
     _obj(5, "purple sphere", shape="sphere", size=(0.044, 0.044, 0.044)),
 ]
-POSITIONS = np.array([
-    [0.10, 0.00, 0.0225],   # red cube
-    [-0.10, 0.00, 0.0],     # blue bowl (base on the table)
-    [0.10, 0.06, 0.025],    # green cylinder: just behind the red cube
-    [-0.10, 0.15, 0.0225],  # yellow cube: behind the bowl
-    [0.22, -0.18, 0.022],   # purple sphere: far, front right
-])
+POSITIONS = np.array(
+    [
+        [0.10, 0.00, 0.0225],  # red cube
+        [-0.10, 0.00, 0.0],  # blue bowl (base on the table)
+        [0.10, 0.06, 0.025],  # green cylinder: just behind the red cube
+        [-0.10, 0.15, 0.0225],  # yellow cube: behind the bowl
+        [0.22, -0.18, 0.022],  # purple sphere: far, front right
+    ]
+)
 GRIPPER_POS = np.array([0.0, -0.10, 0.15])
 NAMES = {o["name"] for o in OBJECTS}
 
 GRASP = Subtask(0, "grasp", "grasp the red cube", 0, 4, target_id=1, related_id=0, relevant_ids=[1])
-PLACE = Subtask(1, "place", "place the red cube in the blue bowl", 5, 9, target_id=1, related_id=2,
-                relevant_ids=[1, 2])
+PLACE = Subtask(1, "place", "place the red cube in the blue bowl", 5, 9, target_id=1, related_id=2, relevant_ids=[1, 2])
 
 
 def _graph(positions=POSITIONS, gripper=GRIPPER_POS, objects=OBJECTS, **kw):
@@ -62,6 +70,7 @@ def _named(caption: str) -> list[str]:
 
 
 # --- relations --------------------------------------------------------------------------------------
+
 
 def test_directions_follow_world_axes():
     g = _graph()
@@ -112,6 +121,7 @@ def test_visible_ids_limit_the_graph():
 
 # --- captions ---------------------------------------------------------------------------------------
 
+
 def test_grasp_caption_golden():
     caption = seed_caption(GRASP, _graph(), max_landmarks=2, mention_gripper=False)
     assert caption == "grasp the red cube, in front of the green cylinder and right of the blue bowl"
@@ -125,7 +135,8 @@ def test_place_caption_names_receptacle_first():
     assert "in front of the yellow cube" in caption  # the bowl is in front of the yellow cube
     assert choose_landmarks(PLACE, _graph(), 3)[0] == 2
     assert seed_caption(PLACE, _graph(), max_landmarks=0) == (
-        "place the red cube in the blue bowl behind and left of the gripper")  # exact diagonal: two words
+        "place the red cube in the blue bowl behind and left of the gripper"
+    )  # exact diagonal: two words
 
 
 @pytest.mark.parametrize("max_landmarks", [0, 1, 2, 3, 4])
@@ -170,6 +181,7 @@ def test_unknown_target_keeps_the_instruction():
 
 # --- episodes ---------------------------------------------------------------------------------------
 
+
 def _episode(T=10):
     # The red cube slides right over time, so per-frame captions may change while per-sub-task ones do not.
     positions = np.repeat(POSITIONS[None], T, axis=0)
@@ -185,8 +197,8 @@ def test_caption_episode_per_subtask_repeats_first_frame_caption():
     per_frame = caption_episode(ep, positions, gripper, None, CaptionConfig(per="frame"))
     assert len(caps) == len(per_frame) == ep.length
     for sub in ep.subtasks:
-        assert set(caps[sub.start:sub.end + 1]) == {per_frame[sub.start]}
-    assert len(set(per_frame[GRASP.start:GRASP.end + 1])) > 1
+        assert set(caps[sub.start : sub.end + 1]) == {per_frame[sub.start]}
+    assert len(set(per_frame[GRASP.start : GRASP.end + 1])) > 1
     assert caps[0].startswith("grasp the red cube") and caps[5].startswith("place the red cube in the blue bowl")
 
 
@@ -232,12 +244,13 @@ def test_refiner_hook_is_called(monkeypatch):
 
 # --- 2-D variant ------------------------------------------------------------------------------------
 
+
 def _mask():
     m = np.zeros((48, 64), np.uint8)
-    m[20:28, 10:18] = 1   # red cube, left
-    m[18:34, 36:52] = 2   # blue bowl, right
-    m[24:28, 40:44] = 4   # yellow cube, drawn inside the bowl's box
-    m[2:6, 12:16] = 3     # green cylinder, above the red cube (smaller row)
+    m[20:28, 10:18] = 1  # red cube, left
+    m[18:34, 36:52] = 2  # blue bowl, right
+    m[24:28, 40:44] = 4  # yellow cube, drawn inside the bowl's box
+    m[2:6, 12:16] = 3  # green cylinder, above the red cube (smaller row)
     return m
 
 
@@ -259,8 +272,12 @@ def test_scene_graph_from_masks_relations():
 def test_caption_episode_from_masks_only():
     T = 4
     masks = {"top": np.repeat(_mask()[None], T, axis=0)}
-    objects = [_obj(1, "red cube"), _obj(2, "blue bowl", "receptacle", "bowl", BOWL), _obj(3, "green cylinder"),
-               _obj(4, "yellow cube")]
+    objects = [
+        _obj(1, "red cube"),
+        _obj(2, "blue bowl", "receptacle", "bowl", BOWL),
+        _obj(3, "green cylinder"),
+        _obj(4, "yellow cube"),
+    ]
     ep = EpisodeSegments(0, T, "x", [Subtask(0, "grasp", "grasp the red cube", 0, T - 1, 1)], objects, "heuristic")
     caps = caption_episode(ep, None, None, masks, CaptionConfig(max_landmarks=2))
     assert caps == ["grasp the red cube, below the green cylinder and left of the blue bowl"] * T
@@ -268,13 +285,17 @@ def test_caption_episode_from_masks_only():
 
 # --- bad input --------------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("kwargs, setting", [
-    ({"per": "episode"}, "triplets.captions.per"),
-    ({"max_landmarks": -1}, "triplets.captions.max_landmarks"),
-    ({"near_m": float("nan")}, "triplets.captions.near_m"),
-    ({"visible_min_px": 0}, "triplets.captions.visible_min_px"),
-    ({"refiner": "no_colon"}, "triplets.captions.refiner"),
-])
+
+@pytest.mark.parametrize(
+    "kwargs, setting",
+    [
+        ({"per": "episode"}, "triplets.captions.per"),
+        ({"max_landmarks": -1}, "triplets.captions.max_landmarks"),
+        ({"near_m": float("nan")}, "triplets.captions.near_m"),
+        ({"visible_min_px": 0}, "triplets.captions.visible_min_px"),
+        ({"refiner": "no_colon"}, "triplets.captions.refiner"),
+    ],
+)
 def test_bad_settings_name_the_setting(kwargs, setting):
     with pytest.raises(ValueError, match=setting):
         validate_caption_config(CaptionConfig(**kwargs))

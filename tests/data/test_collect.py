@@ -1,9 +1,6 @@
 """`stage=collect`: the dataset lerobot's reader opens, lines up with the simulator, and is reproducible."""
 
 import json
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -16,7 +13,6 @@ from data import keys
 from data.collect import SIDECAR, collect_demonstrations, make_env
 from train.config import CollectConfig, EnvConfig
 
-ROOT = Path(__file__).resolve().parents[2]
 ENV = EnvConfig()
 
 
@@ -101,9 +97,7 @@ def test_collect_is_deterministic_whatever_the_workers(dataset_root, tmp_path):
         a = pq.read_table(shard)
         b = pq.read_table(again / shard.relative_to(dataset_root))
         assert a.equals(b), shard
-    assert (dataset_root / SIDECAR / "episodes.jsonl").read_text() == (
-        again / SIDECAR / "episodes.jsonl"
-    ).read_text()
+    assert (dataset_root / SIDECAR / "episodes.jsonl").read_text() == (again / SIDECAR / "episodes.jsonl").read_text()
     first = LeRobotDataset("local/tabletop", root=dataset_root)
     second = LeRobotDataset("local/tabletop", root=again)
     for index in (0, first.num_frames - 1):
@@ -119,24 +113,14 @@ def test_contact_sheet_written(dataset_root):
     assert sheet is not None and sheet.shape[0] > 4 * 2 * ENV.height
 
 
-def test_cli_collect_then_reuse(tmp_path):
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    cmd = [
-        sys.executable,
-        "-m",
-        "train",
-        "stage=collect",
-        f"workdir={tmp_path}",
-        "collect.task=stack",
-        "collect.episodes=4",
-        "seed=0",
-    ]
-    first = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=600)
+def test_cli_collect_then_reuse(tmp_path, train_cli):
+    args = ["stage=collect", f"workdir={tmp_path}", "collect.task=stack", "collect.episodes=4"]
+    first = train_cli(*args, "seed=0")
     assert first.returncode == 0, first.stderr[-2000:]
     assert "[collect] 4 episodes" in first.stdout
     ds = LeRobotDataset("local/tabletop", root=tmp_path / "collect")
     assert ds.num_episodes == 4 and ds[0][keys.TASK].startswith("stack the ")
-    second = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=600)
+    second = train_cli(*args, "seed=0")
     assert second.returncode == 0 and "reusing the completed output" in second.stdout
-    changed = subprocess.run([*cmd[:-1], "seed=1"], env=env, capture_output=True, text=True, timeout=600)
+    changed = train_cli(*args, "seed=1")
     assert changed.returncode == 2 and "seed: 0 -> 1" in changed.stderr

@@ -1,8 +1,5 @@
 """`stage=triplets` on tabletop data: views are exact before encoding and consistent after it."""
 
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -29,7 +26,6 @@ from data.triplets import (
 from data.views import crop_box
 from train.config import CollectConfig, EnvConfig
 
-ROOT = Path(__file__).resolve().parents[2]
 CAMERAS = ["top", "wrist"]
 
 
@@ -140,17 +136,9 @@ def test_bad_fill_is_named(segment_root, tmp_path):
     assert not (tmp_path / "bad").exists()
 
 
-def test_cli_collect_segment_triplets(tmp_path):
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
-
+def test_cli_collect_segment_triplets(tmp_path, train_cli):
     def run(*args):
-        proc = subprocess.run(
-            [sys.executable, "-m", "train", *args, f"workdir={tmp_path}"],
-            env=env,
-            capture_output=True,
-            text=True,
-            timeout=600,
-        )
+        proc = train_cli(*args, f"workdir={tmp_path}")
         assert proc.returncode == 0, proc.stderr[-3000:]
         return proc
 

@@ -46,9 +46,7 @@ def test_other_settings_refuse_without_overwrite(tmp_path):
 
 def test_overwrite_replaces(tmp_path):
     build_atomically(tmp_path, "collect", {"a": 1}, _writer("x", []), log=lambda m: None)
-    out = build_atomically(
-        tmp_path, "collect", {"a": 2}, _writer("y", []), overwrite=True, log=lambda m: None
-    )
+    out = build_atomically(tmp_path, "collect", {"a": 2}, _writer("y", []), overwrite=True, log=lambda m: None)
     assert (out.path / "data.txt").read_text() == "y"
     assert read_marker(out.path)["settings"] == {"a": 2}
     assert sorted(p.name for p in tmp_path.iterdir() if not p.name.endswith(".lock")) == ["collect"]

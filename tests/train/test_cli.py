@@ -1,8 +1,5 @@
 """The Hydra entry point, composed in-process and run end to end in a subprocess."""
 
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -12,18 +9,6 @@ from omegaconf import OmegaConf
 from train.config import Config, Stage, register_configs
 
 ROOT = Path(__file__).resolve().parents[2]
-
-
-def run_cli(*overrides: str, cwd: Path) -> subprocess.CompletedProcess:
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    return subprocess.run(
-        [sys.executable, "-m", "train", *overrides],
-        cwd=cwd,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
 
 
 def test_compose_gives_typed_config():
@@ -60,8 +45,8 @@ def test_compose_rejects_unknown_stage_and_key():
         ("collect.shift=fog", "collect.shift='fog' is not a shift preset"),
     ],
 )
-def test_bad_input_stops_with_one_line(tmp_path, override, message):
-    proc = run_cli("stage=collect", f"workdir={tmp_path / 'w'}", override, cwd=tmp_path)
+def test_bad_input_stops_with_one_line(tmp_path, train_cli, override, message):
+    proc = train_cli("stage=collect", f"workdir={tmp_path / 'w'}", override, cwd=tmp_path)
     assert proc.returncode == 2, proc.stderr
     lines = [line for line in proc.stderr.splitlines() if line.strip()]
     assert len(lines) == 1 and lines[0].startswith(f"error: {message}"), proc.stderr
@@ -69,16 +54,16 @@ def test_bad_input_stops_with_one_line(tmp_path, override, message):
     assert not list((tmp_path / "w").glob(".collect.tmp-*"))
 
 
-def test_foreign_output_folder_stops(tmp_path):
+def test_foreign_output_folder_stops(tmp_path, train_cli):
     (tmp_path / "w" / "collect").mkdir(parents=True)
     (tmp_path / "w" / "collect" / "notes.txt").write_text("mine")
-    proc = run_cli("stage=collect", f"workdir={tmp_path / 'w'}", "debug=true", cwd=tmp_path)
+    proc = train_cli("stage=collect", f"workdir={tmp_path / 'w'}", "debug=true", cwd=tmp_path)
     assert proc.returncode == 2
     assert "is not a completed 'collect' output" in proc.stderr
     assert (tmp_path / "w" / "collect" / "notes.txt").read_text() == "mine"
 
 
-def test_unbuilt_stage_says_so(tmp_path):
-    proc = run_cli("stage=fit", f"workdir={tmp_path / 'w'}", cwd=tmp_path)
+def test_unbuilt_stage_says_so(tmp_path, train_cli):
+    proc = train_cli("stage=fit", f"workdir={tmp_path / 'w'}", cwd=tmp_path)
     assert proc.returncode == 2
     assert "stage=fit is not built yet" in proc.stderr

@@ -50,12 +50,12 @@ def write_external(root: Path, source: Path, mask_dtypes: dict[str, str]) -> dic
         features[f"{keys.image_key(cam)}_mask"] = {"dtype": mask_dtypes[cam], **image}
     features[keys.OBS_STATE] = {"dtype": "float32", "shape": (4,), "names": ["x", "y", "z", "gripper"]}
     features[keys.ACTION] = {"dtype": "float32", "shape": (4,), "names": ["x", "y", "z", "gripper"]}
-    ds = LeRobotDataset.create(repo_id="local/external", fps=ENV.control_hz, features=features, root=root,
-                               use_videos=True)
+    ds = LeRobotDataset.create(
+        repo_id="local/external", fps=ENV.control_hz, features=features, root=root, use_videos=True
+    )
     truth = {}
     for ep in range(src.num_episodes):
-        cols = src.columns(ep, [keys.OBS_STATE, keys.ACTION, keys.SUBTASK_OBJECTS]
-                           + [keys.mask_key(c) for c in cams])
+        cols = src.columns(ep, [keys.OBS_STATE, keys.ACTION, keys.SUBTASK_OBJECTS] + [keys.mask_key(c) for c in cams])
         images = {c: src.frames(ep, keys.image_key(c)) for c in ENV.cameras}
         target = cols[keys.SUBTASK_OBJECTS][:, 0]
         truth[ep] = {c: cols[keys.mask_key(c)] == target[:, None, None] for c in cams}

@@ -1,31 +1,17 @@
 """`stage=segment source=<external LeRobotDataset> segment.masks=dataset_key`, then `stage=triplets`, via the CLI."""
 
-import os
-import subprocess
-import sys
-from pathlib import Path
-
 from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
 from data import keys
 from data.segment.layout import read_segments, read_summary
 from data.triplets import view_key
 
-ROOT = Path(__file__).resolve().parents[3]
 
-
-def test_external_dataset_through_segment_and_triplets(external, tmp_path):
+def test_external_dataset_through_segment_and_triplets(external, tmp_path, train_cli):
     source, _ = external
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
 
     def run(*args):
-        proc = subprocess.run(
-            [sys.executable, "-m", "train", *args, f"workdir={tmp_path}"],
-            env=env,
-            capture_output=True,
-            text=True,
-            timeout=600,
-        )
+        proc = train_cli(*args, f"workdir={tmp_path}")
         assert proc.returncode == 0, proc.stderr[-3000:]
 
     run("stage=segment", f"source={source}", "segment.masks=dataset_key")

@@ -12,14 +12,17 @@ from data.segment.layout import read_flags
 from data.segment.temporal import from_heuristic
 
 
-@pytest.mark.parametrize("change, match", [
-    ({"temporal": "vlm"}, r"segment.temporal='vlm' is invalid; allowed: auto, labels, heuristic, callable"),
-    ({"masks": "magic"}, r"segment.masks='magic' is invalid; allowed: auto, sim, dataset_key, sam"),
-    ({"temporal": "callable"}, r"segment.segmenter=None is invalid; allowed: 'module:function'"),
-    ({"sam": SamConfig(model_type="vit_x")}, r"segment.sam.model_type='vit_x' is invalid; allowed: vit_b, vit_l"),
-    ({"sam": SamConfig(keyframe_stride=0)}, r"segment.sam.keyframe_stride=0 is invalid; allowed: an integer >= 1"),
-    ({"max_area_jump": float("nan")}, r"segment.max_area_jump=nan is invalid"),
-])
+@pytest.mark.parametrize(
+    "change, match",
+    [
+        ({"temporal": "vlm"}, r"segment.temporal='vlm' is invalid; allowed: auto, labels, heuristic, callable"),
+        ({"masks": "magic"}, r"segment.masks='magic' is invalid; allowed: auto, sim, dataset_key, sam"),
+        ({"temporal": "callable"}, r"segment.segmenter=None is invalid; allowed: 'module:function'"),
+        ({"sam": SamConfig(model_type="vit_x")}, r"segment.sam.model_type='vit_x' is invalid; allowed: vit_b, vit_l"),
+        ({"sam": SamConfig(keyframe_stride=0)}, r"segment.sam.keyframe_stride=0 is invalid; allowed: an integer >= 1"),
+        ({"max_area_jump": float("nan")}, r"segment.max_area_jump=nan is invalid"),
+    ],
+)
 def test_bad_settings(change, match):
     with pytest.raises(SegmentConfigError, match=match):
         validate_segment(dataclasses.replace(SegmentConfig(), **change))
@@ -32,16 +35,23 @@ def test_source_without_needed_keys(external, tabletop, tmp_path):
     with pytest.raises(SegmentConfigError, match=r"no key 'ground_truth.masks.top', needed by segment.masks=sim"):
         segment_dataset(tmp_path / "b", SegmentConfig(masks="sim"), root, repo_id="local/external")
     with pytest.raises(SegmentConfigError, match=r"'observation.images.top_seg', needed by segment.mask_keys.top"):
-        segment_dataset(tmp_path / "c", SegmentConfig(masks="dataset_key", cameras=["top"],
-                                                      mask_keys={"top": "observation.images.top_seg"}), root,
-                        repo_id="local/external")
+        segment_dataset(
+            tmp_path / "c",
+            SegmentConfig(masks="dataset_key", cameras=["top"], mask_keys={"top": "observation.images.top_seg"}),
+            root,
+            repo_id="local/external",
+        )
     with pytest.raises(SegmentConfigError, match=r"segment.cameras: 'side' has no key 'observation.images.side'"):
         segment_dataset(tmp_path / "d", SegmentConfig(cameras=["side"]), root, repo_id="local/external")
     with pytest.raises(SegmentConfigError, match=r"segment.mask_keys.top: .* mask key 'observation.images.top_mask'"):
         segment_dataset(tmp_path / "e", SegmentConfig(masks="dataset_key", cameras=["top"]), tabletop("pick_place"))
     with pytest.raises(SegmentConfigError, match=r"segment.segmenter='no_such_module:f' cannot be imported"):
-        segment_dataset(tmp_path / "f", SegmentConfig(temporal="callable", segmenter="no_such_module:f"), root,
-                        repo_id="local/external")
+        segment_dataset(
+            tmp_path / "f",
+            SegmentConfig(temporal="callable", segmenter="no_such_module:f"),
+            root,
+            repo_id="local/external",
+        )
     assert not any((tmp_path / n).exists() for n in "abcdef")  # nothing written before the checks pass
 
 
@@ -66,8 +76,11 @@ def test_heuristic_state_too_small():
 def test_wrong_mask_shape_names_episode_frame_and_key():
     from data.segment.masks_sim import check_mask_shape
 
-    with pytest.raises(ValueError, match=r"episode 2, frame 0: masks under key 'ground_truth.masks.top' have shape "
-                                         r"\(48, 64\) per frame, expected \(96, 128\)"):
+    with pytest.raises(
+        ValueError,
+        match=r"episode 2, frame 0: masks under key 'ground_truth.masks.top' have shape "
+        r"\(48, 64\) per frame, expected \(96, 128\)",
+    ):
         check_mask_shape(np.zeros((3, 48, 64), np.uint8), (96, 128), 2, "ground_truth.masks.top")
 
 

@@ -41,8 +41,9 @@ def test_dataset_key_masks_without_labels(external, tmp_path):
 def test_dataset_key_target_mapping(external, tmp_path):
     """mask_instance_id=0: foreground takes the id of the running sub-task's target."""
     root, truth = external
-    cfg = SegmentConfig(masks="dataset_key", mask_keys={"top": "observation.images.top_mask"}, cameras=["top"],
-                        mask_instance_id=0)
+    cfg = SegmentConfig(
+        masks="dataset_key", mask_keys={"top": "observation.images.top_mask"}, cameras=["top"], mask_instance_id=0
+    )
     segment_dataset(tmp_path / "seg", cfg, root, repo_id="local/external", debug=True)
     masks = read_episode_masks(tmp_path / "seg", 0)
     assert list(masks) == ["top"] and set(np.unique(masks["top"])) == {0, 1}

@@ -7,8 +7,9 @@ from data.segment.quality import check_masks, summarise
 
 
 def _episode(length=10):
-    sub = Subtask(index=0, kind="grasp", instruction="grasp object 1", start=0, end=length - 1, target_id=1,
-                  relevant_ids=[1])
+    sub = Subtask(
+        index=0, kind="grasp", instruction="grasp object 1", start=0, end=length - 1, target_id=1, relevant_ids=[1]
+    )
     return EpisodeSegments(0, length, "grasp object 1", [sub], [{"instance_id": 1, "name": "object 1"}], "callable")
 
 

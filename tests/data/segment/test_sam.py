@@ -21,8 +21,10 @@ def test_tiny_sam_end_to_end_keyframes(tabletop, tmp_path):
     summary = segment_dataset(tmp_path / "seg", cfg, root, debug=True)
     episodes = read_segments(tmp_path / "seg")
     expected = sum(math.ceil(ep.length / stride) for ep in episodes) * len(summary["cameras"])
-    print(f"tiny SAM: {summary['sam_encoder_calls']} encoder calls for {summary['frames']} frames x "
-          f"{len(summary['cameras'])} cameras (stride {stride})")
+    print(
+        f"tiny SAM: {summary['sam_encoder_calls']} encoder calls for {summary['frames']} frames x "
+        f"{len(summary['cameras'])} cameras (stride {stride})"
+    )
     assert summary["sam_encoder_calls"] == expected
     assert summary["sam"]["encoder_calls_per_frame"] == pytest.approx(expected / (summary["frames"] * 2))
     for ep in episodes:
@@ -43,9 +45,9 @@ def _translated_square(n=12, step=(3, 1), textured=False):
     for t in range(n):
         img = (90 + rng.integers(0, 20, (96, 128, 3))).astype(np.uint8)
         x, y = 20 + step[0] * t, 30 + step[1] * t
-        img[y:y + 20, x:x + 20] = rng.integers(100, 255, (20, 20, 3)) if textured else (200, 40, 40)
+        img[y : y + 20, x : x + 20] = rng.integers(100, 255, (20, 20, 3)) if textured else (200, 40, 40)
         m = np.zeros((96, 128), bool)
-        m[y:y + 20, x:x + 20] = True
+        m[y : y + 20, x : x + 20] = True
         images.append(img)
         truth.append(m)
     return np.stack(images), np.stack(truth)
@@ -53,8 +55,9 @@ def _translated_square(n=12, step=(3, 1), textured=False):
 
 # Box tracking is exact on a plain square; dense flow needs texture (a plain interior has no flow), so it is
 # tested on a textured one, to within a pixel or two after 11 frames.
-@pytest.mark.parametrize("mode, textured, tol", [("track", False, 0), ("track", True, 0), ("flow", True, 2),
-                                                 ("translate", True, 2)])
+@pytest.mark.parametrize(
+    "mode, textured, tol", [("track", False, 0), ("track", True, 0), ("flow", True, 2), ("translate", True, 2)]
+)
 def test_propagation_follows_a_translated_square(mode, textured, tol):
     images, truth = _translated_square(textured=textured)
     masks = {1: truth[0]}
@@ -68,8 +71,21 @@ def test_sam_run_propagates_between_keyframes(tmp_path):
     """One keyframe (stride > T): every later mask is the propagated one, following the square."""
     images, truth = _translated_square()
     prompts_file = tmp_path / "prompts.json"
-    prompts_file.write_text(json.dumps({"prompts": [
-        {"episode": None, "camera": "top", "instance_id": 1, "box": box_of(truth[0]).tolist(), "name": "red square"}]}))
+    prompts_file.write_text(
+        json.dumps(
+            {
+                "prompts": [
+                    {
+                        "episode": None,
+                        "camera": "top",
+                        "instance_id": 1,
+                        "box": box_of(truth[0]).tolist(),
+                        "name": "red square",
+                    }
+                ]
+            }
+        )
+    )
     book = load_prompts(prompts_file)
     # min_iou=1: SAM's (random) mask is never good enough, so the prompt box starts the track
     segmenter = SamSegmenter(SamConfig(model_type="tiny", keyframe_stride=100, min_iou=1.0))
@@ -87,8 +103,10 @@ def test_checkpoint_round_trip(tmp_path):
     loaded = build_sam(SamConfig(model_type="tiny", checkpoint=str(path)), seed=2)  # other random init
     for name, value in model.state_dict().items():
         torch.testing.assert_close(loaded.state_dict()[name], value, rtol=0, atol=0)
-    assert not torch.equal(build_tiny_sam(seed=2).state_dict()["mask_decoder.iou_token.weight"],
-                           model.state_dict()["mask_decoder.iou_token.weight"])
+    assert not torch.equal(
+        build_tiny_sam(seed=2).state_dict()["mask_decoder.iou_token.weight"],
+        model.state_dict()["mask_decoder.iou_token.weight"],
+    )
 
 
 def test_checkpoint_errors(tmp_path):

@@ -27,10 +27,10 @@ def test_labels_reproduce_sidecar(tabletop, tmp_path):
     assert read_summary(tmp_path / "seg") == summary
     for ep, meta in zip(episodes, _sidecar(root), strict=True):
         assert ep.temporal_source == "labels" and ep.instruction == meta["instruction"]
-        got = [(s.index, s.kind, s.instruction, s.start, s.end, [s.target_id, s.related_id])
-               for s in ep.subtasks]
-        assert got == [(m["index"], m["kind"], m["instruction"], m["start"], m["end"], m["objects"])
-                       for m in meta["subtasks"]]
+        got = [(s.index, s.kind, s.instruction, s.start, s.end, [s.target_id, s.related_id]) for s in ep.subtasks]
+        assert got == [
+            (m["index"], m["kind"], m["instruction"], m["start"], m["end"], m["objects"]) for m in meta["subtasks"]
+        ]
         assert ep.objects == meta["objects"]
         for sub in ep.subtasks:
             names = {o["instance_id"]: o["name"] for o in ep.objects}
@@ -75,16 +75,24 @@ def test_heuristic_through_the_stage_without_positions(external, tmp_path):
 def test_gripper_events_debounce():
     g = np.array([0, 0.3, 0, 0, 0.4, 0.4, 0.4, 0.1, 0.4, 0.4, 0, 0, 0])
     assert gripper_events(g, 0.2, 2) == [(4, "close"), (10, "open")]
-    assert gripper_events(g, 0.2, 1) == [(1, "close"), (2, "open"), (4, "close"), (7, "open"), (8, "close"),
-                                         (10, "open")]
+    assert gripper_events(g, 0.2, 1) == [
+        (1, "close"),
+        (2, "open"),
+        (4, "close"),
+        (7, "open"),
+        (8, "close"),
+        (10, "open"),
+    ]
 
 
 def halves(frames):
     """A test segmenter: two halves, the second a place of object 1 on object 2."""
     n = len(frames[keys.OBS_STATE])
     assert frames[keys.image_key("top")].shape[1:] == (96, 128, 3)
-    return [{"start": 0, "end": n // 2 - 1, "kind": "grasp", "target_id": 1},
-            {"start": n // 2, "end": n - 1, "target_id": 1, "related_id": 2, "instruction": "put it down"}]
+    return [
+        {"start": 0, "end": n // 2 - 1, "kind": "grasp", "target_id": 1},
+        {"start": n // 2, "end": n - 1, "target_id": 1, "related_id": 2, "instruction": "put it down"},
+    ]
 
 
 def overlapping(frames):

@@ -5,8 +5,7 @@ import numpy as np
 from data.sim import ScriptedExpert, TabletopEnv
 
 
-def run_expert(env: TabletopEnv, seed: int, expert_seed: int, noise: float = 1.0,
-               max_steps: int | None = None):
+def run_expert(env: TabletopEnv, seed: int, expert_seed: int, noise: float = 1.0, max_steps: int | None = None):
     """Resets ``env`` with ``seed`` and runs the expert until done/terminated/truncated.
     Returns (success, n_steps, actions (T, 4), states (T + 1, 4), object_positions (T + 1, N, 3))."""
     obs, info = env.reset(seed=seed)

@@ -63,8 +63,7 @@ def test_action_is_clipped_and_gripper_closes(env):
 
 
 def test_truncates_at_max_steps():
-    env = TabletopEnv(task="stack", max_steps=3, height=32, width=32, cameras=("top",),
-                      render_masks=False)
+    env = TabletopEnv(task="stack", max_steps=3, height=32, width=32, cameras=("top",), render_masks=False)
     try:
         obs, _ = env.reset(seed=0)
         hold = np.append(obs[OBS_STATE][:3], 0.0)
@@ -77,8 +76,8 @@ def test_truncates_at_max_steps():
 def _teleport(env, instance_id, position):
     body = env._object_bodies[instance_id - 1]
     adr = env.model.jnt_qposadr[env.model.body_jntadr[body]]
-    env.data.qpos[adr:adr + 7] = [*position, 1, 0, 0, 0]
-    env.data.qvel[env.model.jnt_dofadr[env.model.body_jntadr[body]]:][:6] = 0
+    env.data.qpos[adr : adr + 7] = [*position, 1, 0, 0, 0]
+    env.data.qvel[env.model.jnt_dofadr[env.model.body_jntadr[body]] :][:6] = 0
     mujoco.mj_forward(env.model, env.data)
 
 

@@ -13,8 +13,7 @@ SEEDS = range(20)
 @pytest.mark.parametrize("task", TASK_FAMILIES)
 def test_expert_solves_family(task):
     # Small single-camera images: the success rate does not depend on rendering.
-    env = TabletopEnv(task=task, n_distractors=3, height=32, width=32, cameras=("top",),
-                      render_masks=False)
+    env = TabletopEnv(task=task, n_distractors=3, height=32, width=32, cameras=("top",), render_masks=False)
     try:
         results = [run_expert(env, seed, expert_seed=1000 + seed) for seed in SEEDS]
     finally:

@@ -62,8 +62,10 @@ def test_multi_geom_receptacle_is_one_instance(env):
 def test_gripper_and_table_are_background(env):
     env.reset(seed=3)
     _, mask = env.render_camera("top")
-    bodies = [mujoco.mj_name2id(env.model, mujoco.mjtObj.mjOBJ_BODY, name)
-              for name in ("gripper", "finger_left", "finger_right")]
+    bodies = [
+        mujoco.mj_name2id(env.model, mujoco.mjtObj.mjOBJ_BODY, name)
+        for name in ("gripper", "finger_left", "finger_right")
+    ]
     gripper_geoms = np.flatnonzero(np.isin(env.model.geom_bodyid, bodies))
     before, _ = env.render_camera("top")
     saved = env.model.geom_rgba[gripper_geoms].copy()

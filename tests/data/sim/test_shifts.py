@@ -28,8 +28,7 @@ def _rollout(shift: str, actions=None):
             states.append(obs["observation.state"])
             positions.append(info["object_positions"])
         objects = [asdict(o) for o in env.objects]
-        return (*images, np.array(states), np.array(positions), np.array(taken), objects,
-                env.task_spec.instruction)
+        return (*images, np.array(states), np.array(positions), np.array(taken), objects, env.task_spec.instruction)
     finally:
         env.close()
 

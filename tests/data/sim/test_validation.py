@@ -5,17 +5,20 @@ import pytest
 from data.sim import TabletopEnv
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    ({"task": "juggle"}, r"task='juggle'.*pick_place, stack, two_pick_place"),
-    ({"shift": "fog"}, r"shift='fog'.*clean, distractors, table, lighting, camera, all"),
-    ({"n_distractors": 9}, r"n_distractors=9.*0\.\.8"),
-    ({"n_distractors": -1}, r"n_distractors=-1"),
-    ({"height": 16}, r"height=16.*32\.\.1024"),
-    ({"width": 2048}, r"width=2048.*32\.\.1024"),
-    ({"cameras": ("side",)}, r"cameras=.*top"),
-    ({"control_hz": 7}, r"control_hz=7"),
-    ({"max_steps": 0}, r"max_steps=0"),
-])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"task": "juggle"}, r"task='juggle'.*pick_place, stack, two_pick_place"),
+        ({"shift": "fog"}, r"shift='fog'.*clean, distractors, table, lighting, camera, all"),
+        ({"n_distractors": 9}, r"n_distractors=9.*0\.\.8"),
+        ({"n_distractors": -1}, r"n_distractors=-1"),
+        ({"height": 16}, r"height=16.*32\.\.1024"),
+        ({"width": 2048}, r"width=2048.*32\.\.1024"),
+        ({"cameras": ("side",)}, r"cameras=.*top"),
+        ({"control_hz": 7}, r"control_hz=7"),
+        ({"max_steps": 0}, r"max_steps=0"),
+    ],
+)
 def test_bad_setting_raises(kwargs, match):
     with pytest.raises(ValueError, match=match):
         TabletopEnv(**kwargs)
