@@ -1,0 +1,94 @@
+import json
+import random
+
+import numpy as np
+import pytest
+import torch
+
+from train.checkpoint import (
+    CheckpointError,
+    last_checkpoint,
+    load_model_state,
+    load_training_state,
+    read_policy_config,
+    save_checkpoint,
+)
+
+
+def _setup(seed=0):
+    torch.manual_seed(seed)
+    model = torch.nn.Sequential(torch.nn.Linear(4, 8), torch.nn.ReLU(), torch.nn.Linear(8, 2))
+    optimizer = torch.optim.AdamW(model.parameters(), lr=1e-2)
+    scheduler = torch.optim.lr_scheduler.LambdaLR(optimizer, lambda s: 1.0 / (1 + s))
+    return model, optimizer, scheduler
+
+
+def _train(model, optimizer, scheduler, steps):
+    for _ in range(steps):
+        x = torch.randn(16, 4)
+        loss = torch.nn.functional.dropout(model(x), 0.2).pow(2).mean()
+        optimizer.zero_grad()
+        loss.backward()
+        optimizer.step()
+        scheduler.step()
+
+
+def test_resume_from_checkpoint_equals_uninterrupted(tmp_path):
+    model, optimizer, scheduler = _setup()
+    _train(model, optimizer, scheduler, 6)
+    reference = {k: v.clone() for k, v in model.state_dict().items()}
+
+    model, optimizer, scheduler = _setup()
+    _train(model, optimizer, scheduler, 3)
+    random.random(), np.random.rand()
+    save_checkpoint(tmp_path, 3, "toy", {"width": 8}, model.state_dict(), optimizer, scheduler)
+    _train(model, optimizer, scheduler, 2)  # work after the checkpoint that a kill throws away
+
+    fresh, optimizer, scheduler = _setup(seed=123)
+    checkpoint = last_checkpoint(tmp_path)
+    load_model_state(fresh, checkpoint)
+    state = load_training_state(checkpoint, optimizer, scheduler)
+    assert state.step == 3 and scheduler.last_epoch == 3
+    _train(fresh, optimizer, scheduler, 3)
+    for key, value in fresh.state_dict().items():
+        assert torch.equal(value, reference[key]), key
+
+
+def test_checkpoint_is_data_not_pickle(tmp_path):
+    model, optimizer, scheduler = _setup()
+    _train(model, optimizer, scheduler, 1)
+    folder = save_checkpoint(tmp_path, 1, "toy", {"width": 8}, model.state_dict(), optimizer, scheduler)
+    files = sorted(p.relative_to(folder).as_posix() for p in folder.rglob("*") if p.is_file())
+    assert files == [
+        "pretrained_model/config.json",
+        "pretrained_model/model.safetensors",
+        "training_state/optimizer.safetensors",
+        "training_state/rng.safetensors",
+        "training_state/state.json",
+    ]
+    assert read_policy_config(folder) == {"format_version": 1, "policy": "toy", "config": {"width": 8}}
+    json.loads((folder / "training_state" / "state.json").read_text())
+
+
+def test_last_pointer_and_pruning(tmp_path):
+    model, optimizer, scheduler = _setup()
+    for step in (1, 2, 3, 4):
+        save_checkpoint(tmp_path, step, "toy", {}, model.state_dict(), optimizer, scheduler, keep_last=2)
+    assert last_checkpoint(tmp_path).name == "000004"
+    assert sorted(p.name for p in (tmp_path / "checkpoints").iterdir()) == ["000003", "000004", "last"]
+
+
+def test_a_half_written_checkpoint_is_never_last(tmp_path):
+    model, optimizer, scheduler = _setup()
+    save_checkpoint(tmp_path, 1, "toy", {}, model.state_dict(), optimizer, scheduler)
+    # A kill during the next save leaves its temporary folder; `last` still names the complete one.
+    (tmp_path / "checkpoints" / ".000002.tmp" / "pretrained_model").mkdir(parents=True)
+    assert last_checkpoint(tmp_path).name == "000001"
+
+
+def test_shape_mismatch_names_the_key(tmp_path):
+    model, optimizer, scheduler = _setup()
+    folder = save_checkpoint(tmp_path, 1, "toy", {}, model.state_dict(), optimizer, scheduler)
+    other = torch.nn.Sequential(torch.nn.Linear(4, 16), torch.nn.ReLU(), torch.nn.Linear(16, 2))
+    with pytest.raises(CheckpointError, match=r"0.weight: checkpoint \(8, 4\) vs model \(16, 4\)"):
+        load_model_state(other, folder)
