@@ -1,0 +1,296 @@
+"""Instruction encoder (paper 003 §4.2.1): a transformers text model, frozen, with DoRA adapters from peft, projected to
+`dim_model`. Modes for the ablation: dora (the paper), frozen, full fine-tune, none (the policy skips text).
+
+Paper 003's code is not public; the choices made where its text is silent are marked "Choice:" below.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import torch
+import transformers
+from torch import Tensor, nn
+
+TEXT_MODES = ("dora", "frozen", "full", "none")
+
+# Files of which a local folder needs at least one for AutoTokenizer to build a tokenizer.
+TOKENIZER_FILES = (
+    "tokenizer.json",
+    "tokenizer_config.json",
+    "vocab.txt",
+    "vocab.json",
+    "spiece.model",
+    "tokenizer.model",
+    "sentencepiece.bpe.model",
+)
+# Module-path components of layers that produce a pooled / projected output we do not use (we read the per-token
+# last_hidden_state). They get neither adapters nor gradients: unused trainable parameters break DDP.
+UNUSED_OUTPUT_MODULES = frozenset({"pooler", "head", "heads", "lm_head", "classifier", "text_projection"})
+EXPORT_CONFIG = "text_encoder.json"
+ADAPTER_DIR = "adapter"
+FULL_ENCODER_DIR = "encoder"
+PROJECTION_FILE = "projection.safetensors"
+
+
+@dataclass
+class TextEncoderConfig:
+    """How to build a TextEncoder.
+
+    name_or_path: a hub id (offline: must already be in the HF cache) or a local folder readable by AutoModel /
+        AutoTokenizer. A full SigLIP / SigLIP2 / CLIP checkpoint is fine: its text tower is used.
+    mode: one of TEXT_MODES. target_modules: peft target names; None = every Linear of the encoder except pooled-output
+        heads (for SigLIP: q/k/v/out_proj, fc1, fc2 in every layer). max_length: token budget per instruction.
+    tokenizer_name_or_path: where the tokenizer lives if not beside the weights (an exported folder); None = same.
+    """
+
+    name_or_path: str | None = None
+    mode: str = "dora"
+    lora_r: int = 8
+    lora_alpha: int = 16
+    lora_dropout: float = 0.0
+    target_modules: list[str] | None = None
+    max_length: int = 32
+    tokenizer_name_or_path: str | None = None
+
+    def __post_init__(self):
+        if self.mode not in TEXT_MODES:
+            raise ValueError(f"text encoder mode={self.mode!r} is unknown; allowed: {', '.join(TEXT_MODES)}")
+        if self.lora_r < 1:
+            raise ValueError(f"text encoder lora_r={self.lora_r} must be >= 1")
+        if not 0.0 <= self.lora_dropout < 1.0:
+            raise ValueError(f"text encoder lora_dropout={self.lora_dropout} must be in [0, 1)")
+        if self.max_length < 2:
+            raise ValueError(f"text encoder max_length={self.max_length} must be >= 2")
+
+
+def _load_tokenizer(path: str):
+    local = Path(path)
+    if local.is_dir() and not any((local / name).is_file() for name in TOKENIZER_FILES):
+        raise ValueError(
+            f"text encoder folder {str(local)!r} has no tokenizer (expected one of {', '.join(TOKENIZER_FILES)}); "
+            "save one there with tokenizer.save_pretrained(folder), or set tokenizer_name_or_path"
+        )
+    try:
+        tokenizer = transformers.AutoTokenizer.from_pretrained(path)
+    except (OSError, ValueError, TypeError, KeyError) as err:
+        raise ValueError(
+            f"cannot load a tokenizer from {path!r} (a local folder with tokenizer files, or a hub id already in the "
+            f"offline HF cache): {err}"
+        ) from err
+    if tokenizer.pad_token is None:
+        if tokenizer.eos_token is None:
+            raise ValueError(f"tokenizer at {path!r} has neither a pad nor an eos token; batches cannot be padded")
+        tokenizer.pad_token = tokenizer.eos_token
+    return tokenizer
+
+
+def _load_text_model(path: str) -> nn.Module:
+    """AutoModel for text-only checkpoints; the text tower (e.g. SiglipTextModel) for dual-encoder ones."""
+    try:
+        config = transformers.AutoConfig.from_pretrained(path)
+    except (OSError, ValueError, KeyError) as err:
+        raise ValueError(f"cannot read a transformers config from text encoder name_or_path={path!r}: {err}") from err
+    text_config = getattr(config, "text_config", None)
+    target = text_config if text_config is not None else config
+    if text_config is not None or type(config).__name__.endswith("TextConfig"):
+        # SiglipTextConfig -> SiglipTextModel, Siglip2TextConfig -> Siglip2TextModel, CLIPTextConfig -> CLIPTextModel.
+        # For a dual checkpoint AutoModel would build the whole model (whose forward needs pixels); a standalone
+        # SigLIP text tower ("siglip_text_model") is not in AutoModel's table at all.
+        name = type(target).__name__.removesuffix("Config") + "Model"
+        cls = getattr(transformers, name, None)
+        if cls is None:
+            raise ValueError(f"{path!r} is a {config.model_type} checkpoint whose text tower class {name} is unknown")
+        return cls.from_pretrained(path)
+    try:
+        return transformers.AutoModel.from_pretrained(path)
+    except ValueError as err:
+        if "Unrecognized configuration class" not in str(err):
+            raise
+        raise ValueError(
+            f"text encoder name_or_path={path!r}: model_type {config.model_type!r} is not one AutoModel can build; "
+            "allowed are text encoders with per-token hidden states (SigLIP/SigLIP2/CLIP text towers, BERT-like)"
+        ) from None
+
+
+def _is_unused_output(name: str) -> bool:
+    return any(part in UNUSED_OUTPUT_MODULES for part in name.split("."))
+
+
+def default_target_modules(model: nn.Module) -> list[str]:
+    """Full names of every nn.Linear in `model` except pooled-output heads: the attention and MLP projections.
+
+    Choice: the paper says "we insert DoRA adapters into the linear layers"; full names (not suffixes such as "dense")
+    so that BERT's pooler.dense is not caught.
+    """
+    names = [n for n, m in model.named_modules() if isinstance(m, nn.Linear) and not _is_unused_output(n)]
+    if not names:
+        raise ValueError(f"found no nn.Linear layers for DoRA in {type(model).__name__}; set target_modules")
+    return names
+
+
+class TextEncoder(nn.Module):
+    """Tokenizer + text model (+ DoRA) + Linear(hidden_size -> dim_model).
+
+    forward(texts: list[str] of length B) -> tokens (B, L, dim_model), pad_mask (B, L) bool, True = padding;
+    L = longest tokenised instruction in the batch, <= cfg.max_length.
+
+    Choices: per-token features from `last_hidden_state` (the fusion module attends over tokens; the paper does not say
+    which output it uses); padding to the batch's longest string with an attention mask, not SigLIP's pad-to-64
+    (pads are masked in the encoder and downstream, and it is cheaper); DoRA is peft's (the magnitude rescales the
+    column-normalised W + BA, Liu et al. 2024), which paper 003 writes without the normalisation as ((W + AB) ⊙ M).
+    In frozen mode the encoder stays in eval mode and runs without autograd.
+    """
+
+    def __init__(self, cfg: TextEncoderConfig, dim_model: int):
+        super().__init__()
+        if cfg.mode == "none":
+            raise ValueError("text encoder mode='none' builds no TextEncoder: the policy should skip the text branch")
+        if not cfg.name_or_path:
+            raise ValueError(f"text encoder name_or_path is required for mode={cfg.mode!r} (a hub id or local folder)")
+        self.cfg = cfg
+        self.dim_model = dim_model
+        self.tokenizer = _load_tokenizer(cfg.tokenizer_name_or_path or cfg.name_or_path)
+        model = _load_text_model(cfg.name_or_path)
+        hidden_size = getattr(model.config, "hidden_size", None)
+        if not isinstance(hidden_size, int):
+            raise ValueError(
+                f"text model at {cfg.name_or_path!r} ({type(model).__name__}) has no config.hidden_size; allowed are "
+                "encoder models that return last_hidden_state (SigLIP/SigLIP2/CLIP text towers, BERT-like models)"
+            )
+        self.hidden_size = hidden_size
+        self.target_modules: list[str] = []
+        if cfg.mode == "dora":
+            from peft import LoraConfig, get_peft_model
+
+            self.target_modules = list(cfg.target_modules) if cfg.target_modules else default_target_modules(model)
+            lora = LoraConfig(
+                r=cfg.lora_r,
+                lora_alpha=cfg.lora_alpha,
+                lora_dropout=cfg.lora_dropout,
+                target_modules=self.target_modules,
+                use_dora=True,
+                bias="none",
+            )
+            model = get_peft_model(model, lora)  # freezes every base weight, adds lora_A/B + lora_magnitude_vector
+        elif cfg.mode == "frozen":
+            model.requires_grad_(False)
+            model.eval()
+        else:  # full
+            for name, p in model.named_parameters():
+                p.requires_grad_(not _is_unused_output(name))
+        self.encoder = model
+        self.proj = nn.Linear(hidden_size, dim_model)
+
+    @property
+    def base_model(self) -> nn.Module:
+        """The transformers model underneath the peft wrapper (the same object in frozen / full mode)."""
+        return self.encoder.get_base_model() if hasattr(self.encoder, "get_base_model") else self.encoder
+
+    def adapter_parameters(self) -> list[nn.Parameter]:
+        """Trainable encoder parameters: DoRA's A, B, magnitude (dora), all but unused heads (full), none (frozen)."""
+        return [p for p in self.encoder.parameters() if p.requires_grad]
+
+    def train(self, mode: bool = True):
+        super().train(mode)
+        if self.cfg.mode == "frozen":
+            self.encoder.eval()  # no dropout in a frozen encoder: its features are a fixed function of the text
+        return self
+
+    def tokenize(self, texts: list[str]) -> tuple[Tensor, Tensor]:
+        """texts: U strings -> input_ids (U, L) long, attention_mask (U, L) long (1 = real token)."""
+        batch = self.tokenizer(
+            texts, padding="longest", truncation=True, max_length=self.cfg.max_length, return_tensors="pt"
+        )
+        return batch["input_ids"], batch["attention_mask"]
+
+    def encode_unique(self, texts: list[str]) -> tuple[Tensor, Tensor]:
+        """texts: U distinct strings -> hidden (U, L, hidden_size), attention_mask (U, L) on the module's device."""
+        device = self.proj.weight.device
+        input_ids, attention_mask = self.tokenize(texts)
+        input_ids, attention_mask = input_ids.to(device), attention_mask.to(device)
+        with torch.set_grad_enabled(torch.is_grad_enabled() and self.cfg.mode != "frozen"):
+            out = self.encoder(input_ids=input_ids, attention_mask=attention_mask)
+        hidden = getattr(out, "last_hidden_state", None)
+        if hidden is None:
+            raise ValueError(
+                f"text model at {self.cfg.name_or_path!r} returned no last_hidden_state (got {type(out).__name__}); "
+                "allowed are encoder models with per-token hidden states"
+            )
+        return hidden, attention_mask
+
+    def forward(self, texts: list[str]) -> tuple[Tensor, Tensor]:
+        """texts: B strings -> tokens (B, L, dim_model), pad_mask (B, L) bool, True = padding."""
+        if isinstance(texts, str) or len(texts) == 0:
+            raise ValueError(f"TextEncoder expects a non-empty list of strings, got {texts!r}")
+        # Instructions repeat a lot within a batch: run the encoder once per distinct string, then index back.
+        unique = list(dict.fromkeys(texts))
+        row = {text: i for i, text in enumerate(unique)}
+        hidden, attention_mask = self.encode_unique(unique)
+        index = torch.tensor([row[t] for t in texts], device=hidden.device)
+        tokens = self.proj(hidden)  # project the U unique rows, not the B repeated ones
+        return tokens.index_select(0, index), attention_mask.index_select(0, index) == 0
+
+    # ---- export: plain files only (json, safetensors, tokenizer files), no pickles ----
+
+    def save_adapter(self, folder: str | Path) -> Path:
+        """Write what rebuilds this encoder with `TextEncoder.from_adapter(folder)`; returns the folder.
+
+        folder/ tokenizer files, text_encoder.json (settings + dim_model), projection.safetensors, and
+          adapter/ (dora: peft adapter_config.json + adapter_model.safetensors) or encoder/ (full: the tuned model).
+        Frozen and dora modes need the base weights (cfg.name_or_path) again at load time; full mode does not.
+        """
+        from safetensors.torch import save_file
+
+        folder = Path(folder)
+        folder.mkdir(parents=True, exist_ok=True)
+        self.tokenizer.save_pretrained(folder)
+        settings = dataclasses.asdict(self.cfg)
+        settings["target_modules"] = self.target_modules or settings["target_modules"]
+        settings["tokenizer_name_or_path"] = None
+        meta = {"config": settings, "dim_model": self.dim_model, "hidden_size": self.hidden_size}
+        (folder / EXPORT_CONFIG).write_text(json.dumps(meta, indent=2))
+        if self.cfg.mode == "dora":
+            self.encoder.save_pretrained(folder / ADAPTER_DIR)
+        elif self.cfg.mode == "full":
+            self.base_model.save_pretrained(folder / FULL_ENCODER_DIR)
+        save_file(
+            {k: v.detach().contiguous().cpu() for k, v in self.proj.state_dict().items()}, folder / PROJECTION_FILE
+        )
+        return folder
+
+    @classmethod
+    def from_adapter(cls, folder: str | Path, name_or_path: str | None = None) -> TextEncoder:
+        """Rebuild from `save_adapter(folder)`. name_or_path overrides where the base weights are (dora / frozen)."""
+        from safetensors.torch import load_file
+
+        folder = Path(folder)
+        meta_file = folder / EXPORT_CONFIG
+        if not meta_file.is_file():
+            raise ValueError(f"{str(folder)!r} is not a saved text encoder: {EXPORT_CONFIG} is missing")
+        meta = json.loads(meta_file.read_text())
+        settings = dict(meta["config"], tokenizer_name_or_path=str(folder))
+        if settings["mode"] == "full":
+            settings["name_or_path"] = str(folder / FULL_ENCODER_DIR)
+        elif name_or_path is not None:
+            settings["name_or_path"] = name_or_path
+        encoder = cls(TextEncoderConfig(**settings), dim_model=meta["dim_model"])
+        if settings["mode"] == "dora":
+            from peft import set_peft_model_state_dict
+
+            state = load_file(str(folder / ADAPTER_DIR / "adapter_model.safetensors"))
+            result = set_peft_model_state_dict(encoder.encoder, state)
+            missing = [k for k in result.missing_keys if "lora_" in k]
+            if missing or result.unexpected_keys:
+                raise ValueError(
+                    f"{folder / ADAPTER_DIR}: adapter does not fit {settings['name_or_path']!r}: "
+                    f"missing {missing[:5]}, unexpected {list(result.unexpected_keys)[:5]}"
+                )
+        encoder.proj.load_state_dict(load_file(str(folder / PROJECTION_FILE)))
+        return encoder
+
+
+__all__ = ["TEXT_MODES", "TextEncoder", "TextEncoderConfig", "default_target_modules"]
