@@ -1,0 +1,204 @@
+"""ActConfig: every knob of the ACT policy with an action-validity mask head (paper 003 §4.2–4.3, A.4).
+
+Plain dataclasses, so `dataclasses.asdict(cfg)` is the JSON stored in a checkpoint and
+`ActConfig(**that_json)` rebuilds the same model (nested dicts are turned back into their dataclasses).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+from models.common.text import TEXT_MODES, TextEncoderConfig
+
+LAMBDA_SCHEDULES = ("cosine", "linear", "constant")
+
+
+@dataclass
+class VisionConfig:
+    """The shared ResNet-18 trunk and its Temperature-Scaled Spatial Attention (paper 003 §4.2.2).
+
+    weights: passed to `VisionBackbone` as is: None = random init, "imagenet" = torchvision's cached ImageNet file,
+    or a path to a resnet18 state dict (.pth / .safetensors). Nothing is downloaded.
+    """
+
+    weights: str | None = None
+    use_tsa: bool = True
+    tsa_temperature: float = 1.0
+    tsa_kernel_size: int = 7
+
+
+@dataclass
+class MaskHeadConfig:
+    """The action-validity head and the annealed weight λ(step) of its BCE term (paper 003 eq. 4).
+
+    The paper only says λ "starts with a larger λ and decays it during training"; the numbers are ours:
+    λ goes from `lambda_start` to `lambda_end` over `decay_steps` (100k = the paper's training length, A.6)
+    and stays at `lambda_end` afterwards.
+    """
+
+    enabled: bool = True
+    lambda_start: float = 1.0
+    lambda_end: float = 0.1
+    decay_steps: int = 100_000
+    schedule: str = "cosine"  # cosine | linear | constant (constant = lambda_start throughout)
+
+    def weight(self, step: int) -> float:
+        """λ at optimizer step `step` (0-based)."""
+        if self.schedule == "constant" or self.decay_steps <= 0:
+            return float(self.lambda_start)
+        frac = min(max(step, 0) / self.decay_steps, 1.0)
+        if self.schedule == "linear":
+            shape = 1.0 - frac
+        else:  # cosine
+            shape = 0.5 * (1.0 + math.cos(math.pi * frac))
+        return float(self.lambda_end + (self.lambda_start - self.lambda_end) * shape)
+
+
+def _default_text() -> TextEncoderConfig:
+    # Offline-safe default: no text. GPU configs name the SigLIP2 text tower and mode="dora".
+    return TextEncoderConfig(name_or_path=None, mode="none")
+
+
+@dataclass
+class ActConfig:
+    """ACT + mask head. Defaults are the paper's GPU setting (dim 512, chunk 100, A.6); the CPU demo shrinks them.
+
+    Shapes the model expects (keys from data/keys.py):
+      observation.images.<cam>: (B, 3, image_size[0], image_size[1]) uint8, for every cam in `cameras`
+      observation.state: (B, state_dim) float32
+      action: (B, chunk_size, action_dim) float32 (training), action_is_pad: (B, chunk_size) bool
+      task: list[str] of length B (only read when text.mode != "none")
+    """
+
+    cameras: list[str] = field(default_factory=lambda: ["top", "wrist"])
+    state_dim: int = 14
+    action_dim: int = 14
+    # (H, W). A list, not a tuple, so asdict() equals the config read back from its JSON (resume compares them).
+    image_size: list[int] = field(default_factory=lambda: [240, 320])
+
+    chunk_size: int = 100  # k
+    n_action_steps: int = 100  # actions executed from one chunk before predicting again
+
+    dim_model: int = 512
+    n_heads: int = 8
+    dim_feedforward: int = 3200
+    n_encoder_layers: int = 4
+    # LeRobot's ACT uses 1: the original code built 7 but (by a bug) only the first one's output was used.
+    n_decoder_layers: int = 1
+    n_vae_encoder_layers: int = 4
+    dropout: float = 0.1
+    pre_norm: bool = False
+
+    use_vae: bool = True
+    latent_dim: int = 32
+    kl_weight: float = 10.0
+
+    vision: VisionConfig = field(default_factory=VisionConfig)
+    text: TextEncoderConfig = field(default_factory=_default_text)
+    use_bca: bool = False  # bidirectional cross-attention between visual and text tokens; needs text
+    mask: MaskHeadConfig = field(default_factory=MaskHeadConfig)
+
+    def __post_init__(self) -> None:
+        # Rebuild nested dataclasses from the plain dicts of a checkpoint's JSON / a Hydra DictConfig.
+        if not isinstance(self.vision, VisionConfig):
+            self.vision = _from_dict(VisionConfig, self.vision, "vision")
+        if not isinstance(self.text, TextEncoderConfig):
+            self.text = _from_dict(TextEncoderConfig, self.text, "text")
+        if not isinstance(self.mask, MaskHeadConfig):
+            self.mask = _from_dict(MaskHeadConfig, self.mask, "mask")
+        self.cameras = list(self.cameras)
+        self.image_size = [int(s) for s in self.image_size]
+        self.validate()
+
+    def validate(self) -> None:
+        """Raise ValueError naming every offending field and its value."""
+        errors: list[str] = []
+
+        def need(ok: bool, msg: str) -> None:
+            if not ok:
+                errors.append(msg)
+
+        need(len(self.cameras) >= 1, f"cameras must name at least one camera, got {self.cameras!r}")
+        need(len(set(self.cameras)) == len(self.cameras), f"cameras has duplicates: {self.cameras!r}")
+        need(self.state_dim >= 1, f"state_dim must be >= 1, got {self.state_dim}")
+        need(self.action_dim >= 1, f"action_dim must be >= 1, got {self.action_dim}")
+        need(
+            len(self.image_size) == 2 and all(s >= 1 for s in self.image_size),
+            f"image_size must be (H, W) with H, W >= 1, got {self.image_size!r}",
+        )
+        need(self.chunk_size >= 1, f"chunk_size must be >= 1, got {self.chunk_size}")
+        need(
+            1 <= self.n_action_steps <= self.chunk_size,
+            f"n_action_steps must be in [1, chunk_size={self.chunk_size}], got {self.n_action_steps}",
+        )
+        need(self.dim_model >= 1, f"dim_model must be >= 1, got {self.dim_model}")
+        need(
+            self.n_heads >= 1 and self.dim_model % self.n_heads == 0,
+            f"dim_model={self.dim_model} must be divisible by n_heads={self.n_heads}",
+        )
+        # The 2-D sinusoidal image positions split dim_model into sin/cos pairs of a y half and an x half.
+        need(self.dim_model % 4 == 0, f"dim_model must be divisible by 4, got {self.dim_model}")
+        need(self.dim_feedforward >= 1, f"dim_feedforward must be >= 1, got {self.dim_feedforward}")
+        need(self.n_encoder_layers >= 1, f"n_encoder_layers must be >= 1, got {self.n_encoder_layers}")
+        need(self.n_decoder_layers >= 1, f"n_decoder_layers must be >= 1, got {self.n_decoder_layers}")
+        need(
+            not self.use_vae or self.n_vae_encoder_layers >= 1,
+            f"n_vae_encoder_layers must be >= 1 when use_vae, got {self.n_vae_encoder_layers}",
+        )
+        need(0.0 <= self.dropout < 1.0, f"dropout must be in [0, 1), got {self.dropout}")
+        need(self.latent_dim >= 1, f"latent_dim must be >= 1, got {self.latent_dim}")
+        need(self.kl_weight >= 0, f"kl_weight must be >= 0, got {self.kl_weight}")
+        need(self.vision.tsa_temperature > 0, f"vision.tsa_temperature must be > 0, got {self.vision.tsa_temperature}")
+        need(
+            self.vision.tsa_kernel_size >= 1 and self.vision.tsa_kernel_size % 2 == 1,
+            f"vision.tsa_kernel_size must be odd and >= 1, got {self.vision.tsa_kernel_size}",
+        )
+        need(self.text.mode in TEXT_MODES, f"text.mode must be one of {TEXT_MODES}, got {self.text.mode!r}")
+        need(
+            self.text.mode == "none" or bool(self.text.name_or_path),
+            f"text.name_or_path must name a model or folder when text.mode={self.text.mode!r}, "
+            f"got {self.text.name_or_path!r}",
+        )
+        # Strict on purpose: silently dropping BCA would make an ablation table lie.
+        need(
+            not (self.use_bca and self.text.mode == "none"),
+            "use_bca=True needs text (text.mode != 'none'); set use_bca=False for a text-free policy",
+        )
+        m = self.mask
+        need(m.schedule in LAMBDA_SCHEDULES, f"mask.schedule must be one of {LAMBDA_SCHEDULES}, got {m.schedule!r}")
+        need(
+            m.lambda_start >= 0 and m.lambda_end >= 0,
+            f"mask.lambda_start/lambda_end must be >= 0, got {m.lambda_start}, {m.lambda_end}",
+        )
+        need(m.decay_steps >= 0, f"mask.decay_steps must be >= 0, got {m.decay_steps}")
+        if errors:
+            raise ValueError("invalid ActConfig: " + "; ".join(errors))
+
+    @property
+    def action_delta_indices(self) -> list[int]:
+        """Frame offsets of the action targets the dataset must deliver: the next k actions, t .. t+k-1."""
+        return list(range(self.chunk_size))
+
+    @property
+    def observation_delta_indices(self) -> None:
+        """Observations are the current frame only."""
+        return None
+
+    @property
+    def use_text(self) -> bool:
+        return self.text.mode != "none"
+
+
+def _from_dict(cls: type, value: Any, name: str) -> Any:
+    """`cls(**value)` for a mapping, with an error that names the nested field and the unknown keys."""
+    if not hasattr(value, "keys"):
+        raise ValueError(f"ActConfig.{name} must be a {cls.__name__} or a mapping, got {type(value).__name__}")
+    value = dict(value)
+    known = {f.name for f in dataclasses.fields(cls)}
+    unknown = sorted(set(value) - known)
+    if unknown:
+        raise ValueError(f"ActConfig.{name}: unknown keys {unknown}; known keys are {sorted(known)}")
+    return cls(**value)

@@ -1,0 +1,63 @@
+"""ActConfig: validation names the offending values; JSON round trip; the annealed mask-loss weight."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import pytest
+
+from models.act import ActConfig, MaskHeadConfig
+
+
+def test_defaults_are_the_paper_setting_and_round_trip_through_json():
+    config = ActConfig()
+    assert (config.dim_model, config.chunk_size, config.text.mode) == (512, 100, "none")
+    assert config.action_delta_indices == list(range(100))
+    as_json = json.loads(json.dumps(dataclasses.asdict(config)))
+    again = ActConfig(**as_json)
+    assert again == config
+    # What the loop compares on resume: the JSON read back equals asdict() of the rebuilt config (no tuple/list drift).
+    assert dataclasses.asdict(again) == as_json
+
+
+@pytest.mark.parametrize(
+    "overrides, message",
+    [
+        ({"chunk_size": 0}, "chunk_size must be >= 1, got 0"),
+        ({"chunk_size": 10, "n_action_steps": 11}, "n_action_steps must be in [1, chunk_size=10], got 11"),
+        ({"dim_model": 30, "n_heads": 4}, "dim_model=30 must be divisible by n_heads=4"),
+        ({"cameras": []}, "cameras must name at least one camera"),
+        ({"cameras": ["top", "top"]}, "cameras has duplicates"),
+        ({"use_bca": True}, "use_bca=True needs text"),
+        ({"text": {"mode": "dora"}}, "text.name_or_path must name a model"),
+        ({"text": {"mode": "lora"}}, "mode='lora' is unknown"),
+        ({"mask": {"schedule": "step"}}, "mask.schedule must be one of"),
+        ({"mask": {"warmup": 3}}, "ActConfig.mask: unknown keys ['warmup']"),
+        ({"vision": {"tsa_temperature": 0.0}}, "vision.tsa_temperature must be > 0, got 0.0"),
+        ({"dropout": 1.0}, "dropout must be in [0, 1), got 1.0"),
+    ],
+)
+def test_invalid_values_raise_naming_them(overrides, message):
+    with pytest.raises(ValueError) as err:
+        ActConfig(**{"chunk_size": 10, "n_action_steps": 10, **overrides})
+    assert message in str(err.value)
+
+
+def test_make_policy_rejects_unknown_names_and_keys():
+    from models.policy import make_policy
+
+    with pytest.raises(ValueError, match=r"unknown policy 'diffusion'; known policies: \['act'"):
+        make_policy("diffusion", {}, None)
+    with pytest.raises(ValueError, match=r"unknown config keys \['chunk'\]"):
+        make_policy("act", {"chunk": 5}, None)
+
+
+@pytest.mark.parametrize("schedule", ["cosine", "linear"])
+def test_mask_weight_starts_large_and_decays(schedule):
+    m = MaskHeadConfig(lambda_start=2.0, lambda_end=0.2, decay_steps=100, schedule=schedule)
+    values = [m.weight(s) for s in range(0, 151, 10)]
+    assert values[0] == pytest.approx(2.0) and values[-1] == pytest.approx(0.2)
+    assert m.weight(100) == pytest.approx(0.2)
+    assert all(a >= b for a, b in zip(values, values[1:], strict=False))
+    assert MaskHeadConfig(lambda_start=0.7, schedule="constant").weight(10**6) == 0.7

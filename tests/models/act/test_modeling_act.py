@@ -1,0 +1,158 @@
+"""ActPolicy: the output contract, the loss on padded chunks, bad input, parameter groups and state-dict round trips."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+import torch
+from safetensors.torch import load_file, save_file
+
+from data.keys import ACTION, OBS_STATE, TASK, image_key
+from models.act import ActConfig, ActPolicy
+from models.policy import POLICIES, Policy, make_policy
+
+FRAMES = [(0, 0), (1, 6), (2, 10), (0, 11)]  # episodes of length 12, k = 8: 8, 6, 2 and 1 valid steps
+
+
+def _policy(make_config, episodes, **kw) -> ActPolicy:
+    torch.manual_seed(0)
+    return ActPolicy(make_config(**kw), episodes.stats())
+
+
+def test_predict_action_chunk_contract_two_cameras_with_text(make_config, make_episodes):
+    episodes = make_episodes(cameras=("top", "wrist"))
+    policy = _policy(make_config, episodes, text=True, cameras=["top", "wrist"]).eval()
+    batch = episodes.batch(FRAMES, seed=0)
+    out = policy.predict_action_chunk(batch)
+    assert set(out) == {"action", "valid_prob"}
+    assert out["action"].shape == (4, 8, 3) and out["valid_prob"].shape == (4, 8)
+    assert ((out["valid_prob"] > 0) & (out["valid_prob"] < 1)).all()
+    # Actions come back in the dataset's units: the network's normalised output, unnormalised.
+    images, state, texts = policy._inputs(batch)
+    raw, _, _ = policy.model(images, state, texts)
+    torch.testing.assert_close(out["action"], raw * policy.processor.action_std + policy.processor.action_mean)
+    assert isinstance(policy, Policy) and POLICIES["act"] is ActPolicy and policy.name == "act"
+
+
+def test_loss_ignores_padded_action_values_and_labels_tail_invalid(make_config, episodes):
+    policy = _policy(make_config, episodes).train()
+    batch = episodes.batch(FRAMES, seed=0)
+    garbage = {**batch, ACTION: batch[ACTION].clone()}
+    garbage[ACTION][batch["action_is_pad"]] = 1e6  # padded targets must reach neither L1 nor the CVAE encoder
+    torch.manual_seed(1)
+    loss, metrics = policy(batch, step=0)
+    torch.manual_seed(1)
+    loss2, metrics2 = policy(garbage, step=0)
+    assert metrics == metrics2 and torch.equal(loss, loss2)
+    assert set(metrics) >= {"l1", "bce", "kl", "lambda", "loss"} and all(isinstance(v, float) for v in metrics.values())
+    assert metrics["lambda"] == policy.config.mask.weight(0)
+    expected = metrics["l1"] + metrics["lambda"] * metrics["bce"] + policy.config.kl_weight * metrics["kl"]
+    assert metrics["loss"] == pytest.approx(expected, rel=1e-5)
+
+
+def test_bce_target_is_one_for_real_steps_zero_for_padding(make_config, episodes):
+    policy = _policy(make_config, episodes).eval()
+    batch = episodes.batch(FRAMES, seed=0)
+    images, state, _ = policy._inputs(batch)
+    _, logits, _ = policy.model(images, state)
+    target = (~batch["action_is_pad"]).float()
+    bce = torch.nn.functional.binary_cross_entropy_with_logits(logits, target).item()
+    with torch.no_grad():
+        _, metrics = policy(batch, step=0)
+    assert metrics["bce"] == pytest.approx(bce, rel=1e-5)
+
+
+@pytest.mark.parametrize(
+    "mutate, message",
+    [
+        (lambda b: b.update({OBS_STATE: b[OBS_STATE][:, :3]}), "'observation.state': expected (B, state_dim=4)"),
+        (lambda b: b.pop(image_key("top")), "missing key 'observation.images.top'"),
+        (lambda b: b.update({image_key("top"): b[image_key("top")][..., :32]}), "'observation.images.top': expected"),
+        (lambda b: b.update({ACTION: b[ACTION][:, :5]}), "'action': expected shape (4, 8, 3), got (4, 5, 3)"),
+        (lambda b: b.pop("action_is_pad"), "missing key 'action_is_pad'"),
+        (lambda b: b.pop(TASK), "missing key 'task'"),
+        (lambda b: b.update({TASK: "pick"}), "'task': expected a list of 4 strings"),
+    ],
+)
+def test_bad_input_raises_naming_the_key(make_config, episodes, mutate, message):
+    policy = _policy(make_config, episodes, text=True)
+    batch = episodes.batch(FRAMES, seed=0)
+    mutate(batch)
+    with pytest.raises(ValueError) as err:
+        policy(batch, step=0)
+    assert message in str(err.value)
+
+
+def test_bad_stats_raise_naming_the_key(make_config, episodes):
+    stats = episodes.stats()
+    stats[ACTION]["std"] = [1.0, 1.0]
+    with pytest.raises(ValueError, match=r"stats\['action'\]\['std'\] has 2 values, expected action dim 3"):
+        ActPolicy(make_config(), stats)
+    with pytest.raises(ValueError, match="stats lack 'observation.state'"):
+        ActPolicy(make_config(), {ACTION: episodes.stats()[ACTION]})
+
+
+def test_parameter_groups_split_trainable_parameters(make_config, episodes):
+    policy = _policy(make_config, episodes, text=True)
+    groups = policy.parameter_groups()
+    backbone, other = {id(p) for p in groups["backbone"]}, {id(p) for p in groups["other"]}
+    assert backbone and other and not backbone & other
+    assert backbone | other == {id(p) for p in policy.parameters() if p.requires_grad}
+    assert backbone == {id(p) for p in policy.model.vision.trunk.parameters() if p.requires_grad}
+    # DoRA: the text model's base weights are frozen, only adapters (and the projection) train.
+    text_trainable = [n for n, p in policy.model.text.named_parameters() if p.requires_grad]
+    assert text_trainable and all("lora_" in n or n.startswith("proj.") for n in text_trainable), text_trainable
+
+    loss, _ = policy(episodes.batch(FRAMES, seed=0), step=0)
+    loss.backward()
+    for name in ("model.vision.trunk.conv1.weight", "model.mask_head.weight", "model.vision.tsa.alpha"):
+        grad = policy.get_parameter(name).grad
+        assert grad is not None and grad.abs().sum() > 0, name
+    assert any(p.grad is not None and p.grad.abs().sum() > 0 for n, p in policy.named_parameters() if "lora_B" in n)
+
+
+def test_state_dict_round_trip_through_safetensors(make_config, episodes, tmp_path):
+    policy = _policy(make_config, episodes, text=True)
+    # One optimiser step so that no parameter still sits at its initial value (e.g. DoRA's lora_B = 0).
+    loss, _ = policy(episodes.batch(FRAMES, seed=0), step=0)
+    loss.backward()
+    torch.optim.SGD(policy.parameters(), lr=0.1).step()
+    save_file(policy.state_dict(), tmp_path / "model.safetensors")
+    assert {"processor.action_mean", "processor.state_std"} <= set(policy.state_dict())
+
+    config_dict = dataclasses.asdict(policy.config)
+    assert ActConfig(**config_dict) == policy.config
+    torch.manual_seed(123)  # a different init: everything must come from the file
+    fresh = make_policy("act", config_dict, stats=None)
+    missing, unexpected = fresh.load_state_dict(load_file(tmp_path / "model.safetensors"))
+    assert not missing and not unexpected
+
+    batch = episodes.batch(FRAMES, seed=1)
+    a, b = policy.eval().predict_action_chunk(batch), fresh.eval().predict_action_chunk(batch)
+    assert torch.equal(a["action"], b["action"]) and torch.equal(a["valid_prob"], b["valid_prob"])
+
+
+def test_select_action_serves_n_action_steps_then_replans(make_config, episodes, monkeypatch):
+    policy = _policy(make_config, episodes, n_action_steps=3).eval()
+    calls = []
+    original = policy.predict_action_chunk
+    monkeypatch.setattr(policy, "predict_action_chunk", lambda b: calls.append(1) or original(b))
+    batch = episodes.batch(FRAMES, seed=0)
+    chunk = original(batch)
+    for i in range(3):
+        step = policy.select_action(batch)
+        assert step["action"].shape == (4, 3) and step["valid_prob"].shape == (4,)
+        torch.testing.assert_close(step["action"], chunk["action"][:, i])
+    assert len(calls) == 1
+    policy.select_action(batch)
+    assert len(calls) == 2
+    policy.reset()
+    policy.select_action(batch)
+    assert len(calls) == 3
+
+
+def test_without_mask_head_every_step_is_valid(make_config, episodes):
+    policy = _policy(make_config, episodes, mask={"enabled": False}).eval()
+    out = policy.predict_action_chunk(episodes.batch(FRAMES, seed=0))
+    assert torch.equal(out["valid_prob"], torch.ones(4, 8))
