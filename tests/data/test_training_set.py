@@ -1,0 +1,245 @@
+"""The fit training set: exact action chunks and padding, shared labels across views, reproducible view draws."""
+
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+import pytest
+import torch
+
+from data import keys
+from data.collect import collect_demonstrations
+from data.segment import SegmentConfig, segment_dataset
+from data.segment.source import SourceDataset
+from data.training_set import (
+    ACTION_IS_PAD,
+    FRAME_INDEX,
+    VIEW_INDEX,
+    ChunkDataset,
+    TrainingSetConfig,
+    collate,
+    episode_groups,
+    split_episodes,
+    train_val_datasets,
+)
+from data.triplets import TripletsConfig, build_triplets, view_key
+from train.config import CollectConfig, EnvConfig
+
+K = 8
+TRIPLETS_ID = "local/tabletop_triplets"
+COLLECT_ID = "local/tabletop"
+
+
+@pytest.fixture(scope="module")
+def roots(tmp_path_factory) -> dict[str, Path]:
+    base = tmp_path_factory.mktemp("training_set")
+    env = EnvConfig(height=48, width=64)  # small frames: the test is about indexing, not pixels
+    collect_demonstrations(base / "collect", CollectConfig(task="pick_place", episodes=3, workers=0), env, seed=1)
+    segment_dataset(base / "segment", SegmentConfig(), base / "collect")
+    build_triplets(base / "triplets", TripletsConfig(views_as_episodes=False, preview=False), base / "segment")
+    return {"collect": base / "collect", "triplets": base / "triplets"}
+
+
+@pytest.fixture(scope="module")
+def source(roots) -> SourceDataset:
+    return SourceDataset.open(roots["triplets"], TRIPLETS_ID)
+
+
+def _ds(source, episodes=None, train=True, seed=0, **overrides) -> ChunkDataset:
+    cfg = TrainingSetConfig(**{"chunk_size": K, **overrides})
+    eps = list(range(source.num_episodes)) if episodes is None else episodes
+    return ChunkDataset(source.root, TRIPLETS_ID, cfg, eps, seed=seed, train=train, source=source)
+
+
+@pytest.fixture(scope="module")
+def all_views(source) -> ChunkDataset:
+    return _ds(source, views="all")
+
+
+def _samples_of(ds: ChunkDataset, episode: int) -> list[dict]:
+    return [s for s in (ds[i] for i in range(len(ds))) if int(s["episode_index"]) == episode]
+
+
+def test_actions_are_the_datasets_next_k_and_the_tail_is_padded(source):
+    ds = _ds(source, views="full", cache=False)  # labels need no pixels
+    for ep in range(source.num_episodes):
+        cols = source.columns(ep, [keys.OBS_STATE, keys.ACTION])
+        actions, n = cols[keys.ACTION], len(cols[keys.ACTION])
+        samples = _samples_of(ds, ep)
+        assert [int(s[FRAME_INDEX]) for s in samples] == list(range(n))
+        for t, s in enumerate(samples):
+            real = min(K, n - t)
+            assert s[keys.ACTION].shape == (K, 4) and s[keys.ACTION].dtype == torch.float32
+            np.testing.assert_array_equal(s[keys.ACTION][:real].numpy(), actions[t : t + real])
+            np.testing.assert_array_equal(s[keys.OBS_STATE].numpy(), cols[keys.OBS_STATE][t])
+            # Past the end: the last action repeated, flagged as padding.
+            np.testing.assert_array_equal(s[keys.ACTION][real:].numpy(), np.repeat(actions[-1:], K - real, 0))
+            assert s[ACTION_IS_PAD].tolist() == [False] * real + [True] * (K - real)
+        assert samples[-1][ACTION_IS_PAD].tolist() == [False] + [True] * (K - 1)
+        assert not samples[n - K][ACTION_IS_PAD].any() and samples[n - K + 1][ACTION_IS_PAD].sum() == 1
+
+
+def test_the_three_views_of_a_frame_share_every_label(all_views, source):
+    ds = all_views
+    assert ds.views == [0, 1, 2]
+    for g in (0, 17, ds.num_frames - 1):
+        full, masked, crop = (ds[3 * g + v] for v in range(3))
+        assert [int(s[VIEW_INDEX]) for s in (full, masked, crop)] == [0, 1, 2]
+        for s in (masked, crop):
+            for key in (keys.OBS_STATE, keys.ACTION, ACTION_IS_PAD, "episode_index", FRAME_INDEX):
+                assert torch.equal(s[key], full[key]), key
+            assert s[keys.TASK] == full[keys.TASK]
+        # Each view's pixels are that key's decoded frame, under the plain camera key.
+        ep, t = int(full["episode_index"]), int(full[FRAME_INDEX])
+        for v, s in enumerate((full, masked, crop)):
+            frame = source.frames(ep, view_key("top", ("full", "masked", "crop")[v]))[t]
+            assert s[keys.image_key("top")].shape == (3, 48, 64) and s[keys.image_key("top")].dtype == torch.uint8
+            np.testing.assert_array_equal(s[keys.image_key("top")].permute(1, 2, 0).numpy(), frame)
+            assert view_key("top", "masked") not in s
+        assert not torch.equal(full[keys.image_key("top")], masked[keys.image_key("top")])
+
+
+def test_views_all_triples_the_samples_and_validation_is_full_only(all_views, source):
+    full = _ds(source, views="full", cache=False)
+    assert len(all_views) == 3 * len(full) == 3 * full.num_frames
+    val = _ds(source, episodes=[1], train=False, views="all")
+    assert len(val) == val.num_frames and val.views == [0]
+    assert {int(val[i][VIEW_INDEX]) for i in range(len(val))} == {0}
+    # Validation pixels are the full view of the same frame.
+    s = val[5]
+    frame = source.frames(1, keys.image_key("wrist"))[int(s[FRAME_INDEX])]
+    np.testing.assert_array_equal(s[keys.image_key("wrist")].permute(1, 2, 0).numpy(), frame)
+    # Only the full keys are cached for validation.
+    assert val.cache_bytes == val.num_frames * 2 * 3 * 48 * 64
+
+
+def test_view_sampling_follows_view_probs_and_is_reproducible(source):
+    ds = _ds(source, cache=False, view_probs=[0.5, 0.25, 0.25], seed=7)
+    draws = []
+    for epoch in range(12):
+        ds.set_epoch(epoch)
+        draws.append([ds.view_of(i)[1] for i in range(len(ds))])
+    freq = np.bincount(np.concatenate(draws), minlength=3) / sum(map(len, draws))
+    np.testing.assert_allclose(freq, [0.5, 0.25, 0.25], atol=0.03)
+    # Same (seed, epoch) -> same views, in another instance too; another epoch or seed -> others.
+    again = _ds(source, cache=False, view_probs=[0.5, 0.25, 0.25], seed=7)
+    again.set_epoch(3)
+    assert [again.view_of(i)[1] for i in range(len(ds))] == draws[3]
+    assert draws[3] != draws[4]
+    other = _ds(source, cache=False, seed=8)
+    other.set_epoch(3)
+    assert [other.view_of(i)[1] for i in range(len(ds))] != draws[3]
+    # __getitem__ reports the drawn view.
+    ds.set_epoch(3)
+    assert [int(ds[i][VIEW_INDEX]) for i in range(0, 40, 4)] == draws[3][0:40:4]
+    only_crop = _ds(source, cache=False, view_probs=[0, 0, 1])
+    assert {only_crop.view_of(i)[1] for i in range(len(only_crop))} == {2}
+
+
+def test_dataloader_workers_draw_the_views_of_the_main_process(source):
+    ds = _ds(source, episodes=[0], seed=3)
+    loader = torch.utils.data.DataLoader(ds, batch_size=16, num_workers=2, persistent_workers=True)
+    for epoch in (0, 1):
+        ds.set_epoch(epoch)
+        got = torch.cat([b[VIEW_INDEX] for b in loader]).tolist()
+        assert got == [ds.view_of(i)[1] for i in range(len(ds))], f"epoch {epoch}"
+    batch = next(iter(loader))
+    assert batch[keys.image_key("top")].shape == (16, 3, 48, 64) and batch[ACTION_IS_PAD].shape == (16, K)
+    assert isinstance(batch[keys.TASK], list) and isinstance(batch[keys.TASK][0], str)
+    # The numpy collate gives default_collate's batch.
+    samples = [ds[i] for i in range(5)]
+    ours, default = collate(samples), torch.utils.data.default_collate(samples)
+    assert ours.keys() == default.keys()
+    for key, value in default.items():
+        assert ours[key] == value if key == keys.TASK else torch.equal(ours[key], value), key
+
+
+def test_cache_off_gives_the_same_samples(all_views, source):
+    uncached = _ds(source, views="all", cache=False)
+    assert uncached.cache_bytes == 0 and all_views.cache_bytes == all_views.num_frames * 6 * 3 * 48 * 64
+    for i in (0, 5, 3 * 40 + 2):
+        a, b = all_views[i], uncached[i]
+        for key in a:
+            assert a[key] == b[key] if key == keys.TASK else torch.equal(a[key], b[key]), key
+
+
+def test_tasks_are_sub_task_instructions_and_stats_cover_the_train_episodes(source):
+    ds = _ds(source, episodes=[0, 2], views="full", cache=False)
+    tasks = {s[keys.TASK] for s in _samples_of(ds, 0)}
+    assert len(tasks) >= 2 and any(t.startswith("grasp the ") for t in tasks)
+    actions = np.concatenate([source.columns(e, [keys.ACTION])[keys.ACTION] for e in (0, 2)])
+    stats = ds.stats[keys.ACTION]
+    assert int(stats["count"][0]) == len(actions) == ds.num_frames
+    np.testing.assert_allclose(stats["mean"], actions.mean(0), rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(stats["max"], actions.max(0))
+    assert set(ds.stats) == {keys.OBS_STATE, keys.ACTION} and {"std", "min", "q01", "q99"} <= set(stats)
+    assert (ds.state_dim, ds.action_dim, ds.camera_names, ds.image_shape) == (4, 4, ["top", "wrist"], (3, 48, 64))
+
+
+def test_split_is_episode_level_deterministic_and_disjoint(roots):
+    for n in (2, 3, 10, 57):
+        train, val = split_episodes(n, 0.2, seed=0)
+        assert (train, val) == split_episodes(n, 0.2, seed=0)
+        assert not set(train) & set(val) and sorted(train + val) == list(range(n))
+        assert len(val) >= 1 and len(train) >= 1
+    assert split_episodes(1, 0.5, seed=0) == ([0], [])  # one episode: nothing to hold out
+    assert split_episodes(10, 0.0, seed=0) == (list(range(10)), [])
+    assert split_episodes(57, 0.2, seed=0) != split_episodes(57, 0.2, seed=1)
+    # Augmented copies stay on their original's side.
+    groups = [0, 0, 2, 2, 4, 4]
+    for seed in range(5):
+        train, val = split_episodes(6, 0.3, seed=seed, groups=groups)
+        assert all((e in val) == (groups.index(groups[e]) in val) for e in range(6))
+    train, val = train_val_datasets(roots["triplets"], TRIPLETS_ID, TrainingSetConfig(chunk_size=K, cache=False))
+    assert sorted(train.episodes + val.episodes) == [0, 1, 2] and len(val.episodes) == 1
+    assert {int(val[i]["episode_index"]) for i in range(len(val))} == set(val.episodes)
+
+
+def test_plain_collect_dataset_falls_back_to_full_views(roots):
+    cfg = TrainingSetConfig(chunk_size=K, views="all")
+    ds = ChunkDataset(roots["collect"], COLLECT_ID, cfg, [0, 1])
+    assert ds.views == [0] and len(ds) == ds.num_frames and ds.camera_names == ["top", "wrist"]
+    source = ds.source
+    assert episode_groups(source) == [0, 1, 2]
+    s = ds[len(ds) - 1]
+    assert int(s[VIEW_INDEX]) == 0 and s[ACTION_IS_PAD].tolist() == [False] + [True] * (K - 1)
+    assert s[keys.TASK] == str(source.dataset.meta.episodes[1]["tasks"][0])  # the episode's task
+    frame = source.frames(1, keys.image_key("top"))[-1]
+    np.testing.assert_array_equal(s[keys.image_key("top")].permute(1, 2, 0).numpy(), frame)
+
+
+@pytest.mark.parametrize(
+    "overrides, episodes, match",
+    [
+        ({"cameras": ["top", "front"]}, None, r"cameras: camera 'front' \(key observation.images.front\)"),
+        ({"chunk_size": 10_000}, None, r"chunk_size=10000 is larger than every episode .*\(longest: \d+ frames\)"),
+        ({"chunk_size": 0}, None, r"chunk_size=0 must be"),
+        ({"view_probs": [0.5, 0.5]}, None, r"view_probs=\[0.5, 0.5\]"),
+        ({"view_probs": [1.0, -0.5, 0.5]}, None, r"view_probs=\[1.0, -0.5, 0.5\]"),
+        ({"view_probs": [0, 0, 0]}, None, r"view_probs=\[0, 0, 0\]"),
+        ({"views": "some"}, None, r"views='some' is not a view mode"),
+        ({}, [0, 9], r"episodes: index 9 is out of range; .* has 3 episodes"),
+    ],
+)
+def test_bad_input_is_named(source, overrides, episodes, match):
+    with pytest.raises(ValueError, match=match):
+        _ds(source, episodes=episodes, cache=False, **overrides)
+
+
+def test_nan_in_action_is_named(roots, tmp_path):
+    root = tmp_path / "nan"
+    shutil.copytree(roots["collect"], root)
+    path = next((root / "data").rglob("*.parquet"))
+    table = pq.read_table(path)
+    rows = table.column(keys.ACTION).to_pylist()
+    episode = table.column("episode_index").to_pylist()
+    row = episode.index(1) + 5  # episode 1, frame 5
+    rows[row][2] = float("nan")
+    column = pa.array(rows, type=table.schema.field(keys.ACTION).type)
+    pq.write_table(table.set_column(table.schema.get_field_index(keys.ACTION), keys.ACTION, column), path)
+    cfg = TrainingSetConfig(chunk_size=K, cache=False)
+    ChunkDataset(root, COLLECT_ID, cfg, [0])  # episode 0 is clean
+    with pytest.raises(ValueError, match=r"episode 1, frame 5: non-finite value in 'action' \(dimension 2\)"):
+        ChunkDataset(root, COLLECT_ID, cfg, [0, 1])
