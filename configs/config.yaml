@@ -2,6 +2,7 @@
 # a wrongly typed value fails with the key and the value.
 defaults:
   - base_config
+  - policy: act
   - _self_
 
 stage: all

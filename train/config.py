@@ -7,13 +7,18 @@ names, ranges) live in `validate_*` functions that stages call before any work s
 
 from __future__ import annotations
 
+import importlib.util
 from dataclasses import dataclass, field
 from enum import Enum
+from pathlib import Path
+from typing import Any
 
 from hydra.core.config_store import ConfigStore
+from omegaconf import OmegaConf
 
 from data.segment.config import SegmentConfig
 from data.triplets import TripletsConfig
+from train.loop import FitConfig
 
 
 class Stage(Enum):
@@ -77,10 +82,23 @@ class Config:
     collect: CollectConfig = field(default_factory=CollectConfig)
     segment: SegmentConfig = field(default_factory=SegmentConfig)
     triplets: TripletsConfig = field(default_factory=TripletsConfig)
+    fit: FitConfig = field(default_factory=FitConfig)
+    # The policy group (`policy=act`): its `name` picks the class in models.policy.POLICIES, the other
+    # keys are that policy's config fields, checked by its config class when the policy is built.
+    policy: dict[str, Any] = field(default_factory=lambda: {"name": "act"})
+
+
+def package_dir(name: str) -> str:
+    """`${package_dir:pkg}` in a config: the folder of an installed package (e.g. one that ships a model)."""
+    spec = importlib.util.find_spec(name)
+    if spec is None or spec.origin is None:
+        raise ConfigError(f"package '{name}' named in the config is not installed")
+    return str(Path(spec.origin).parent)
 
 
 def register_configs() -> None:
     ConfigStore.instance().store(name="base_config", node=Config)
+    OmegaConf.register_new_resolver("package_dir", package_dir, replace=True)
 
 
 def validate_env(cfg: EnvConfig) -> None:
@@ -92,9 +110,7 @@ def validate_env(cfg: EnvConfig) -> None:
         if not lo <= value <= hi:
             raise ConfigError(f"env.{name}={value} is out of range; allowed: {lo}..{hi}")
     if not 0 <= cfg.n_distractors <= MAX_DISTRACTORS:
-        raise ConfigError(
-            f"env.n_distractors={cfg.n_distractors} is out of range; allowed: 0..{MAX_DISTRACTORS}"
-        )
+        raise ConfigError(f"env.n_distractors={cfg.n_distractors} is out of range; allowed: 0..{MAX_DISTRACTORS}")
     unknown = [c for c in cfg.cameras if c not in CAMERAS]
     if unknown or not cfg.cameras:
         raise ConfigError(
@@ -108,15 +124,11 @@ def validate_collect(cfg: CollectConfig) -> None:
     from data.sim.limits import SHIFT_PRESETS, TASK_FAMILIES
 
     if cfg.task not in TASK_FAMILIES:
-        raise ConfigError(
-            f"collect.task='{cfg.task}' is not a task family; allowed: {', '.join(TASK_FAMILIES)}"
-        )
+        raise ConfigError(f"collect.task='{cfg.task}' is not a task family; allowed: {', '.join(TASK_FAMILIES)}")
     if cfg.episodes < 1:
         raise ConfigError(f"collect.episodes={cfg.episodes} must be at least 1")
     if cfg.shift not in SHIFT_PRESETS:
-        raise ConfigError(
-            f"collect.shift='{cfg.shift}' is not a shift preset; allowed: {', '.join(SHIFT_PRESETS)}"
-        )
+        raise ConfigError(f"collect.shift='{cfg.shift}' is not a shift preset; allowed: {', '.join(SHIFT_PRESETS)}")
     if cfg.workers < 0:
         raise ConfigError(f"collect.workers={cfg.workers} must be >= 0")
     if cfg.noise < 0:

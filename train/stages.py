@@ -7,15 +7,18 @@ call the same functions with a `Config()` they build themselves.
 from __future__ import annotations
 
 import dataclasses
+import json
+import os
+import shutil
 from collections.abc import Callable
 from pathlib import Path
 
-from train.atomic import StageOutput, build_atomically
+from train.atomic import StageOutput, StageOutputError, build_atomically
 from train.config import PIPELINE, CollectConfig, Config, ConfigError, Stage, validate_collect, validate_env
+from train.loop import FitConfig
 
 # Where each stage that is not built yet is tracked, so `stage=<name>` can say so.
 NOT_BUILT = {
-    "fit": "issue #4",
     "export": "issue #5",
     "evaluate": "issue #5",
 }
@@ -112,6 +115,107 @@ def run_triplets(cfg: Config) -> StageOutput:
     return out
 
 
+# `debug=true`: a policy this small trains a few steps in seconds on 2 cores.
+DEBUG_POLICY = {
+    "dim_model": 64,
+    "n_heads": 4,
+    "dim_feedforward": 128,
+    "n_encoder_layers": 1,
+    "n_vae_encoder_layers": 1,
+    "n_decoder_layers": 1,
+}
+
+
+def _fit_dataset(cfg: Config) -> tuple[Path, str]:
+    """fit.dataset if given, else DIR/triplets when complete, else DIR/collect."""
+    from train.atomic import is_complete
+
+    if cfg.fit.dataset:
+        root = Path(cfg.fit.dataset).expanduser().resolve()
+        if not (root / "meta" / "info.json").is_file():
+            raise ConfigError(f"fit.dataset={cfg.fit.dataset} is not a LeRobotDataset (no meta/info.json)")
+        return root, cfg.fit.repo_id
+    for stage, repo_id in (("triplets", cfg.triplets.repo_id), ("collect", cfg.collect.repo_id)):
+        root = Path(cfg.workdir) / stage
+        if is_complete(root):
+            return root.resolve(), repo_id
+    raise ConfigError(f"stage=fit needs fit.dataset=PATH or a completed {Path(cfg.workdir) / 'triplets'} or collect")
+
+
+def fit_settings(cfg: Config) -> tuple[FitConfig, dict]:
+    """The fit and policy settings a run uses, after `debug=true` shrinks them."""
+    fit_cfg, policy = cfg.fit, dict(cfg.policy)
+    if cfg.debug:
+        fit_cfg = dataclasses.replace(
+            fit_cfg,
+            steps=min(fit_cfg.steps, 6),
+            batch_size=min(fit_cfg.batch_size, 4),
+            save_every=3,
+            val_every=3,
+            log_every=1,
+            logger="none",
+            warmup_steps=1,
+        )
+        policy.update(DEBUG_POLICY)
+        policy["chunk_size"] = min(int(policy.get("chunk_size", 10)), 10)
+        policy["n_action_steps"] = min(int(policy.get("n_action_steps", 10)), policy["chunk_size"])
+    return fit_cfg, policy
+
+
+def run_fit(cfg: Config) -> StageOutput:
+    """Train into DIR/fit. Not built by rename: a fit is long, so it resumes from its last checkpoint
+    instead (and the completion marker is written when it ends)."""
+    from train.atomic import MARKER, read_marker
+    from train.loop import fit, validate_fit
+
+    fit_cfg, policy = fit_settings(cfg)
+    validate_fit(fit_cfg)
+    name = policy.pop("name", None)
+    from models.policy import available_policies
+
+    if name not in available_policies():
+        raise ConfigError(f"policy.name={name!r} is not a policy; allowed: {', '.join(available_policies())}")
+    dataset_root, repo_id = _fit_dataset(cfg)
+    fit_cfg = dataclasses.replace(fit_cfg, repo_id=repo_id)
+    run_dir = Path(cfg.workdir) / "fit"
+    settings = {
+        "seed": cfg.seed,
+        "debug": cfg.debug,
+        "dataset": str(dataset_root),
+        "policy": {"name": name, **policy},
+        "fit": {k: v for k, v in dataclasses.asdict(fit_cfg).items() if k not in ("resume", "num_workers")},
+    }
+    settings = json.loads(json.dumps(settings, default=str))
+    rank = int(os.environ.get("RANK", "0"))
+    record = read_marker(run_dir) if run_dir.exists() else None
+    if cfg.overwrite and run_dir.exists() and rank == 0:
+        shutil.rmtree(run_dir)
+        record = None
+    elif record is not None:
+        if record["settings"] == settings:
+            print(f"[fit] reusing the completed run in {run_dir} (overwrite=true to train again)")
+            return StageOutput(run_dir, reused=True, summary=record.get("summary", {}))
+        raise StageOutputError(
+            f"{run_dir} holds a completed fit with other settings; pass overwrite=true to replace it"
+        )
+    elif (
+        run_dir.exists()
+        and any(run_dir.iterdir())
+        and not (run_dir / "checkpoints").exists()
+        and not (run_dir / "settings.json").exists()
+    ):
+        raise StageOutputError(f"{run_dir} exists but is not a fit run; move it away or choose another workdir=")
+    run_dir.mkdir(parents=True, exist_ok=True)
+    if rank == 0:
+        (run_dir / "settings.json").write_text(json.dumps(settings, indent=2))
+    summary = fit(fit_cfg, name, policy, run_dir, dataset_root, seed=cfg.seed)
+    if rank == 0:
+        (run_dir / MARKER).write_text(
+            json.dumps({"stage": "fit", "settings": settings, "summary": summary}, indent=2, default=str)
+        )
+    return StageOutput(run_dir, reused=False, summary=summary)
+
+
 def _marker_time(root: Path) -> float | None:
     """When an upstream stage output was completed: a re-made input invalidates what was built from it."""
     from train.atomic import read_marker
@@ -124,6 +228,7 @@ STAGES: dict[str, Callable[[Config], StageOutput]] = {
     "collect": run_collect,
     "segment": run_segment,
     "triplets": run_triplets,
+    "fit": run_fit,
 }
 
 

@@ -1,0 +1,224 @@
+"""`stage=fit`: the one training loop, end to end on tabletop triplets; kill + resume; DDP on 2 CPU processes."""
+
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import torch
+from safetensors.torch import load_file
+
+from data.collect import collect_demonstrations
+from data.segment import SegmentConfig, segment_dataset
+from data.triplets import TripletsConfig, build_triplets
+from train.checkpoint import last_checkpoint
+from train.config import CollectConfig, EnvConfig
+from train.loop import FitConfig, fit
+
+ROOT = Path(__file__).resolve().parents[2]
+# Small enough to take a step in well under a second on 2 cores; dropout and the CVAE off where a test
+# compares runs whose random draws legitimately differ (DDP ranks).
+TINY = {
+    "dim_model": 32,
+    "n_heads": 2,
+    "dim_feedforward": 64,
+    "n_encoder_layers": 1,
+    "n_decoder_layers": 1,
+    "n_vae_encoder_layers": 1,
+    "chunk_size": 8,
+    "n_action_steps": 4,
+    "latent_dim": 8,
+    "cameras": [],
+    "state_dim": 0,
+    "action_dim": 0,
+    "image_size": [],
+    "text": {"mode": "none"},
+}
+
+
+@pytest.fixture(scope="module")
+def triplets(tmp_path_factory) -> Path:
+    base = tmp_path_factory.mktemp("fit")
+    collect_demonstrations(base / "collect", CollectConfig(episodes=3, workers=0), EnvConfig(), seed=1)
+    segment_dataset(base / "segment", SegmentConfig(), base / "collect")
+    build_triplets(base / "triplets", TripletsConfig(views_as_episodes=False, preview=False), base / "segment")
+    return base / "triplets"
+
+
+def _fit_cfg(**overrides) -> FitConfig:
+    base = dict(
+        repo_id="local/t",
+        steps=4,
+        batch_size=4,
+        warmup_steps=1,
+        save_every=2,
+        val_every=2,
+        log_every=1,
+        logger="none",
+        lr=1e-3,
+        backbone_lr=1e-4,
+    )
+    return FitConfig(**{**base, **overrides})
+
+
+def test_cli_debug_fit_trains_checkpoints_and_plots(triplets, tmp_path, train_cli):
+    proc = train_cli("stage=fit", f"workdir={tmp_path}", "policy=act", "debug=true", f"fit.dataset={triplets}")
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    run = tmp_path / "fit"
+    checkpoint = last_checkpoint(run)
+    assert checkpoint is not None and checkpoint.name == "000006"
+    assert (run / "loss_curves.png").is_file() and (run / ".stage_complete.json").is_file()
+    weights = load_file(checkpoint / "pretrained_model" / "model.safetensors")
+    assert "processor.action_mean" in weights  # normalisation stats live beside the weights
+    again = train_cli("stage=fit", f"workdir={tmp_path}", "policy=act", "debug=true", f"fit.dataset={triplets}")
+    assert again.returncode == 0 and "reusing the completed run" in again.stdout
+
+
+def test_killed_run_resumes_to_the_same_weights(triplets, tmp_path, train_cli):
+    args = [
+        "stage=fit",
+        "policy=act",
+        f"fit.dataset={triplets}",
+        "fit.logger=none",
+        "fit.steps=8",
+        "fit.save_every=2",
+        "fit.batch_size=4",
+        "fit.warmup_steps=2",
+        *[
+            f"policy.{k}={v}"
+            for k, v in {
+                "dim_model": 32,
+                "n_heads": 2,
+                "dim_feedforward": 64,
+                "n_encoder_layers": 1,
+                "n_vae_encoder_layers": 1,
+                "chunk_size": 8,
+                "n_action_steps": 4,
+            }.items()
+        ],
+        "policy.text.mode=none",
+        "policy.use_bca=false",
+    ]
+    whole = train_cli(*args, f"workdir={tmp_path / 'whole'}")
+    assert whole.returncode == 0, whole.stderr[-3000:]
+
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "train", *args, f"workdir={tmp_path / 'cut'}"],
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    pointer = tmp_path / "cut" / "fit" / "checkpoints" / "last"
+    deadline = time.time() + 300
+    while time.time() < deadline and not (pointer.is_file() and pointer.read_text().strip() >= "000004"):
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    killed_at = last_checkpoint(tmp_path / "cut" / "fit").name
+    assert killed_at < "000008", "the run finished before it could be killed"
+
+    resumed = train_cli(*args, f"workdir={tmp_path / 'cut'}")
+    assert resumed.returncode == 0, resumed.stderr[-3000:]
+    assert f"resuming from step {int(killed_at)}" in resumed.stdout
+    a = load_file(last_checkpoint(tmp_path / "whole" / "fit") / "pretrained_model" / "model.safetensors")
+    b = load_file(last_checkpoint(tmp_path / "cut" / "fit") / "pretrained_model" / "model.safetensors")
+    assert a.keys() == b.keys()
+    for key in a:
+        assert torch.equal(a[key], b[key]), key
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_ddp_two_processes_match_one_on_the_combined_batch(triplets, tmp_path, train_cli):
+    """torchrun with 2 CPU processes (gloo), batch 2 each, against one process with batch 4."""
+    common = [
+        "stage=fit",
+        "policy=act",
+        f"fit.dataset={triplets}",
+        "fit.logger=none",
+        "fit.steps=2",
+        "fit.save_every=2",
+        "fit.val_every=100",
+        "fit.warmup_steps=1",
+        "fit.lr=1e-3",
+        *[
+            f"policy.{k}={v}"
+            for k, v in {
+                "dim_model": 32,
+                "n_heads": 2,
+                "dim_feedforward": 64,
+                "n_encoder_layers": 1,
+                "chunk_size": 8,
+                "n_action_steps": 4,
+                "dropout": 0.0,
+            }.items()
+        ],
+        "policy.use_vae=false",
+        "policy.text.mode=none",
+        "policy.use_bca=false",
+    ]
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "OMP_NUM_THREADS": "1"}
+    ddp = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "torch.distributed.run",
+            "--nproc_per_node=2",
+            f"--master_port={_free_port()}",
+            "-m",
+            "train",
+            *common,
+            "fit.batch_size=2",
+            f"workdir={tmp_path / 'ddp'}",
+        ],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert ddp.returncode == 0, ddp.stderr[-3000:]
+    one = train_cli(*common, "fit.batch_size=4", f"workdir={tmp_path / 'one'}")
+    assert one.returncode == 0, one.stderr[-3000:]
+    a = load_file(last_checkpoint(tmp_path / "ddp" / "fit") / "pretrained_model" / "model.safetensors")
+    b = load_file(last_checkpoint(tmp_path / "one" / "fit") / "pretrained_model" / "model.safetensors")
+    for key in a:
+        # Ranks average their per-rank means; with a different count of padded steps per rank this
+        # differs from the global mean by a little, hence a tolerance rather than equality.
+        torch.testing.assert_close(a[key], b[key], rtol=2e-3, atol=2e-4, msg=key)
+
+
+def test_nan_loss_stops_with_step_and_keeps_the_last_checkpoint(triplets, tmp_path, monkeypatch):
+    from models.act.modeling_act import ActPolicy
+
+    original = ActPolicy.forward
+
+    def poisoned(self, batch, step):
+        loss, metrics = original(self, batch, step)
+        return (loss * float("nan") if step >= 2 else loss), metrics
+
+    monkeypatch.setattr(ActPolicy, "forward", poisoned)
+    with pytest.raises(FloatingPointError, match="at step 2"):
+        fit(_fit_cfg(), "act", TINY, tmp_path / "run", triplets)
+    assert last_checkpoint(tmp_path / "run").name == "000002"
+
+
+def test_resume_refuses_another_policy_shape(triplets, tmp_path):
+    fit(_fit_cfg(steps=2), "act", TINY, tmp_path / "run", triplets)
+    from train.checkpoint import CheckpointError
+
+    with pytest.raises(CheckpointError, match="dim_model: 32 -> 64"):
+        fit(_fit_cfg(steps=4), "act", {**TINY, "dim_model": 64}, tmp_path / "run", triplets)
+
+
+def test_dimension_mismatch_names_the_setting(triplets, tmp_path):
+    with pytest.raises(ValueError, match=r"policy.state_dim=7 does not match the dataset's 4"):
+        fit(_fit_cfg(), "act", {**TINY, "state_dim": 7}, tmp_path / "run", triplets)

@@ -1,0 +1,489 @@
+"""The one training loop (`stage=fit`), shared by every policy in `models.policy.POLICIES`.
+
+AdamW with a separate backbone learning rate, warm-up + cosine, gradient clipping and accumulation,
+bf16/fp16 autocast on GPUs, optional EMA, an episode-level validation split, DDP through torchrun (gloo
+on CPUs), exact resume from the last checkpoint, tqdm progress, wandb (offline unless the user opts
+in), and loss-curve PNGs at the end.
+
+Exact resume: every random draw is a function of (seed, step) or lives in saved state. Samples come in
+a per-epoch permutation fixed by (seed, epoch), so the loop can restart at any position; the view drawn
+for a sample is fixed by (seed, epoch, index) in the dataset; torch's RNG (dropout, the CVAE's noise) is
+saved with each checkpoint; the DataLoader gets its own generator so creating one draws nothing from it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import os
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+import torch.distributed as dist
+from torch.utils.data import DataLoader, Dataset, Sampler
+from tqdm import tqdm
+
+from data.training_set import ChunkDataset, TrainingSetConfig, collate, train_val_datasets
+from train.checkpoint import (
+    CheckpointError,
+    last_checkpoint,
+    load_model_state,
+    load_training_state,
+    read_policy_config,
+    save_checkpoint,
+)
+
+METRICS = "metrics.jsonl"
+
+
+@dataclass
+class FitConfig:
+    # A LeRobotDataset root; empty = DIR/triplets if it is complete, else DIR/collect.
+    dataset: str | None = None
+    repo_id: str = "local/dataset"
+    steps: int = 3000
+    batch_size: int = 16
+    grad_accum: int = 1
+    lr: float = 1e-4
+    backbone_lr: float = 1e-5
+    weight_decay: float = 1e-4
+    warmup_steps: int = 100
+    min_lr_ratio: float = 0.1  # cosine decays to lr * min_lr_ratio
+    grad_clip: float = 10.0
+    amp: str = "auto"  # auto (bf16 on GPUs that have it, else fp16) | bf16 | fp16 | none; CPU always fp32
+    ema_decay: float = 0.0  # 0 = off
+    val_every: int = 500
+    save_every: int = 500
+    keep_last: int = 3  # checkpoints kept on disk
+    log_every: int = 10
+    num_workers: int = 0
+    resume: bool = True  # continue from DIR/fit/checkpoints/last when it exists
+    deterministic: bool = True  # torch.use_deterministic_algorithms (exact resume on CPU)
+    logger: str = "wandb"  # wandb | none
+    wandb_mode: str = "offline"  # offline | online (opt in to syncing)
+    wandb_project: str = "objmask"
+    device: str = "auto"  # auto | cpu | cuda
+    data: TrainingSetConfig = field(default_factory=TrainingSetConfig)
+
+
+LOGGERS = ("wandb", "none")
+AMP_MODES = ("auto", "bf16", "fp16", "none")
+
+
+def validate_fit(cfg: FitConfig) -> None:
+    for name in ("steps", "batch_size", "grad_accum", "save_every", "val_every", "log_every"):
+        if getattr(cfg, name) < 1:
+            raise ValueError(f"fit.{name}={getattr(cfg, name)} must be >= 1")
+    if cfg.logger not in LOGGERS:
+        raise ValueError(f"fit.logger='{cfg.logger}' is not a logger; allowed: {', '.join(LOGGERS)}")
+    if cfg.amp not in AMP_MODES:
+        raise ValueError(f"fit.amp='{cfg.amp}' is not valid; allowed: {', '.join(AMP_MODES)}")
+    if not 0 <= cfg.ema_decay < 1:
+        raise ValueError(f"fit.ema_decay={cfg.ema_decay} must be in [0, 1)")
+
+
+# --- distributed ----------------------------------------------------------------------------------
+@dataclass
+class Dist:
+    rank: int = 0
+    world: int = 1
+    local_rank: int = 0
+
+    @property
+    def main(self) -> bool:
+        return self.rank == 0
+
+
+def init_distributed(device: torch.device) -> Dist:
+    """torchrun sets WORLD_SIZE/RANK/LOCAL_RANK; gloo on CPUs, nccl on GPUs."""
+    world = int(os.environ.get("WORLD_SIZE", "1"))
+    if world == 1:
+        return Dist()
+    if not dist.is_initialized():
+        dist.init_process_group(backend="nccl" if device.type == "cuda" else "gloo")
+    return Dist(rank=dist.get_rank(), world=dist.get_world_size(), local_rank=int(os.environ.get("LOCAL_RANK", 0)))
+
+
+# --- sampling -------------------------------------------------------------------------------------
+class ResumableSampler(Sampler[int]):
+    """Endless stream of indices `epoch * n + i`: per epoch a permutation fixed by (seed, epoch), this
+    rank's share `perm[rank::world]` (cut to equal length), starting at sample `start` of the stream."""
+
+    def __init__(self, n: int, seed: int, rank: int = 0, world: int = 1, start: int = 0):
+        if n < world:
+            raise ValueError(f"{n} training samples cannot be split over {world} processes")
+        self.n, self.seed, self.rank, self.world, self.start = n, seed, rank, world, start
+        self.per_rank = n // world
+
+    def __iter__(self) -> Iterator[int]:
+        epoch, offset = divmod(self.start, self.per_rank)
+        while True:
+            perm = np.random.default_rng([self.seed, epoch]).permutation(self.n)[self.rank :: self.world]
+            for i in perm[offset : self.per_rank]:
+                yield epoch * self.n + int(i)
+            epoch, offset = epoch + 1, 0
+
+    def __len__(self) -> int:  # endless; DataLoader only needs a number
+        return 2**62
+
+
+class EpochIndexed(Dataset):
+    """Maps a sampler index `epoch * n + i` to sample i drawn with that epoch's view choice."""
+
+    def __init__(self, dataset: ChunkDataset):
+        self.dataset = dataset
+
+    def __len__(self) -> int:
+        return len(self.dataset)
+
+    def __getitem__(self, index: int) -> dict:
+        epoch, i = divmod(index, len(self.dataset))
+        self.dataset.set_epoch(epoch)
+        return self.dataset[i]
+
+
+# --- schedule, EMA --------------------------------------------------------------------------------
+def lr_factor(step: int, warmup: int, total: int, min_ratio: float) -> float:
+    """Linear warm-up to 1, then cosine to `min_ratio` at `total`."""
+    if step < warmup:
+        return (step + 1) / warmup
+    progress = min(1.0, (step - warmup) / max(1, total - warmup))
+    return min_ratio + (1 - min_ratio) * 0.5 * (1 + math.cos(math.pi * progress))
+
+
+class Ema:
+    """Exponential moving average of the floating-point state (weights and buffers)."""
+
+    def __init__(self, model: torch.nn.Module, decay: float):
+        self.decay = decay
+        self.state = {k: v.detach().clone() for k, v in model.state_dict().items() if v.is_floating_point()}
+
+    @torch.no_grad()
+    def update(self, model: torch.nn.Module) -> None:
+        for k, v in model.state_dict().items():
+            if k in self.state:
+                self.state[k].lerp_(v.detach(), 1 - self.decay)
+
+
+# --- the loop ---------------------------------------------------------------------------------------
+def _device(name: str) -> torch.device:
+    if name == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    return torch.device(name)
+
+
+def _to_device(batch: dict, device: torch.device) -> dict:
+    return {k: v.to(device, non_blocking=True) if torch.is_tensor(v) else v for k, v in batch.items()}
+
+
+def _autocast(cfg: FitConfig, device: torch.device):
+    if device.type != "cuda" or cfg.amp == "none":
+        return torch.autocast(device_type=device.type, enabled=False), None
+    dtype = (
+        torch.bfloat16 if cfg.amp == "bf16" or (cfg.amp == "auto" and torch.cuda.is_bf16_supported()) else torch.float16
+    )
+    scaler = torch.amp.GradScaler("cuda") if dtype == torch.float16 else None
+    return torch.autocast(device_type="cuda", dtype=dtype), scaler
+
+
+def _fill_policy_config(policy_cfg: dict[str, Any], train_set: ChunkDataset) -> dict[str, Any]:
+    """Take cameras, dimensions and image size from the dataset where the config leaves them empty;
+    where it names them, they must agree with the dataset."""
+    filled = dict(policy_cfg)
+    found = {
+        "cameras": list(train_set.camera_names),
+        "state_dim": int(train_set.state_dim),
+        "action_dim": int(train_set.action_dim),
+    }
+    for key, value in found.items():
+        if key not in filled:
+            continue
+        if filled[key] in (None, [], 0):
+            filled[key] = value
+        elif filled[key] != value:
+            raise ValueError(f"policy.{key}={filled[key]!r} does not match the dataset's {value!r}")
+    if "image_size" in filled and filled["image_size"] in (None, [], 0):
+        filled["image_size"] = list(train_set.image_shape[1:])  # (3, H, W) -> [H, W]
+    return filled
+
+
+def _policy_config_for_resume(checkpoint: Path, name: str, config: dict[str, Any]) -> None:
+    record = read_policy_config(checkpoint)
+    if record["policy"] != name:
+        raise CheckpointError(f"{checkpoint} holds a '{record['policy']}' policy, not '{name}'; pass overwrite=true")
+    saved = record["config"]
+    diff = [
+        f"{k}: {saved.get(k)!r} -> {config.get(k)!r}"
+        for k in sorted(set(saved) | set(config))
+        if saved.get(k) != config.get(k)
+    ]
+    if diff:
+        raise CheckpointError(
+            f"{checkpoint} was trained with another policy config ({'; '.join(diff)}); "
+            "pass overwrite=true to start over"
+        )
+
+
+def fit(
+    cfg: FitConfig,
+    policy_name: str,
+    policy_cfg: dict[str, Any],
+    run_dir: Path,
+    dataset_root: Path,
+    seed: int = 0,
+) -> dict[str, Any]:
+    """Train `policy_name` on the LeRobotDataset at `dataset_root`; checkpoints go to `run_dir/checkpoints`."""
+    from models.policy import make_policy
+
+    validate_fit(cfg)
+    run_dir = Path(run_dir)
+    device = _device(cfg.device)
+    world = init_distributed(device)
+    if device.type == "cuda":
+        device = torch.device("cuda", world.local_rank)
+        torch.cuda.set_device(device)
+    if cfg.deterministic and device.type == "cpu":
+        torch.use_deterministic_algorithms(True)
+    torch.manual_seed(seed)
+    np.random.seed(seed % 2**32)
+
+    # Data: chunk windows follow the policy's chunk size; one place says how long a chunk is.
+    data_cfg = dataclasses.replace(cfg.data, chunk_size=int(policy_cfg.get("chunk_size", cfg.data.chunk_size)))
+    train_set, val_set = train_val_datasets(dataset_root, cfg.repo_id, data_cfg, seed=seed)
+    train_eps, val_eps = list(train_set.episodes), list(val_set.episodes) if val_set is not None else []
+
+    policy_cfg = _fill_policy_config(policy_cfg, train_set)
+    policy = make_policy(policy_name, policy_cfg, train_set.stats).to(device)
+    policy_cfg = dataclasses.asdict(policy.config)
+
+    groups = policy.parameter_groups()
+    optimizer = torch.optim.AdamW(
+        [
+            {"params": groups.get("backbone", []), "lr": cfg.backbone_lr, "name": "backbone"},
+            {"params": groups.get("other", []), "lr": cfg.lr, "name": "other"},
+        ],
+        lr=cfg.lr,
+        weight_decay=cfg.weight_decay,
+        fused=device.type == "cuda",
+    )
+    scheduler = torch.optim.lr_scheduler.LambdaLR(
+        optimizer, lambda s: lr_factor(s, cfg.warmup_steps, cfg.steps, cfg.min_lr_ratio)
+    )
+    ema = Ema(policy, cfg.ema_decay) if cfg.ema_decay > 0 else None
+
+    start_step = 0
+    checkpoint = last_checkpoint(run_dir) if cfg.resume else None
+    if checkpoint is not None:
+        _policy_config_for_resume(checkpoint, policy_name, policy_cfg)
+        load_model_state(policy, checkpoint)
+        start_step = load_training_state(checkpoint, optimizer, scheduler).step
+        if ema is not None and (checkpoint / "pretrained_model" / "ema.safetensors").is_file():
+            from safetensors.torch import load_file
+
+            ema.state = load_file(checkpoint / "pretrained_model" / "ema.safetensors")
+        if world.main:
+            print(f"[fit] resuming from step {start_step} ({checkpoint})")
+
+    model = policy
+    if world.world > 1:
+        model = torch.nn.parallel.DistributedDataParallel(
+            policy, device_ids=[device.index] if device.type == "cuda" else None, find_unused_parameters=True
+        )
+
+    per_step = cfg.batch_size * cfg.grad_accum
+    sampler = ResumableSampler(len(train_set), seed, world.rank, world.world, start=start_step * per_step)
+    loader = DataLoader(
+        EpochIndexed(train_set),
+        batch_size=cfg.batch_size,
+        sampler=sampler,
+        num_workers=cfg.num_workers,
+        pin_memory=device.type == "cuda",
+        persistent_workers=cfg.num_workers > 0,
+        # numpy stacking: default_collate's torch.stack was up to 100x slower with 2 threads on 2 busy cores.
+        collate_fn=collate,
+        generator=torch.Generator().manual_seed(seed),
+    )
+    autocast, scaler = _autocast(cfg, device)
+    logger = _Logger(cfg, run_dir, policy_name, policy_cfg, world.main)
+    batches = iter(loader)
+    history: list[dict[str, float]] = []
+    wait_s = step_s = 0.0
+    samples = 0
+    bar = tqdm(
+        total=cfg.steps,
+        initial=start_step,
+        desc=f"fit {policy_name}",
+        unit="step",
+        dynamic_ncols=True,
+        disable=not world.main,
+    )
+    model.train()
+    step = start_step
+    try:
+        for step in range(start_step, cfg.steps):
+            started = time.perf_counter()
+            optimizer.zero_grad(set_to_none=True)
+            sums: dict[str, float] = {}
+            for _ in range(cfg.grad_accum):
+                fetch = time.perf_counter()
+                batch = next(batches)
+                wait_s += time.perf_counter() - fetch
+                batch = _to_device(batch, device)
+                with autocast:
+                    loss, metrics = model(batch, step)
+                if not torch.isfinite(loss):
+                    episodes = sorted(set(batch["episode_index"].tolist())) if "episode_index" in batch else "?"
+                    raise FloatingPointError(
+                        f"loss is {loss.item()} at step {step} (batch from episodes {episodes}); "
+                        f"the last good checkpoint is {last_checkpoint(run_dir)}"
+                    )
+                scaled = loss / cfg.grad_accum
+                (scaler.scale(scaled) if scaler else scaled).backward()
+                for k, v in {"loss": loss.item(), **metrics}.items():
+                    sums[k] = sums.get(k, 0.0) + float(v) / cfg.grad_accum
+            if scaler:
+                scaler.unscale_(optimizer)
+            grad_norm = torch.nn.utils.clip_grad_norm_(policy.parameters(), cfg.grad_clip)
+            if scaler:
+                scaler.step(optimizer)
+                scaler.update()
+            else:
+                optimizer.step()
+            scheduler.step()
+            if ema is not None:
+                ema.update(policy)
+            step_s += time.perf_counter() - started
+            samples += per_step * world.world
+            record = {**_mean_over_ranks(sums, world), "grad_norm": float(grad_norm), "lr": scheduler.get_last_lr()[-1]}
+            done = step + 1
+            if done % cfg.log_every == 0 or done == cfg.steps:
+                record["samples_per_s"] = samples / max(step_s, 1e-9)
+                record["data_wait"] = wait_s / max(step_s, 1e-9)
+                logger.log(done, record)
+                bar.set_postfix(loss=f"{record['loss']:.4f}", sps=f"{record['samples_per_s']:.1f}")
+            history.append({"step": done, **record})
+            if val_set is not None and (done % cfg.val_every == 0 or done == cfg.steps):
+                val = validate(model, val_set, cfg, device, done, world)
+                logger.log(done, val)
+                history[-1].update(val)
+            if world.main and (done % cfg.save_every == 0 or done == cfg.steps):
+                save_checkpoint(
+                    run_dir,
+                    done,
+                    policy_name,
+                    policy_cfg,
+                    policy.state_dict(),
+                    optimizer,
+                    scheduler,
+                    ema_state=ema.state if ema else None,
+                    keep_last=cfg.keep_last,
+                )
+            if world.world > 1:
+                dist.barrier()
+            bar.update(1)
+    finally:
+        bar.close()
+        logger.close()
+    summary = {
+        "steps": cfg.steps,
+        "resumed_from": start_step,
+        "samples_per_s": samples / max(step_s, 1e-9),
+        "data_wait_share": wait_s / max(step_s, 1e-9),
+        "final": history[-1] if history else {},
+        "train_episodes": train_eps,
+        "val_episodes": val_eps,
+        "policy": policy_name,
+    }
+    if world.main:
+        from train.plots import plot_loss_curves
+
+        plot_loss_curves(run_dir / METRICS, run_dir / "loss_curves.png")
+        (run_dir / "summary.json").write_text(json.dumps(summary, indent=2))
+        print(
+            f"[fit] {cfg.steps} steps, {summary['samples_per_s']:.1f} samples/s, "
+            f"data wait {100 * summary['data_wait_share']:.1f}% of the step; checkpoints in {run_dir / 'checkpoints'}"
+        )
+    return summary
+
+
+def _mean_over_ranks(values: dict[str, float], world: Dist) -> dict[str, float]:
+    if world.world == 1:
+        return values
+    names = sorted(values)
+    tensor = torch.tensor([values[n] for n in names], dtype=torch.float64)
+    dist.all_reduce(tensor)
+    return {n: float(v) / world.world for n, v in zip(names, tensor.tolist(), strict=True)}
+
+
+@torch.no_grad()
+def validate(model, val_set: ChunkDataset, cfg: FitConfig, device: torch.device, step: int, world: Dist) -> dict:
+    """Mean validation loss (and its parts) over the held-out episodes, full views only."""
+    model.eval()
+    loader = DataLoader(val_set, batch_size=cfg.batch_size, shuffle=False, num_workers=0, collate_fn=collate)
+    sums: dict[str, float] = {}
+    count = 0
+    # Validation draws nothing from the training RNG stream: restore it afterwards.
+    rng = torch.get_rng_state()
+    for batch in loader:
+        batch = _to_device(batch, device)
+        loss, metrics = model(batch, step)
+        n = len(batch["task"])
+        for k, v in {"loss": loss.item(), **metrics}.items():
+            sums[k] = sums.get(k, 0.0) + float(v) * n
+        count += n
+    torch.set_rng_state(rng)
+    model.train()
+    return {f"val/{k}": v / max(count, 1) for k, v in sums.items()}
+
+
+class _Logger:
+    """metrics.jsonl always (plots read it); wandb when asked, offline unless the user opts in."""
+
+    def __init__(self, cfg: FitConfig, run_dir: Path, policy: str, policy_cfg: dict, main: bool):
+        self.main = main
+        self.run = None
+        if not main:
+            return
+        run_dir.mkdir(parents=True, exist_ok=True)
+        self.file = open(run_dir / METRICS, "a")
+        if cfg.logger == "wandb":
+            import wandb
+
+            self.run = wandb.init(
+                project=cfg.wandb_project,
+                dir=str(run_dir),
+                mode=cfg.wandb_mode,
+                config={"fit": dataclasses.asdict(cfg), "policy": policy, "policy_config": policy_cfg},
+                resume="allow",
+                id=_wandb_id(run_dir),
+            )
+
+    def log(self, step: int, values: dict[str, float]) -> None:
+        if not self.main:
+            return
+        self.file.write(json.dumps({"step": step, **values}) + "\n")
+        self.file.flush()
+        if self.run is not None:
+            self.run.log(values, step=step)
+
+    def close(self) -> None:
+        if self.main:
+            self.file.close()
+            if self.run is not None:
+                self.run.finish()
+
+
+def _wandb_id(run_dir: Path) -> str:
+    """One wandb run per fit folder, so a resumed fit continues the same run."""
+    path = run_dir / "wandb_id"
+    if not path.exists():
+        import wandb
+
+        path.write_text(wandb.util.generate_id())
+    return path.read_text().strip()
