@@ -3,6 +3,7 @@
 defaults:
   - base_config
   - policy: act
+  - logger: wandb
   - _self_
 
 stage: all

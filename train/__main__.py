@@ -19,12 +19,14 @@ def main(dict_cfg: DictConfig) -> None:
 
     from data.sim.gl import GLUnavailableError
     from train.atomic import StageOutputError
+    from train.checkpoint import CheckpointError
     from train.config import ConfigError
     from train.stages import StageNotBuiltError, run
 
     try:
         run(cfg)
-    except (ConfigError, StageOutputError, StageNotBuiltError, GLUnavailableError) as err:
+    except (ConfigError, StageOutputError, StageNotBuiltError, GLUnavailableError, CheckpointError,
+            FloatingPointError) as err:
         # Expected, user-fixable problems: one line, non-zero exit, no traceback.
         print(f"error: {err}", file=sys.stderr)
         sys.exit(2)

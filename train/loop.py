@@ -483,7 +483,7 @@ def _wandb_id(run_dir: Path) -> str:
     """One wandb run per fit folder, so a resumed fit continues the same run."""
     path = run_dir / "wandb_id"
     if not path.exists():
-        import wandb
+        import uuid
 
-        path.write_text(wandb.util.generate_id())
+        path.write_text(uuid.uuid4().hex[:12])
     return path.read_text().strip()

@@ -153,7 +153,6 @@ def fit_settings(cfg: Config) -> tuple[FitConfig, dict]:
             save_every=3,
             val_every=3,
             log_every=1,
-            logger="none",
             warmup_steps=1,
         )
         policy.update(DEBUG_POLICY)

@@ -222,3 +222,19 @@ def test_resume_refuses_another_policy_shape(triplets, tmp_path):
 def test_dimension_mismatch_names_the_setting(triplets, tmp_path):
     with pytest.raises(ValueError, match=r"policy.state_dim=7 does not match the dataset's 4"):
         fit(_fit_cfg(), "act", {**TINY, "state_dim": 7}, tmp_path / "run", triplets)
+
+
+def test_wandb_logger_writes_an_offline_run(triplets, tmp_path, train_cli):
+    proc = train_cli(
+        "stage=fit",
+        f"workdir={tmp_path}",
+        "debug=true",
+        "logger=wandb",
+        f"fit.dataset={triplets}",
+        "policy.text.mode=none",
+        "policy.use_bca=false",
+        "fit.steps=2",
+    )
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    runs = list((tmp_path / "fit" / "wandb").glob("offline-run-*"))
+    assert len(runs) == 1 and any(runs[0].glob("*.wandb"))
