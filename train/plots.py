@@ -40,7 +40,9 @@ def plot_loss_curves(metrics: Path, out: Path) -> Path | None:
                 ax.plot(xs, ys, style, label="validation" if prefix else "train", markersize=3)
         ax.set_title(term)
         ax.set_xlabel("step")
-        if all(r.get(term, 1) > 0 for r in records if term in r):
+        values = [r[term] for r in records if term in r]
+        # Log scale only where a term spans orders of magnitude (losses), not for λ or accuracies.
+        if values and min(values) > 0 and max(values) / min(values) > 10:
             ax.set_yscale("log")
         ax.legend(fontsize=7)
     fig.tight_layout()
