@@ -176,17 +176,13 @@ def read_policy_config(checkpoint: Path) -> dict[str, Any]:
     return record
 
 
-def load_model_state(model: torch.nn.Module, checkpoint: Path, file: str = "model.safetensors") -> None:
-    """Load weights, checking keys and shapes first and naming every mismatch."""
-    state = load_file(Path(checkpoint) / MODEL_DIR / file)
+def check_state_dict(model: torch.nn.Module, state: dict[str, torch.Tensor], where: str) -> None:
+    """Raise CheckpointError naming every missing / unexpected key and every shape mismatch."""
     own = model.state_dict()
     missing = sorted(set(own) - set(state))
     unexpected = sorted(set(state) - set(own))
-    shapes = [
-        f"{k}: checkpoint {tuple(state[k].shape)} vs model {tuple(own[k].shape)}"
-        for k in sorted(set(own) & set(state))
-        if state[k].shape != own[k].shape
-    ]
+    shapes = [f"{k}: checkpoint {tuple(state[k].shape)} vs model {tuple(own[k].shape)}"
+              for k in sorted(set(own) & set(state)) if state[k].shape != own[k].shape]
     if missing or unexpected or shapes:
         parts = []
         if missing:
@@ -195,7 +191,13 @@ def load_model_state(model: torch.nn.Module, checkpoint: Path, file: str = "mode
             parts.append(f"unexpected {unexpected[:5]}{' ...' if len(unexpected) > 5 else ''}")
         if shapes:
             parts.append("shape mismatch " + "; ".join(shapes[:5]))
-        raise CheckpointError(f"{checkpoint} does not fit the model: " + ", ".join(parts))
+        raise CheckpointError(f"{where} does not fit the model: " + ", ".join(parts))
+
+
+def load_model_state(model: torch.nn.Module, checkpoint: Path, file: str = "model.safetensors") -> None:
+    """Load weights, checking keys and shapes first and naming every mismatch."""
+    state = load_file(Path(checkpoint) / MODEL_DIR / file)
+    check_state_dict(model, state, str(checkpoint))
     model.load_state_dict(state)
 
 

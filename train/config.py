@@ -70,6 +70,14 @@ class CollectConfig:
 
 
 @dataclass
+class ExportConfig:
+    # Where `checkpoints/<name>/` goes (relative to the current folder, like workdir).
+    checkpoints_dir: str = "checkpoints"
+    # Export the EMA weights instead of the raw ones (needs fit.ema_decay > 0).
+    use_ema: bool = False
+
+
+@dataclass
 class Config:
     stage: Stage = Stage.all
     workdir: str = "runs/demo"
@@ -83,6 +91,9 @@ class Config:
     segment: SegmentConfig = field(default_factory=SegmentConfig)
     triplets: TripletsConfig = field(default_factory=TripletsConfig)
     fit: FitConfig = field(default_factory=FitConfig)
+    export: ExportConfig = field(default_factory=ExportConfig)
+    # The exported policy's name: `stage=export` writes checkpoints/<name>/.
+    name: str = "demo"
     # The policy group (`policy=act`): its `name` picks the class in models.policy.POLICIES, the other
     # keys are that policy's config fields, checked by its config class when the policy is built.
     policy: dict[str, Any] = field(default_factory=lambda: {"name": "act"})

@@ -19,7 +19,6 @@ from train.loop import FitConfig
 
 # Where each stage that is not built yet is tracked, so `stage=<name>` can say so.
 NOT_BUILT = {
-    "export": "issue #5",
     "evaluate": "issue #5",
 }
 
@@ -215,6 +214,66 @@ def run_fit(cfg: Config) -> StageOutput:
     return StageOutput(run_dir, reused=False, summary=summary)
 
 
+def run_export(cfg: Config) -> StageOutput:
+    """DIR/fit's last checkpoint -> DIR/export (atomic) and a copy at checkpoints/<name>/."""
+    from models.export import export_policy
+    from train.atomic import read_marker
+    from train.checkpoint import last_checkpoint
+
+    if not cfg.name or "/" in cfg.name or cfg.name.startswith("."):
+        raise ConfigError(f"name={cfg.name!r} must be a plain folder name (checkpoints/<name>)")
+    run_dir = Path(cfg.workdir) / "fit"
+    checkpoint = last_checkpoint(run_dir)
+    if checkpoint is None:
+        raise ConfigError(f"stage=export needs a checkpoint in {run_dir / 'checkpoints'} (run stage=fit first)")
+    fit_record = read_marker(run_dir) or {}
+    settings = {
+        "checkpoint": str(checkpoint.resolve()),
+        "fit_marker": _marker_time(run_dir),
+        "export": dataclasses.asdict(cfg.export),
+    }
+
+    def build(tmp: Path) -> dict:
+        summary = fit_record.get("summary", {})
+        card = {
+            "name": cfg.name,
+            "dataset": fit_record.get("settings", {}).get("dataset"),
+            "fit": fit_record.get("settings", {}).get("fit", {}),
+            "final": summary.get("final", {}),
+            "train_episodes": len(summary.get("train_episodes", [])) or "?",
+            "val_episodes": len(summary.get("val_episodes", [])) if summary else "?",
+        }
+        export_policy(checkpoint, tmp, card, use_ema=cfg.export.use_ema)
+        return {"checkpoint": str(checkpoint), "name": cfg.name}
+
+    out = build_atomically(Path(cfg.workdir), "export", settings, build, overwrite=cfg.overwrite)
+    _publish(out.path, Path(cfg.export.checkpoints_dir) / cfg.name, cfg.overwrite)
+    return out
+
+
+def _publish(export_dir: Path, target: Path, overwrite: bool) -> None:
+    """Copy the export to checkpoints/<name>/ (temp copy + rename); an existing different one needs overwrite."""
+    from train.atomic import MARKER
+
+    if target.exists():
+        same = (target / "config.json").is_file() and (
+            (target / "config.json").read_text() == (export_dir / "config.json").read_text()
+        )
+        if same and not overwrite:
+            print(f"[export] {target} is up to date")
+            return
+        if not overwrite:
+            raise StageOutputError(f"{target} holds another export; pass overwrite=true or choose another name=")
+    target.parent.mkdir(parents=True, exist_ok=True)
+    tmp = target.parent / f".{target.name}.tmp"
+    shutil.rmtree(tmp, ignore_errors=True)
+    shutil.copytree(export_dir, tmp, ignore=shutil.ignore_patterns(MARKER))
+    if target.exists():
+        shutil.rmtree(target)
+    tmp.rename(target)
+    print(f"[export] {target} (load with InferencePolicy.from_pretrained('{target}'))")
+
+
 def _marker_time(root: Path) -> float | None:
     """When an upstream stage output was completed: a re-made input invalidates what was built from it."""
     from train.atomic import read_marker
@@ -228,6 +287,7 @@ STAGES: dict[str, Callable[[Config], StageOutput]] = {
     "segment": run_segment,
     "triplets": run_triplets,
     "fit": run_fit,
+    "export": run_export,
 }
 
 

@@ -64,6 +64,6 @@ def test_foreign_output_folder_stops(tmp_path, train_cli):
 
 
 def test_unbuilt_stage_says_so(tmp_path, train_cli):
-    proc = train_cli("stage=export", f"workdir={tmp_path / 'w'}", cwd=tmp_path)
+    proc = train_cli("stage=evaluate", f"workdir={tmp_path / 'w'}", cwd=tmp_path)
     assert proc.returncode == 2
-    assert "stage=export is not built yet" in proc.stderr
+    assert "stage=evaluate is not built yet" in proc.stderr
