@@ -1,8 +1,19 @@
-"""`python -m train stage=<collect|segment|triplets|fit|export|evaluate|all> workdir=DIR ...`"""
+"""`python -m train stage=<collect|segment|triplets|fit|export|evaluate|all> workdir=DIR ...`
+
+Also the job function of Hydra multiruns (`-m`), locally or on Slurm through hydra-submitit-launcher
+(`hydra/launcher=submitit_slurm`, or our preset `hydra/launcher=slurm`). Each job writes `status.json`
+in its Hydra output folder (running -> completed | failed) and exits non-zero when it fails; a re-queued
+job simply runs again and the stages resume from what the workdir holds (fit: its last checkpoint).
+"""
 
 from __future__ import annotations
 
+import json
+import os
 import sys
+import time
+import traceback
+from pathlib import Path
 
 import hydra
 from omegaconf import DictConfig, OmegaConf
@@ -10,6 +21,25 @@ from omegaconf import DictConfig, OmegaConf
 from train.config import Config, register_configs
 
 register_configs()
+
+
+def _status(state: str, **extra) -> None:
+    from hydra.core.hydra_config import HydraConfig
+
+    folder = Path(HydraConfig.get().runtime.output_dir)
+    folder.mkdir(parents=True, exist_ok=True)
+    record = {"status": state, "time": time.time(), "overrides": list(HydraConfig.get().overrides.task), **extra}
+    (folder / "status.json").write_text(json.dumps(record, indent=2))
+
+
+def _distributed_env_from_submitit() -> None:
+    """Under submitit with several tasks, give torch.distributed its RANK/WORLD_SIZE/MASTER_* variables."""
+    if "SUBMITIT_EXECUTOR" not in os.environ or "WORLD_SIZE" in os.environ:
+        return
+    import submitit
+
+    if submitit.JobEnvironment().num_tasks > 1:
+        submitit.helpers.TorchDistributedEnvironment().export(set_cuda_visible_devices=False)
 
 
 @hydra.main(config_path="../configs", config_name="config", version_base="1.3")
@@ -23,13 +53,20 @@ def main(dict_cfg: DictConfig) -> None:
     from train.config import ConfigError
     from train.stages import StageNotBuiltError, run
 
+    _distributed_env_from_submitit()
+    _status("running", pid=os.getpid())
     try:
-        run(cfg)
+        outputs = run(cfg)
     except (ConfigError, StageOutputError, StageNotBuiltError, GLUnavailableError, CheckpointError,
             FloatingPointError) as err:
         # Expected, user-fixable problems: one line, non-zero exit, no traceback.
+        _status("failed", error=str(err))
         print(f"error: {err}", file=sys.stderr)
         sys.exit(2)
+    except BaseException as err:
+        _status("failed", error=f"{type(err).__name__}: {err}", traceback=traceback.format_exc())
+        raise
+    _status("completed", outputs=[str(o.path) for o in outputs])
 
 
 if __name__ == "__main__":

@@ -12,11 +12,7 @@ import pytest
 import torch
 from safetensors.torch import load_file
 
-from data.collect import collect_demonstrations
-from data.segment import SegmentConfig, segment_dataset
-from data.triplets import TripletsConfig, build_triplets
 from train.checkpoint import last_checkpoint
-from train.config import CollectConfig, EnvConfig
 from train.loop import FitConfig, fit
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -38,15 +34,6 @@ TINY = {
     "image_size": [],
     "text": {"mode": "none"},
 }
-
-
-@pytest.fixture(scope="module")
-def triplets(tmp_path_factory) -> Path:
-    base = tmp_path_factory.mktemp("fit")
-    collect_demonstrations(base / "collect", CollectConfig(episodes=3, workers=0), EnvConfig(), seed=1)
-    segment_dataset(base / "segment", SegmentConfig(), base / "collect")
-    build_triplets(base / "triplets", TripletsConfig(views_as_episodes=False, preview=False), base / "segment")
-    return base / "triplets"
 
 
 def _fit_cfg(**overrides) -> FitConfig:

@@ -1,0 +1,37 @@
+"""Hydra multirun through hydra-submitit-launcher's local executor: each job runs and leaves a status file."""
+
+import json
+
+
+def test_submitit_local_multirun_of_two_tiny_fits(triplets, tmp_path, train_cli):
+    tiny = {
+        "dim_model": 32,
+        "n_heads": 2,
+        "dim_feedforward": 64,
+        "n_encoder_layers": 1,
+        "n_vae_encoder_layers": 1,
+        "chunk_size": 8,
+        "n_action_steps": 4,
+    }
+    proc = train_cli(
+        "-m",
+        "hydra/launcher=submitit_local",
+        "hydra.launcher.timeout_min=10",
+        "stage=fit",
+        "seed=0,1",
+        f"workdir={tmp_path}/seed_${{seed}}",
+        f"fit.dataset={triplets}",
+        "logger=none",
+        "fit.steps=2",
+        "fit.save_every=2",
+        "fit.batch_size=2",
+        "policy.text.mode=none",
+        "policy.use_bca=false",
+        *[f"policy.{k}={v}" for k, v in tiny.items()],
+    )
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    statuses = sorted(tmp_path.rglob("status.json"))
+    assert len(statuses) == 2
+    assert [json.loads(p.read_text())["status"] for p in statuses] == ["completed", "completed"]
+    for seed in (0, 1):
+        assert (tmp_path / f"seed_{seed}" / "fit" / "checkpoints" / "last").is_file()
