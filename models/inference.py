@@ -1,0 +1,405 @@
+"""`InferencePolicy`: one call from an exported checkpoint to a controller (raw numpy obs in, numpy action out).
+
+    policy = InferencePolicy.from_pretrained("checkpoints/demo", execution="align")
+    policy.reset(plan=[st.instruction for st in env.task_spec.subtasks])
+    obs, _ = env.reset(seed=0)
+    while not policy.done:
+        obs, reward, terminated, truncated, info = env.step(policy(obs))
+        ...
+
+The wrapper owns batching (HWC uint8 → (1, 3, H, W) uint8 tensors, state → (1, S) float32), the device, the
+instruction of the current sub-task (`task` = plan[subtask_index]), how chunks are executed, and when a sub-task
+is over; normalisation lives inside the policy. Execution modes (`execution=`):
+
+- ``naive``: execute the first `n_action_steps` actions of each chunk, then predict the next one.
+- ``ensemble``: predict every step and execute ACT's temporal ensemble of all chunks covering the step
+  (`models.chunking.TemporalEnsembler`, weight exp(−m·i), i = 0 the oldest prediction).
+- ``align``: paper 002 §3.4. When the executing chunk has run out, predict the next chunk C, take
+  i* = argmin_i ‖p − C[i]‖ over `align_dims` with p the CURRENT end-effector pose (observation.state dims
+  `align_dims`; actions are absolute ee targets, so the same dims of the action are poses), and execute
+  from i* + offset (clamped to the chunk's last step, see `models.chunking.aligned_start`) for at most
+  `n_action_steps` steps and never past the chunk end. The first chunk after `reset()` has no predecessor to be
+  continuous with and runs from index 0; the first chunk of a later sub-task is aligned like any other.
+- ``shift``: like align, but the chunk is first translated so that C[i*] lands exactly on p (only the pose
+  dims move, the gripper does not), removing the residual jump ‖p − C[i*]‖ that align leaves.
+
+Sub-task switching (`switching=`): ``mask`` is paper 003's task-completion checker — the sub-task is complete once
+`completion_n` consecutive executed actions have invalid-probability (1 − valid_prob of the executed step; in
+ensemble mode the ensembled valid_prob) strictly above `completion_threshold`; ``fixed`` switches after
+`steps_per_subtask` steps (an int for all sub-tasks or one per sub-task) for the ablation. In both,
+`max_steps_per_subtask` is a fallback budget. On a switch the chunk queue / ensembler and the checker are reset
+and the next call uses the next instruction; after the last sub-task `done` is True and `subtask_index` equals
+len(plan) (it always counts the sub-tasks completed so far). Once done, calls hold the last action without
+running the policy.
+
+Bad input raises ValueError naming the key, what was expected and what came. A non-finite observation.state:
+``on_nan="raise"`` raises; ``on_nan="hold"`` returns the last action returned (the last safe one) and drops the
+executing chunk so that the next good observation re-plans from fresh (the ensembler just advances a step); the
+held step counts towards the step budgets but is not seen by the completion checker (no policy output was
+executed). A NaN on the first step, with no action to hold, raises in both modes.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+import torch
+
+from data.keys import OBS_STATE, TASK, image_key
+from models.chunking import CompletionChecker, TemporalEnsembler, align_index, aligned_start, shift_chunk
+from models.policy import Policy
+
+EXECUTIONS = ("naive", "ensemble", "align", "shift")
+SWITCHINGS = ("mask", "fixed")
+ON_NAN = ("raise", "hold")
+
+
+class InferencePolicy:
+    """Closed-loop controller around a `Policy`. See the module docstring for the execution and switching rules.
+
+    Attributes after each call: `subtask_index` (sub-tasks completed so far = index of the current one),
+    `done`, `instruction` (None once done), `n_predictions` (policy calls since reset) and `last_info`:
+    {"valid_prob": float, "replanned": bool, "chunk_index": int | None (None in ensemble mode / when held),
+    "i_star": int | None, "start": int | None (set on an aligned re-plan), "subtask_index": int (of the action
+    returned), "switched": None | "mask" | "fixed" | "budget", "held": bool, "done": bool, "step": int,
+    "latency_s": float (the whole call), "policy_latency_s": float (predict_action_chunk only, 0 if not run)}.
+    """
+
+    @classmethod
+    def from_pretrained(
+        cls, path: Any, device: str | torch.device = "cpu", execution: str = "align", **opts: Any
+    ) -> InferencePolicy:
+        """Load an export folder with `models.export.load_exported(path, device) -> (policy, meta)` and wrap it.
+
+        opts: the keyword arguments of `__init__`. The export's config.json record is kept as `self.meta`.
+        """
+        from models.export import load_exported  # imported here: export pulls in the checkpoint code
+
+        policy, meta = load_exported(path, device=device)
+        wrapper = cls(policy, device=device, execution=execution, **opts)
+        wrapper.meta = meta
+        return wrapper
+
+    def __init__(
+        self,
+        policy: Policy,
+        device: str | torch.device = "cpu",
+        execution: str = "align",
+        n_action_steps: int | None = None,
+        offset: int = 2,
+        align_dims: Sequence[int] = (0, 1, 2),
+        ensemble_m: float = 0.01,
+        completion_n: int = 3,
+        completion_threshold: float = 0.75,
+        switching: str = "mask",
+        steps_per_subtask: int | Sequence[int] | None = None,
+        max_steps_per_subtask: int | None = None,
+        on_nan: str = "raise",
+    ):
+        """policy: a `Policy` whose config has cameras, image_size (H, W), state_dim, action_dim, n_action_steps.
+
+        n_action_steps: actions executed per chunk in naive/align/shift (default: the policy config's);
+        offset: align/shift resume at i* + offset (paper 002 Table 3: 2 is best); align_dims: pose dims of both
+        observation.state and action; ensemble_m: temporal-ensembling coefficient; completion_n /
+        completion_threshold: the checker; steps_per_subtask: for switching="fixed"; max_steps_per_subtask:
+        the fallback budget (None = none); on_nan: "raise" | "hold".
+        """
+        cfg = policy.config
+        errors: list[str] = []
+
+        def need(ok: bool, msg: str) -> None:
+            if not ok:
+                errors.append(msg)
+
+        need(execution in EXECUTIONS, f"execution must be one of {EXECUTIONS}, got {execution!r}")
+        need(switching in SWITCHINGS, f"switching must be one of {SWITCHINGS}, got {switching!r}")
+        need(on_nan in ON_NAN, f"on_nan must be one of {ON_NAN}, got {on_nan!r}")
+        n_action_steps = cfg.n_action_steps if n_action_steps is None else n_action_steps
+        chunk_size = getattr(cfg, "chunk_size", None)
+        need(
+            _is_pos_int(n_action_steps) and (chunk_size is None or n_action_steps <= chunk_size),
+            f"n_action_steps must be an integer in [1, chunk_size={chunk_size}], got {n_action_steps!r}",
+        )
+        need(_is_int(offset) and offset >= 0, f"offset must be an integer >= 0, got {offset!r}")
+        align_dims = tuple(align_dims)
+        pose_dims = min(cfg.state_dim, cfg.action_dim)
+        need(
+            len(align_dims) >= 1
+            and all(_is_int(d) and 0 <= d < pose_dims for d in align_dims)
+            and len(set(align_dims)) == len(align_dims),
+            f"align_dims must be distinct indices in [0, min(state_dim, action_dim)={pose_dims}), got {align_dims}",
+        )
+        need(math.isfinite(ensemble_m), f"ensemble_m must be finite, got {ensemble_m!r}")
+        need(_is_pos_int(completion_n), f"completion_n must be an integer >= 1, got {completion_n!r}")
+        need(0.0 <= completion_threshold < 1.0, f"completion_threshold must be in [0, 1), got {completion_threshold!r}")
+        if switching == "fixed":
+            ok = _is_pos_int(steps_per_subtask) or (
+                isinstance(steps_per_subtask, Sequence)
+                and len(steps_per_subtask) > 0
+                and all(_is_pos_int(s) for s in steps_per_subtask)
+            )
+            need(
+                ok,
+                f"switching='fixed' needs steps_per_subtask = an integer >= 1 or a list of them, "
+                f"got {steps_per_subtask!r}",
+            )
+        else:
+            # Silently ignoring it would make an ablation run the wrong rule.
+            need(
+                steps_per_subtask is None,
+                f"steps_per_subtask={steps_per_subtask!r} is only used with "
+                f"switching='fixed' (switching={switching!r})",
+            )
+        need(
+            max_steps_per_subtask is None or _is_pos_int(max_steps_per_subtask),
+            f"max_steps_per_subtask must be None or an integer >= 1, got {max_steps_per_subtask!r}",
+        )
+        if errors:
+            raise ValueError("invalid InferencePolicy settings: " + "; ".join(errors))
+
+        self.device = torch.device(device)
+        self.policy = policy.to(self.device).eval()
+        self.cameras = list(cfg.cameras)
+        self.image_size = tuple(int(s) for s in cfg.image_size)  # (H, W)
+        self.state_dim, self.action_dim = int(cfg.state_dim), int(cfg.action_dim)
+        self.uses_text = bool(getattr(cfg, "use_text", True))
+        self.execution, self.switching, self.on_nan = execution, switching, on_nan
+        self.n_action_steps, self.offset, self.align_dims = int(n_action_steps), int(offset), align_dims
+        self.steps_per_subtask = (
+            list(steps_per_subtask) if isinstance(steps_per_subtask, Sequence) else steps_per_subtask
+        )
+        self.max_steps_per_subtask = max_steps_per_subtask
+        self.meta: dict = {}
+        self._ensembler = TemporalEnsembler(ensemble_m)
+        self._checker = CompletionChecker(completion_n, completion_threshold)
+        self.plan: list[str] | None = None
+        # Ready to run as one instruction-free sub-task where that makes sense; otherwise __call__ waits for
+        # reset(plan) (a text policy needs instructions, a per-sub-task step list needs its sub-tasks).
+        if not self.uses_text and not (isinstance(self.steps_per_subtask, list) and len(self.steps_per_subtask) > 1):
+            self.reset()
+
+    # ---- episode / plan ---------------------------------------------------------------------------------------
+
+    def reset(self, plan: Sequence[str] | None = None, instruction: str | None = None) -> None:
+        """Start an episode. plan: the per-sub-task instructions, in order; instruction: a single-task shorthand.
+
+        With neither, the episode is one sub-task without an instruction, which only a text-free policy accepts.
+        """
+        if plan is not None and instruction is not None:
+            raise ValueError("reset() takes plan or instruction, not both")
+        if instruction is not None:
+            plan = [instruction]
+        if plan is None:
+            if self.uses_text:
+                raise ValueError("this policy is conditioned on text: call reset(plan=[...]) or reset(instruction=...)")
+            plan = [""]
+        if isinstance(plan, str) or not isinstance(plan, Sequence):
+            raise ValueError(f"plan must be a list of instructions (one per sub-task), got {plan!r:.200}")
+        plan = list(plan)
+        if not plan:
+            raise ValueError("plan has zero sub-tasks; it needs at least one instruction")
+        bad = [i for i, p in enumerate(plan) if not isinstance(p, str)]
+        if bad:
+            raise ValueError(f"plan entries {bad} are not strings: {[plan[i] for i in bad]!r:.200}")
+        if isinstance(self.steps_per_subtask, list) and len(self.steps_per_subtask) != len(plan):
+            raise ValueError(
+                f"steps_per_subtask has {len(self.steps_per_subtask)} entries but the plan has {len(plan)} "
+                f"sub-tasks: {plan!r:.200}"
+            )
+        self.plan = plan
+        self.subtask_index = 0
+        self.done = False
+        self.steps = 0
+        self.n_predictions = 0
+        self.last_info: dict[str, Any] = {}
+        self._last_action: np.ndarray | None = None
+        self._first_chunk = True
+        self.policy.reset()
+        self._start_subtask()
+
+    @property
+    def instruction(self) -> str | None:
+        """The instruction of the current sub-task; None once the plan is done."""
+        return None if self.done else self.plan[self.subtask_index]
+
+    def _start_subtask(self) -> None:
+        self._subtask_steps = 0
+        self._chunk: np.ndarray | None = None  # (k, D) being executed (naive / align / shift)
+        self._valid: np.ndarray | None = None  # (k,)
+        self._cursor = 0  # index in _chunk of the next action
+        self._remaining = 0  # actions left to execute from _chunk before re-planning
+        self._ensembler.reset()
+        self._checker.reset()
+
+    # ---- one control step -------------------------------------------------------------------------------------
+
+    def __call__(self, obs: Mapping[str, np.ndarray]) -> np.ndarray:
+        """obs: {observation.images.<cam>: (H, W, 3) uint8, observation.state: (S,) float} -> action (D,) float32."""
+        t0 = time.perf_counter()
+        if self.plan is None:
+            raise RuntimeError("no plan yet: call reset(plan=[...]) before the first step")
+        info: dict[str, Any] = {
+            "replanned": False,
+            "chunk_index": None,
+            "i_star": None,
+            "start": None,
+            "held": False,
+            "switched": None,
+            "policy_latency_s": 0.0,
+            "subtask_index": self.subtask_index,
+        }
+        if self.done:
+            # The plan is finished: stay where the last action put the robot rather than act on no instruction.
+            if self._last_action is None:
+                raise RuntimeError("the plan is done and no action was ever returned; call reset()")
+            self.steps += 1
+            info.update(held=True, valid_prob=float("nan"))
+            return self._finish(self._last_action, info, t0)
+
+        state = self._check_obs(obs)
+        if not np.isfinite(state).all():
+            bad = np.where(~np.isfinite(state))[0].tolist()
+            if self.on_nan == "raise" or self._last_action is None:
+                why = "" if self.on_nan == "raise" else " (on_nan='hold' but there is no previous action to hold)"
+                raise ValueError(f"'{OBS_STATE}' has non-finite values at dims {bad}: {state.tolist()}{why}")
+            # Hold: the executing chunk was planned from observations we can no longer check against; re-plan
+            # from the next good one. The ensembler only advances, so its chunks stay aligned with time.
+            self._remaining = 0
+            self._ensembler.skip()
+            info.update(held=True, valid_prob=float("nan"))
+            info["switched"] = self._end_step(None)
+            return self._finish(self._last_action, info, t0)
+
+        if self.execution == "ensemble":
+            actions, valid, info["policy_latency_s"] = self._predict(obs)
+            action, valid_prob = self._ensembler.update(actions, valid)
+            info["replanned"] = True
+        else:
+            if self._remaining == 0:
+                self._plan_chunk(obs, state, info)
+            i = self._cursor
+            action, valid_prob = self._chunk[i], float(self._valid[i])
+            info["chunk_index"] = i
+            self._cursor += 1
+            self._remaining -= 1
+        # Clipped: an ensemble of probabilities can leave [0, 1] by a rounding error.
+        valid_prob = min(max(valid_prob, 0.0), 1.0)
+        info["valid_prob"] = valid_prob
+        self._last_action = np.array(action, dtype=np.float32)
+        info["switched"] = self._end_step(valid_prob)
+        return self._finish(self._last_action, info, t0)
+
+    def _finish(self, action: np.ndarray, info: dict, t0: float) -> np.ndarray:
+        info.update(done=self.done, step=self.steps, latency_s=time.perf_counter() - t0)
+        self.last_info = info
+        return action.copy()
+
+    def _plan_chunk(self, obs: Mapping[str, np.ndarray], state: np.ndarray, info: dict) -> None:
+        """Predict a chunk and choose where execution starts in it (naive: 0; align/shift: i* + offset)."""
+        actions, valid, info["policy_latency_s"] = self._predict(obs)
+        k = actions.shape[0]
+        if self.n_action_steps > k:
+            raise ValueError(f"n_action_steps={self.n_action_steps} is longer than the predicted chunk (k={k})")
+        start = 0
+        if self.execution in ("align", "shift") and not self._first_chunk:
+            i_star = align_index(state, actions, self.align_dims)
+            if self.execution == "shift":
+                actions = shift_chunk(actions, state, self.align_dims, anchor=i_star)
+            start = aligned_start(i_star, self.offset, k)
+            info.update(i_star=i_star, start=start)
+        self._chunk, self._valid = actions, valid
+        self._cursor, self._remaining = start, min(self.n_action_steps, k - start)
+        self._first_chunk = False
+        info["replanned"] = True
+
+    def _end_step(self, valid_prob: float | None) -> str | None:
+        """Count the step, run the switching rule; switch sub-task if it fires. Returns the reason or None."""
+        self.steps += 1
+        self._subtask_steps += 1
+        reason = None
+        if self.switching == "fixed":
+            n = self.steps_per_subtask
+            n = n[self.subtask_index] if isinstance(n, list) else n
+            if self._subtask_steps >= n:
+                reason = "fixed"
+        elif valid_prob is not None and self._checker.update(1.0 - valid_prob):
+            reason = "mask"
+        if reason is None and self.max_steps_per_subtask is not None:
+            if self._subtask_steps >= self.max_steps_per_subtask:
+                reason = "budget"
+        if reason is not None:
+            self.subtask_index += 1
+            self.done = self.subtask_index >= len(self.plan)
+            self._start_subtask()
+        return reason
+
+    # ---- policy I/O -------------------------------------------------------------------------------------------
+
+    def _check_obs(self, obs: Mapping[str, np.ndarray]) -> np.ndarray:
+        """Raise ValueError naming the key, expected vs got; returns observation.state as (S,) float32."""
+        if not isinstance(obs, Mapping):
+            raise ValueError(f"observation must be a dict of numpy arrays, got {type(obs).__name__}")
+        keys = sorted(obs)
+        h, w = self.image_size
+        for cam in self.cameras:
+            key = image_key(cam)
+            if key not in obs:
+                raise ValueError(
+                    f"observation is missing key '{key}' (policy cameras={self.cameras}); observation has keys {keys}"
+                )
+            img = np.asarray(obs[key])
+            if img.shape != (h, w, 3) or img.dtype != np.uint8:
+                raise ValueError(
+                    f"'{key}': expected shape ({h}, {w}, 3) (H, W, 3) dtype uint8, "
+                    f"got shape {img.shape} dtype {img.dtype}"
+                )
+        if OBS_STATE not in obs:
+            raise ValueError(f"observation is missing key '{OBS_STATE}'; observation has keys {keys}")
+        state = np.asarray(obs[OBS_STATE])
+        # Any float width is accepted (float64 from another env is lossless enough); ints/bools mean a wrong array.
+        if state.shape != (self.state_dim,) or not np.issubdtype(state.dtype, np.floating):
+            raise ValueError(
+                f"'{OBS_STATE}': expected shape ({self.state_dim},) (S,) of a float dtype, "
+                f"got shape {state.shape} dtype {state.dtype}"
+            )
+        return state.astype(np.float32)
+
+    @torch.inference_mode()
+    def _predict(self, obs: Mapping[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray, float]:
+        """One policy call on a batch of 1. Returns actions (k, D) float32, valid_prob (k,) float32, seconds."""
+        batch: dict[str, Any] = {
+            # HWC -> CHW is a view; contiguous so the copy to the device is one block.
+            image_key(cam): torch.from_numpy(np.ascontiguousarray(np.asarray(obs[image_key(cam)]).transpose(2, 0, 1)))
+            .unsqueeze(0)
+            .to(self.device)
+            for cam in self.cameras
+        }
+        state = np.asarray(obs[OBS_STATE], dtype=np.float32)
+        batch[OBS_STATE] = torch.from_numpy(state.copy()).unsqueeze(0).to(self.device)
+        batch[TASK] = [self.plan[self.subtask_index]]
+        t0 = time.perf_counter()
+        out = self.policy.predict_action_chunk(batch)
+        actions = out["action"].detach().float().cpu().numpy()
+        valid = out["valid_prob"].detach().float().cpu().numpy()
+        seconds = time.perf_counter() - t0  # includes the device -> host copy, i.e. the wait for the device
+        self.n_predictions += 1
+        if actions.ndim != 3 or actions.shape[0] != 1 or actions.shape[2] != self.action_dim:
+            raise RuntimeError(f"policy returned 'action' of shape {actions.shape}, expected (1, k, {self.action_dim})")
+        if valid.shape != actions.shape[:2]:
+            raise RuntimeError(f"policy returned 'valid_prob' of shape {valid.shape}, expected {actions.shape[:2]}")
+        if not (np.isfinite(actions).all() and np.isfinite(valid).all()):
+            # A broken model, not bad input: holding would hide it.
+            raise RuntimeError(f"policy returned non-finite actions or valid_prob for task {batch[TASK][0]!r}")
+        return actions[0], valid[0], seconds
+
+
+def _is_int(x: Any) -> bool:
+    return isinstance(x, (int, np.integer)) and not isinstance(x, bool)
+
+
+def _is_pos_int(x: Any) -> bool:
+    return _is_int(x) and x >= 1

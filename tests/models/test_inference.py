@@ -1,0 +1,424 @@
+"""InferencePolicy: batching, each execution mode, the alignment rule in the loop, sub-task switching, bad input,
+from_pretrained's contract, and a short real rollout in the tabletop env around a tiny random ACT."""
+
+from __future__ import annotations
+
+import sys
+import types
+
+import numpy as np
+import pytest
+import torch
+
+from data.keys import ACTION, OBS_STATE, TASK, image_key
+from models.chunking import ensemble_weights
+from models.inference import InferencePolicy
+from models.policy import make_policy
+
+H = W = 32
+K = 8  # chunk_size
+N_STEPS = 4  # n_action_steps
+TINY = dict(
+    cameras=["top"],
+    state_dim=4,
+    action_dim=4,
+    image_size=[H, W],
+    chunk_size=K,
+    n_action_steps=N_STEPS,
+    dim_model=32,
+    n_heads=2,
+    dim_feedforward=64,
+    n_encoder_layers=1,
+    n_decoder_layers=1,
+    n_vae_encoder_layers=1,
+    latent_dim=8,
+    dropout=0.0,
+    text={"mode": "none"},
+    use_bca=False,
+)
+STATS = {
+    OBS_STATE: {"mean": [0.0] * 4, "std": [1.0] * 4},
+    ACTION: {"mean": [0.0, 0.0, 0.1, 0.5], "std": [0.1, 0.1, 0.05, 0.5]},
+}
+
+
+@pytest.fixture
+def act():
+    torch.manual_seed(0)
+    return make_policy("act", TINY, STATS)
+
+
+def obs(state=(0.0, 0.0, 0.1, 0.0), seed: int = 0) -> dict[str, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    return {
+        image_key("top"): rng.integers(0, 256, (H, W, 3), dtype=np.uint8),
+        OBS_STATE: np.asarray(state, dtype=np.float32),
+    }
+
+
+def line_chunk(call: int, k: int = K) -> np.ndarray:
+    """(k, 4): step i of call c is at x = 0.1·i, y = c (so executed actions tell which chunk they came from)."""
+    chunk = np.zeros((k, 4), np.float32)
+    chunk[:, 0] = 0.1 * np.arange(k)
+    chunk[:, 1] = call
+    chunk[:, 3] = 0.5
+    return chunk
+
+
+def stub(monkeypatch, policy, chunk_fn=line_chunk, valid_fn=None) -> list[dict]:
+    """Replace predict_action_chunk by hand-made chunks; returns the list of batches it was called with."""
+    calls: list[dict] = []
+
+    def predict(batch):
+        c = len(calls)
+        calls.append(batch)
+        actions = chunk_fn(c)
+        valid = np.ones(len(actions), np.float32) if valid_fn is None else valid_fn(c)
+        valid = torch.as_tensor(valid, dtype=torch.float32)
+        return {"action": torch.from_numpy(actions)[None], "valid_prob": valid[None]}
+
+    monkeypatch.setattr(policy, "predict_action_chunk", predict)
+    return calls
+
+
+# ---- every mode, real tiny ACT ----------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("execution", ["naive", "ensemble", "align", "shift"])
+def test_each_mode_returns_a_d_action(act, execution):
+    wrapper = InferencePolicy(act, execution=execution)
+    for t in range(6):
+        action = wrapper(obs(seed=t))
+        assert action.shape == (4,) and action.dtype == np.float32 and np.isfinite(action).all()
+        info = wrapper.last_info
+        assert 0.0 <= info["valid_prob"] <= 1.0 and info["latency_s"] >= info["policy_latency_s"] >= 0.0
+        assert info["step"] == t + 1 and not info["held"]
+    assert wrapper.n_predictions == (6 if execution == "ensemble" else 2)
+
+
+def test_batch_is_chw_uint8_with_batch_dim_and_the_current_instruction(act, monkeypatch):
+    calls = stub(monkeypatch, act)
+    wrapper = InferencePolicy(act, execution="naive")
+    wrapper.reset(plan=["grasp the cube", "place the cube"])
+    o = obs(state=(0.1, 0.2, 0.3, 0.4))
+    wrapper(o)
+    batch = calls[0]
+    img = batch[image_key("top")]
+    assert img.dtype == torch.uint8 and tuple(img.shape) == (1, 3, H, W)
+    assert torch.equal(img[0], torch.from_numpy(o[image_key("top")]).permute(2, 0, 1))
+    assert batch[OBS_STATE].dtype == torch.float32 and tuple(batch[OBS_STATE].shape) == (1, 4)
+    assert batch[TASK] == ["grasp the cube"]
+
+
+def test_naive_replans_every_n_action_steps(act, monkeypatch):
+    calls = stub(monkeypatch, act)
+    wrapper = InferencePolicy(act, execution="naive")  # n_action_steps from the config: 4 of k = 8
+    actions = [wrapper(obs()) for _ in range(12)]
+    assert len(calls) == 3
+    expected = np.concatenate([line_chunk(c)[:N_STEPS] for c in range(3)])
+    np.testing.assert_array_equal(np.stack(actions), expected)
+
+
+def test_naive_n_action_steps_override_and_replanned_flag(act, monkeypatch):
+    calls = stub(monkeypatch, act)
+    wrapper = InferencePolicy(act, execution="naive", n_action_steps=3)
+    flags, index = [], []
+    for _ in range(7):
+        wrapper(obs())
+        flags.append(wrapper.last_info["replanned"])
+        index.append(wrapper.last_info["chunk_index"])
+    assert len(calls) == 3 and flags == [True, False, False, True, False, False, True]
+    assert index == [0, 1, 2, 0, 1, 2, 0]
+
+
+def test_ensemble_predicts_every_step_and_averages(act, monkeypatch):
+    calls = stub(monkeypatch, act)
+    m = 0.1
+    wrapper = InferencePolicy(act, execution="ensemble", ensemble_m=m)
+    a0, a1, a2 = (wrapper(obs()) for _ in range(3))
+    assert len(calls) == 3
+    np.testing.assert_allclose(a0, line_chunk(0)[0])
+    w = ensemble_weights(3, m)  # step 2: chunk 0 at its step 2 (oldest), chunk 1 at 1, chunk 2 at 0
+    expected = w[0] * line_chunk(0)[2] + w[1] * line_chunk(1)[1] + w[2] * line_chunk(2)[0]
+    np.testing.assert_allclose(a2, expected, rtol=1e-6)
+    assert wrapper.last_info["chunk_index"] is None and wrapper.last_info["replanned"]
+
+
+# ---- alignment in the loop --------------------------------------------------------------------------------------
+
+
+def test_align_starts_the_next_chunk_at_i_star_plus_offset(act, monkeypatch):
+    calls = stub(monkeypatch, act)
+    wrapper = InferencePolicy(act, execution="align", offset=2)
+    first = [wrapper(obs()) for _ in range(N_STEPS)]
+    # The first chunk of an episode has no predecessor: it runs from index 0.
+    np.testing.assert_array_equal(np.stack(first), line_chunk(0)[:N_STEPS])
+    assert wrapper.last_info["i_star"] is None
+    # The robot is now at x = 0.31 (pose dims x, y, z; the gripper state is ignored): i* = 3, start = 5.
+    at = (0.31, 1.0, 0.0, 0.9)
+    a = wrapper(obs(state=at))
+    assert len(calls) == 2 and wrapper.last_info["i_star"] == 3 and wrapper.last_info["start"] == 5
+    np.testing.assert_array_equal(a, line_chunk(1)[5])
+    # Execution stops at the chunk end (steps 5, 6, 7: 3 < n_action_steps), then re-plans.
+    rest = [wrapper(obs(state=at)) for _ in range(2)]
+    np.testing.assert_array_equal(np.stack(rest), line_chunk(1)[6:8])
+    assert len(calls) == 2
+    wrapper(obs(state=(0.0, 2.0, 0.0, 0.0)))
+    assert len(calls) == 3 and wrapper.last_info["i_star"] == 0 and wrapper.last_info["start"] == 2
+
+
+def test_align_past_the_end_executes_the_last_action_then_replans(act, monkeypatch):
+    calls = stub(monkeypatch, act)
+    wrapper = InferencePolicy(act, execution="align", offset=2)
+    for _ in range(N_STEPS):
+        wrapper(obs())
+    far = (5.0, 1.0, 0.0, 0.0)  # beyond the chunk's end: i* = 7, 7 + 2 clamps to 7
+    a = wrapper(obs(state=far))
+    assert wrapper.last_info["i_star"] == 7 and wrapper.last_info["start"] == 7
+    np.testing.assert_array_equal(a, line_chunk(1)[7])
+    wrapper(obs(state=far))
+    assert len(calls) == 3 and wrapper.last_info["replanned"]
+
+
+def test_shift_translates_the_chunk_onto_p(act, monkeypatch):
+    stub(monkeypatch, act)
+    wrapper = InferencePolicy(act, execution="shift", offset=2)
+    for _ in range(N_STEPS):
+        wrapper(obs())
+    p = np.array([0.33, 1.2, 0.05, 0.9], np.float32)  # closest step 3 = (0.3, 1, 0); gripper state is not a pose
+    a = wrapper(obs(state=p))
+    assert wrapper.last_info["i_star"] == 3 and wrapper.last_info["start"] == 5
+    chunk = line_chunk(1)
+    expected = chunk[5].copy()
+    expected[:3] += p[:3] - chunk[3, :3]
+    np.testing.assert_allclose(a, expected, atol=1e-6)
+    assert a[3] == chunk[5, 3]  # gripper command untouched
+
+
+# ---- sub-task switching -----------------------------------------------------------------------------------------
+
+
+def test_mask_switches_after_exactly_n_invalid_executed_steps(act, monkeypatch):
+    # Sub-task 0, chunk 0 (k = 8, all executed): invalid = 0, 0, .9, .9, 0 (resets), .9, .9, .9 -> switch at step 8.
+    seqs = {0: [1, 1, 0.1, 0.1, 1, 0.1, 0.1, 0.1]}
+    calls = stub(monkeypatch, act, valid_fn=lambda c: np.array(seqs.get(c, [0.0] * K), np.float32))
+    wrapper = InferencePolicy(act, execution="naive", n_action_steps=K)
+    wrapper.reset(plan=["grasp", "place"])
+    for t in range(7):
+        wrapper(obs())
+        assert wrapper.subtask_index == 0 and wrapper.last_info["switched"] is None, t
+    assert wrapper._checker.streak == 2  # n − 1: not yet
+    wrapper(obs())
+    assert wrapper.subtask_index == 1 and wrapper.last_info["switched"] == "mask"
+    assert wrapper.last_info["subtask_index"] == 0 and not wrapper.done and wrapper.instruction == "place"
+    # The queue was reset: the next step predicts anew, with the next instruction.
+    wrapper(obs())
+    assert len(calls) == 2 and calls[1][TASK] == ["place"] and wrapper.last_info["replanned"]
+    wrapper(obs())
+    assert not wrapper.done
+    last = wrapper(obs())
+    assert wrapper.done and wrapper.subtask_index == 2 and wrapper.instruction is None
+    # Once done the policy is not run again; the last action is held.
+    held = wrapper(obs())
+    assert len(calls) == 2 and wrapper.last_info["held"] and wrapper.last_info["done"]
+    np.testing.assert_array_equal(held, last)
+
+
+def test_mask_never_switches_at_or_below_the_threshold(act, monkeypatch):
+    stub(monkeypatch, act, valid_fn=lambda c: np.full(K, 0.25, np.float32))  # invalid = 0.75 exactly
+    wrapper = InferencePolicy(act, execution="align")
+    for _ in range(30):
+        wrapper(obs())
+    assert wrapper.subtask_index == 0 and not wrapper.done
+
+
+def test_ensemble_switches_on_the_ensembled_valid_prob(act, monkeypatch):
+    stub(monkeypatch, act, valid_fn=lambda c: np.full(K, 0.0 if c >= 2 else 1.0, np.float32))
+    wrapper = InferencePolicy(act, execution="ensemble", ensemble_m=0.0, completion_n=1, completion_threshold=0.5)
+    wrapper(obs())  # chunks {0}: valid 1
+    wrapper(obs())  # {0, 1}: valid 1
+    wrapper(obs())  # {0, 1, 2}: valid 2/3 -> invalid 1/3
+    wrapper(obs())  # {0, 1, 2, 3}: valid 1/2 -> invalid 1/2, not above
+    assert not wrapper.done
+    wrapper(obs())  # {0..4}: valid 2/5 -> invalid 0.6 > 0.5
+    assert wrapper.done and wrapper.last_info["switched"] == "mask"
+
+
+def test_fixed_switching_ignores_the_mask(act, monkeypatch):
+    stub(monkeypatch, act, valid_fn=lambda c: np.zeros(K, np.float32))  # the mask says "invalid" throughout
+    wrapper = InferencePolicy(act, execution="naive", switching="fixed", steps_per_subtask=[2, 3])
+    wrapper.reset(plan=["a", "b"])
+    reasons = []
+    for _ in range(5):
+        wrapper(obs())
+        reasons.append(wrapper.last_info["switched"])
+    assert reasons == [None, "fixed", None, None, "fixed"] and wrapper.done
+    wrapper = InferencePolicy(act, execution="naive", switching="fixed", steps_per_subtask=4)
+    wrapper.reset(plan=["a", "b", "c"])
+    for t in range(12):
+        assert wrapper.subtask_index == t // 4
+        wrapper(obs())
+    assert wrapper.done
+    with pytest.raises(ValueError, match="steps_per_subtask has 2 entries but the plan has 3"):
+        InferencePolicy(act, switching="fixed", steps_per_subtask=[2, 3]).reset(plan=["a", "b", "c"])
+
+
+def test_step_budget_is_the_fallback(act, monkeypatch):
+    stub(monkeypatch, act)  # always valid: the checker never fires
+    wrapper = InferencePolicy(act, execution="align", max_steps_per_subtask=5)
+    wrapper.reset(plan=["a", "b"])
+    for _ in range(4):
+        wrapper(obs())
+    assert wrapper.subtask_index == 0
+    wrapper(obs())
+    assert wrapper.subtask_index == 1 and wrapper.last_info["switched"] == "budget"
+    for _ in range(5):
+        wrapper(obs())
+    assert wrapper.done and wrapper.subtask_index == 2
+
+
+def test_reset_starts_a_fresh_episode(act, monkeypatch):
+    calls = stub(monkeypatch, act)
+    wrapper = InferencePolicy(act, execution="align", max_steps_per_subtask=1)
+    wrapper(obs())
+    assert wrapper.done
+    wrapper.reset(instruction="again")
+    assert not wrapper.done and wrapper.subtask_index == 0 and wrapper.plan == ["again"]
+    wrapper(obs(state=(5.0, 0, 0, 0)))
+    # After reset the first chunk is not aligned again.
+    assert len(calls) == 2 and wrapper.last_info["i_star"] is None and wrapper.last_info["chunk_index"] == 0
+
+
+# ---- bad input --------------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "mutate, match",
+    [
+        (lambda o: o.pop(image_key("top")), r"missing key 'observation\.images\.top'"),
+        (lambda o: o.pop(OBS_STATE), r"missing key 'observation\.state'"),
+        (lambda o: o.update({image_key("top"): np.zeros((3, H, W), np.uint8)}), r"images\.top.*\(32, 32, 3\).*got"),
+        (lambda o: o.update({image_key("top"): np.zeros((H, W, 3), np.float32)}), r"images\.top.*uint8.*float32"),
+        (lambda o: o.update({OBS_STATE: np.zeros(3, np.float32)}), r"observation\.state.*\(4,\).*got shape \(3,\)"),
+        (lambda o: o.update({OBS_STATE: np.zeros(4, np.int64)}), r"observation\.state.*float.*int64"),
+    ],
+)
+def test_bad_observation_names_the_key(act, mutate, match):
+    wrapper = InferencePolicy(act)
+    o = obs()
+    mutate(o)
+    with pytest.raises(ValueError, match=match):
+        wrapper(o)
+
+
+def test_float64_state_and_extra_keys_are_accepted(act):
+    o = obs()
+    o[OBS_STATE] = o[OBS_STATE].astype(np.float64)
+    o["ground_truth.object_positions"] = np.zeros((3, 3))
+    assert InferencePolicy(act)(o).shape == (4,)
+
+
+def test_nan_raise(act):
+    wrapper = InferencePolicy(act, on_nan="raise")
+    wrapper(obs())
+    with pytest.raises(ValueError, match=r"observation\.state' has non-finite values at dims \[1\]"):
+        wrapper(obs(state=(0.0, np.nan, 0.1, 0.0)))
+
+
+def test_nan_hold_returns_the_last_action_and_replans_after(act, monkeypatch):
+    calls = stub(monkeypatch, act)
+    wrapper = InferencePolicy(act, execution="naive", on_nan="hold")
+    with pytest.raises(ValueError, match="no previous action to hold"):
+        wrapper(obs(state=(np.nan, 0, 0, 0)))  # first step: nothing to hold
+    a0 = wrapper(obs())
+    a1 = wrapper(obs(state=(np.inf, 0, 0, 0)))
+    np.testing.assert_array_equal(a1, a0)
+    assert wrapper.last_info["held"] and wrapper.last_info["step"] == 2 and len(calls) == 1
+    wrapper(obs())  # the chunk planned before the glitch is dropped: a fresh one
+    assert len(calls) == 2 and wrapper.last_info["replanned"]
+
+
+def test_bad_plan(act):
+    wrapper = InferencePolicy(act)
+    with pytest.raises(ValueError, match="zero sub-tasks"):
+        wrapper.reset(plan=[])
+    with pytest.raises(ValueError, match="list of instructions"):
+        wrapper.reset(plan="grasp the cube")
+    with pytest.raises(ValueError, match="not both"):
+        wrapper.reset(plan=["a"], instruction="b")
+    with pytest.raises(ValueError, match="not strings"):
+        wrapper.reset(plan=["a", 3])
+
+
+def test_text_policy_needs_a_plan(act, monkeypatch):
+    monkeypatch.setattr(act.config.text, "mode", "dora")  # only `use_text` is read by the wrapper
+    wrapper = InferencePolicy(act)
+    with pytest.raises(RuntimeError, match="reset"):
+        wrapper(obs())
+    with pytest.raises(ValueError, match="conditioned on text"):
+        wrapper.reset()
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"execution": "smooth"}, "execution must be one of"),
+        ({"offset": -1}, "offset must be"),
+        ({"align_dims": (0, 4)}, "align_dims"),
+        ({"n_action_steps": K + 1}, "n_action_steps"),
+        ({"switching": "fixed"}, "steps_per_subtask"),
+        ({"steps_per_subtask": 5}, "only used with switching='fixed'"),
+        ({"completion_threshold": 1.0}, "completion_threshold"),
+        ({"max_steps_per_subtask": 0}, "max_steps_per_subtask"),
+        ({"on_nan": "zero"}, "on_nan"),
+    ],
+)
+def test_bad_settings(act, kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        InferencePolicy(act, **kwargs)
+
+
+def test_non_finite_policy_output_is_an_error(act, monkeypatch):
+    stub(monkeypatch, act, chunk_fn=lambda c: np.full((K, 4), np.nan, np.float32))
+    with pytest.raises(RuntimeError, match="non-finite"):
+        InferencePolicy(act, on_nan="hold")(obs())
+
+
+# ---- loading ----------------------------------------------------------------------------------------------------
+
+
+def test_from_pretrained_uses_load_exported(act, monkeypatch):
+    seen = []
+
+    def load_exported(path, device="cpu"):
+        seen.append((path, device))
+        return act, {"format_version": 1}
+
+    monkeypatch.setitem(sys.modules, "models.export", types.SimpleNamespace(load_exported=load_exported))
+    wrapper = InferencePolicy.from_pretrained("checkpoints/demo", execution="naive", n_action_steps=2)
+    assert seen == [("checkpoints/demo", "cpu")] and wrapper.policy is act and wrapper.meta == {"format_version": 1}
+    assert wrapper.execution == "naive" and wrapper.n_action_steps == 2 and not wrapper.policy.training
+
+
+# ---- a real rollout ---------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("execution", ["align", "ensemble"])
+def test_tabletop_rollout_plumbing(act, execution):
+    from data.sim.env import TabletopEnv
+
+    env = TabletopEnv(task="pick_place", n_distractors=1, height=H, width=W, cameras=("top",), render_masks=False)
+    try:
+        o, _ = env.reset(seed=0)
+        wrapper = InferencePolicy(act, execution=execution, max_steps_per_subtask=12)
+        plan = [st.instruction for st in env.task_spec.subtasks]
+        wrapper.reset(plan=plan)
+        for _ in range(30):
+            action = wrapper(o)
+            assert action.shape == env.action_space.shape and action.dtype == np.float32
+            o, _, terminated, truncated, _ = env.step(action)
+            if terminated or truncated:
+                break
+        assert wrapper.steps == 30 and wrapper.done and wrapper.subtask_index == len(plan) == 2
+    finally:
+        env.close()
