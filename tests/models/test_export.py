@@ -130,3 +130,27 @@ def test_cli_export_writes_checkpoints_name(trained, tmp_path, train_cli):
     assert meta["policy"] == "act"
     again = train_cli("stage=export", f"workdir={workdir}", "name=demo", cwd=tmp_path)
     assert again.returncode == 0 and "reusing" in again.stdout
+
+
+def test_from_pretrained_drives_the_tabletop_to_the_end_of_an_episode(trained, tmp_path):
+    from data.collect import make_env
+    from models.inference import InferencePolicy
+
+    out = export_policy(trained, tmp_path / "demo", {"name": "demo"})
+    policy = InferencePolicy.from_pretrained(out, execution="align", max_steps_per_subtask=15)
+    env = make_env(EnvConfig(), "pick_place", "clean")
+    try:
+        obs, info = env.reset(seed=5)
+        policy.reset(plan=[s.instruction for s in env.task_spec.subtasks])
+        steps = 0
+        while not policy.done:
+            action = policy(obs)
+            assert action.shape == (4,) and np.isfinite(action).all()
+            obs, _, _, truncated, info = env.step(action)
+            steps += 1
+            if truncated:
+                break
+        # An untrained policy never completes its sub-tasks: the step budget moves it through the plan.
+        assert policy.done and policy.subtask_index == 2 and steps <= 2 * 15 + 1
+    finally:
+        env.close()
