@@ -48,17 +48,17 @@ def main(dict_cfg: DictConfig) -> None:
     cfg: Config = OmegaConf.to_object(dict_cfg)
 
     from data.sim.gl import GLUnavailableError
+    from models.export import ExportError
     from train.atomic import StageOutputError
     from train.checkpoint import CheckpointError
     from train.config import ConfigError
-    from train.stages import StageNotBuiltError, run
+    from train.stages import run
 
     _distributed_env_from_submitit()
     _status("running", pid=os.getpid())
     try:
         outputs = run(cfg)
-    except (ConfigError, StageOutputError, StageNotBuiltError, GLUnavailableError, CheckpointError,
-            FloatingPointError) as err:
+    except (ConfigError, StageOutputError, GLUnavailableError, CheckpointError, ExportError, FloatingPointError) as err:
         # Expected, user-fixable problems: one line, non-zero exit, no traceback.
         _status("failed", error=str(err))
         print(f"error: {err}", file=sys.stderr)

@@ -18,6 +18,7 @@ from omegaconf import OmegaConf
 
 from data.segment.config import SegmentConfig
 from data.triplets import TripletsConfig
+from train.evaluation import EvalConfig
 from train.loop import FitConfig
 
 
@@ -94,6 +95,9 @@ class Config:
     export: ExportConfig = field(default_factory=ExportConfig)
     # The exported policy's name: `stage=export` writes checkpoints/<name>/.
     name: str = "demo"
+    # stage=evaluate: the export folder to roll out (default: DIR/export) and the evaluation settings.
+    checkpoint: str | None = None
+    eval: EvalConfig = field(default_factory=EvalConfig)
     # The policy group (`policy=act`): its `name` picks the class in models.policy.POLICIES, the other
     # keys are that policy's config fields, checked by its config class when the policy is built.
     policy: dict[str, Any] = field(default_factory=lambda: {"name": "act"})

@@ -15,16 +15,8 @@ from pathlib import Path
 
 from train.atomic import StageOutput, StageOutputError, build_atomically
 from train.config import PIPELINE, CollectConfig, Config, ConfigError, Stage, validate_collect, validate_env
+from train.evaluation import run_evaluate
 from train.loop import FitConfig
-
-# Where each stage that is not built yet is tracked, so `stage=<name>` can say so.
-NOT_BUILT = {
-    "evaluate": "issue #5",
-}
-
-
-class StageNotBuiltError(RuntimeError):
-    """The requested stage does not exist yet."""
 
 
 def debug_collect(cfg: CollectConfig) -> CollectConfig:
@@ -288,24 +280,17 @@ STAGES: dict[str, Callable[[Config], StageOutput]] = {
     "triplets": run_triplets,
     "fit": run_fit,
     "export": run_export,
+    "evaluate": run_evaluate,
 }
 
 
 def run_stage(name: str, cfg: Config) -> StageOutput:
-    if name not in STAGES:
-        raise StageNotBuiltError(f"stage={name} is not built yet (tracked in {NOT_BUILT[name]})")
     return STAGES[name](cfg)
 
 
 def run(cfg: Config) -> list[StageOutput]:
-    """Run `cfg.stage`, or with `stage=all` every built stage of the pipeline in order."""
+    """Run `cfg.stage`, or with `stage=all` every stage of the pipeline in order."""
     stage = cfg.stage.value if isinstance(cfg.stage, Stage) else str(cfg.stage)
     if stage != "all":
         return [run_stage(stage, cfg)]
-    outputs = []
-    for name in PIPELINE:
-        if name not in STAGES:
-            print(f"[all] stopping before '{name}': not built yet (tracked in {NOT_BUILT[name]})")
-            break
-        outputs.append(run_stage(name, cfg))
-    return outputs
+    return [run_stage(name, cfg) for name in PIPELINE]

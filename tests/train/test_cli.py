@@ -61,9 +61,3 @@ def test_foreign_output_folder_stops(tmp_path, train_cli):
     assert proc.returncode == 2
     assert "is not a completed 'collect' output" in proc.stderr
     assert (tmp_path / "w" / "collect" / "notes.txt").read_text() == "mine"
-
-
-def test_unbuilt_stage_says_so(tmp_path, train_cli):
-    proc = train_cli("stage=evaluate", f"workdir={tmp_path / 'w'}", cwd=tmp_path)
-    assert proc.returncode == 2
-    assert "stage=evaluate is not built yet" in proc.stderr

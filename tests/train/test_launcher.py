@@ -29,9 +29,10 @@ def test_submitit_local_multirun_of_two_tiny_fits(triplets, tmp_path, train_cli)
         "policy.use_bca=false",
         *[f"policy.{k}={v}" for k, v in tiny.items()],
     )
-    assert proc.returncode == 0, proc.stderr[-3000:]
     statuses = sorted(tmp_path.rglob("status.json"))
-    assert len(statuses) == 2
-    assert [json.loads(p.read_text())["status"] for p in statuses] == ["completed", "completed"]
+    records = [json.loads(p.read_text()) for p in statuses]
+    logs = "\n".join(p.read_text()[-1500:] for p in tmp_path.rglob("*_log.*"))
+    assert proc.returncode == 0, f"{proc.stdout[-1500:]}\n{proc.stderr[-3000:]}\n{records}\n{logs}"
+    assert [r["status"] for r in records] == ["completed", "completed"], f"{records}\n{logs}"
     for seed in (0, 1):
         assert (tmp_path / f"seed_{seed}" / "fit" / "checkpoints" / "last").is_file()
