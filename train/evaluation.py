@@ -62,7 +62,7 @@ UNITS = {
 
 @dataclass
 class EvalConfig:
-    episodes: int = 20  # per preset
+    episodes: int = 8  # per preset (the main job; issue 7's tables use >= 50)
     presets: list[str] = field(default_factory=lambda: list(ALL_PRESETS))
     task: str = "pick_place"
     execution: str = "align"  # naive | ensemble | align | shift (InferencePolicy)

@@ -293,4 +293,24 @@ def run(cfg: Config) -> list[StageOutput]:
     stage = cfg.stage.value if isinstance(cfg.stage, Stage) else str(cfg.stage)
     if stage != "all":
         return [run_stage(stage, cfg)]
-    return [run_stage(name, cfg) for name in PIPELINE]
+    outputs = [run_stage(name, cfg) for name in PIPELINE]
+    _print_where_things_are(cfg)
+    return outputs
+
+
+def _print_where_things_are(cfg: Config) -> None:
+    """After `stage=all`: the checkpoint, the metrics and the pictures a user wants to open next."""
+    workdir = Path(cfg.workdir)
+    things = {
+        "checkpoint": Path(cfg.export.checkpoints_dir) / cfg.name,
+        "metrics": workdir / "evaluate" / "metrics.json",
+        "collect contact sheet": workdir / "collect" / "contact_sheet.png",
+        "triplet preview": workdir / "triplets" / "preview.png",
+        "loss curves": workdir / "fit" / "loss_curves.png",
+        "trajectory plot": workdir / "evaluate" / "trajectory_naive_vs_align.png",
+        "videos": workdir / "evaluate" / "videos",
+    }
+    print("[all] done:")
+    for what, path in things.items():
+        if path.exists():
+            print(f"  {what:22s} {path}")

@@ -36,3 +36,55 @@ def test_submitit_local_multirun_of_two_tiny_fits(triplets, tmp_path, train_cli)
     assert [r["status"] for r in records] == ["completed", "completed"], f"{records}\n{logs}"
     for seed in (0, 1):
         assert (tmp_path / f"seed_{seed}" / "fit" / "checkpoints" / "last").is_file()
+
+
+def test_submitit_job_killed_mid_run_resumes_when_relaunched(triplets, tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    args = [
+        sys.executable,
+        "-m",
+        "train",
+        "-m",
+        "hydra/launcher=submitit_local",
+        "hydra.launcher.timeout_min=10",
+        "stage=fit",
+        "seed=0",
+        f"workdir={tmp_path}",
+        f"fit.dataset={triplets}",
+        "logger=none",
+        "fit.steps=10",
+        "fit.save_every=2",
+        "fit.batch_size=2",
+        "policy.text.mode=none",
+        "policy.use_bca=false",
+        "policy.dim_model=32",
+        "policy.n_heads=2",
+        "policy.dim_feedforward=64",
+        "policy.chunk_size=8",
+        "policy.n_action_steps=4",
+    ]
+    env = {**os.environ, "PYTHONPATH": str(root)}
+    first = subprocess.Popen(
+        args, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True
+    )
+    pointer = tmp_path / "fit" / "checkpoints" / "last"
+    deadline = time.time() + 300
+    while time.time() < deadline and not (pointer.is_file() and pointer.read_text().strip() >= "000002"):
+        time.sleep(0.05)
+    os.killpg(first.pid, signal.SIGKILL)  # the launcher and its job: a node that went away
+    first.wait()
+    killed_at = pointer.read_text().strip()
+    assert killed_at < "000010"
+
+    again = subprocess.run(args, env=env, capture_output=True, text=True, timeout=600)
+    assert again.returncode == 0, again.stderr[-3000:]
+    logs = "".join(p.read_text() for p in tmp_path.rglob("*_log.out"))
+    assert f"resuming from step {int(killed_at)}" in logs
+    assert pointer.read_text().strip() == "000010"
