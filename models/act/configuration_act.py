@@ -202,3 +202,19 @@ def _from_dict(cls: type, value: Any, name: str) -> Any:
     if unknown:
         raise ValueError(f"ActConfig.{name}: unknown keys {unknown}; known keys are {sorted(known)}")
     return cls(**value)
+
+
+# The smallest ACT that still exercises every part (tests, benchmarks): a step takes well under a second on 2 cores.
+TINY_SIZE: dict[str, Any] = {
+    "dim_model": 32,
+    "n_heads": 2,
+    "dim_feedforward": 64,
+    "n_encoder_layers": 1,
+    "n_decoder_layers": 1,
+    "n_vae_encoder_layers": 1,
+    "chunk_size": 8,
+    "n_action_steps": 4,
+    "latent_dim": 8,
+}
+# Empty shape fields: `stage=fit` fills cameras, state/action dims and image size in from the dataset.
+FROM_DATASET: dict[str, Any] = {"cameras": [], "state_dim": 0, "action_dim": 0, "image_size": []}

@@ -10,28 +10,14 @@ import pytest
 import torch
 
 from data.collect import collect_demonstrations
+from models.act.configuration_act import FROM_DATASET, TINY_SIZE
 from models.export import ExportError, export_policy, load_exported
 from models.policy import make_policy
 from train.checkpoint import last_checkpoint, load_model_state, read_policy_config
 from train.config import CollectConfig, EnvConfig, package_dir
 from train.loop import FitConfig, fit
 
-TINY = {
-    "dim_model": 32,
-    "n_heads": 2,
-    "dim_feedforward": 64,
-    "n_encoder_layers": 1,
-    "n_decoder_layers": 1,
-    "n_vae_encoder_layers": 1,
-    "chunk_size": 8,
-    "n_action_steps": 4,
-    "latent_dim": 8,
-    "cameras": [],
-    "state_dim": 0,
-    "action_dim": 0,
-    "image_size": [],
-    "use_bca": True,
-}
+TINY = {**TINY_SIZE, **FROM_DATASET, "use_bca": True}
 
 
 @pytest.fixture(scope="module")

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from data.collect import collect_demonstrations, episode_seed
+from models.act.configuration_act import FROM_DATASET, TINY_SIZE
 from models.export import export_policy
 from train.checkpoint import last_checkpoint
 from train.config import CollectConfig, Config, ConfigError, EnvConfig
@@ -28,22 +29,7 @@ from train.evaluation import (
 )
 from train.loop import FitConfig, fit
 
-TINY = {
-    "dim_model": 32,
-    "n_heads": 2,
-    "dim_feedforward": 64,
-    "n_encoder_layers": 1,
-    "n_decoder_layers": 1,
-    "n_vae_encoder_layers": 1,
-    "chunk_size": 8,
-    "n_action_steps": 4,
-    "latent_dim": 8,
-    "cameras": [],
-    "state_dim": 0,
-    "action_dim": 0,
-    "image_size": [],
-    "text": {"mode": "none"},
-}
+TINY = {**TINY_SIZE, **FROM_DATASET, "text": {"mode": "none"}}
 PRESET_KEYS = {
     "episodes",
     "successes",

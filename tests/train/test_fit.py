@@ -12,28 +12,14 @@ import pytest
 import torch
 from safetensors.torch import load_file
 
+from models.act.configuration_act import FROM_DATASET, TINY_SIZE
 from train.checkpoint import last_checkpoint
 from train.loop import FitConfig, fit
 
 ROOT = Path(__file__).resolve().parents[2]
 # Small enough to take a step in well under a second on 2 cores; dropout and the CVAE off where a test
 # compares runs whose random draws legitimately differ (DDP ranks).
-TINY = {
-    "dim_model": 32,
-    "n_heads": 2,
-    "dim_feedforward": 64,
-    "n_encoder_layers": 1,
-    "n_decoder_layers": 1,
-    "n_vae_encoder_layers": 1,
-    "chunk_size": 8,
-    "n_action_steps": 4,
-    "latent_dim": 8,
-    "cameras": [],
-    "state_dim": 0,
-    "action_dim": 0,
-    "image_size": [],
-    "text": {"mode": "none"},
-}
+TINY = {**TINY_SIZE, **FROM_DATASET, "text": {"mode": "none"}}
 
 
 def _fit_cfg(**overrides) -> FitConfig:
