@@ -15,7 +15,7 @@ def test_submitit_local_multirun_of_two_tiny_fits(triplets, tmp_path, train_cli)
     }
     proc = train_cli(
         "-m",
-        "hydra/launcher=submitit_local",
+        "hydra/launcher=local",
         "hydra.launcher.timeout_min=10",
         "stage=fit",
         "seed=0,1",
@@ -52,7 +52,7 @@ def test_submitit_job_killed_mid_run_resumes_when_relaunched(triplets, tmp_path)
         "-m",
         "train",
         "-m",
-        "hydra/launcher=submitit_local",
+        "hydra/launcher=local",
         "hydra.launcher.timeout_min=10",
         "stage=fit",
         "seed=0",
