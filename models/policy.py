@@ -68,6 +68,47 @@ class Policy(nn.Module, abc.ABC):
         return {"action": action, "valid_prob": valid_prob}
 
 
+ACTION_IS_PAD = "action_is_pad"
+
+
+def check_batch(config: Any, batch: Mapping[str, Any], training: bool) -> int:
+    """Check a batch against a policy config (cameras, image_size, state_dim, action_dim, chunk_size, use_text).
+
+    Raises ValueError naming the key and expected vs. got; returns the batch size B.
+    """
+    from data.keys import ACTION, OBS_STATE, TASK, image_key
+
+    c = config
+    keys = sorted(batch)
+    if OBS_STATE not in batch:
+        raise ValueError(f"batch is missing key '{OBS_STATE}'; batch has keys {keys}")
+    state = batch[OBS_STATE]
+    if state.ndim != 2 or state.shape[1] != c.state_dim:
+        raise ValueError(f"'{OBS_STATE}': expected (B, state_dim={c.state_dim}), got {tuple(state.shape)}")
+    b = state.shape[0]
+    h, w = c.image_size
+    for cam in c.cameras:
+        key = image_key(cam)
+        if key not in batch:
+            raise ValueError(f"batch is missing key '{key}' (config.cameras={c.cameras}); batch has keys {keys}")
+        img = batch[key]
+        if tuple(img.shape) != (b, 3, h, w):
+            raise ValueError(f"'{key}': expected shape ({b}, 3, {h}, {w}) (B, 3, H, W), got {tuple(img.shape)}")
+    if c.use_text:
+        texts = batch.get(TASK)
+        if texts is None:
+            raise ValueError(f"batch is missing key '{TASK}' (the policy reads the instruction); batch has keys {keys}")
+        if isinstance(texts, str) or len(texts) != b or not all(isinstance(t, str) for t in texts):
+            raise ValueError(f"'{TASK}': expected a list of {b} strings, got {texts!r:.200}")
+    if training:
+        for key, shape in ((ACTION, (b, c.chunk_size, c.action_dim)), (ACTION_IS_PAD, (b, c.chunk_size))):
+            if key not in batch:
+                raise ValueError(f"batch is missing key '{key}' (needed for the loss); batch has keys {keys}")
+            if tuple(batch[key].shape) != shape:
+                raise ValueError(f"'{key}': expected shape {shape}, got {tuple(batch[key].shape)}")
+    return b
+
+
 POLICIES: dict[str, type[Policy]] = {}
 
 
@@ -88,6 +129,7 @@ def available_policies() -> list[str]:
 def _import_builtin_policies() -> None:
     # Imported here, not at module top: the policy modules import this one for `Policy`.
     import models.act  # noqa: F401
+    import models.pi  # noqa: F401
 
 
 def make_policy(name: str, config_dict: Mapping[str, Any] | Any, stats: Mapping[str, Any] | None) -> Policy:

@@ -7,13 +7,11 @@ Plain dataclasses, so `dataclasses.asdict(cfg)` is the JSON stored in a checkpoi
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass, field
 from typing import Any
 
+from models.common.mask_head import MaskHeadConfig
 from models.common.text import TEXT_MODES, TextEncoderConfig
-
-LAMBDA_SCHEDULES = ("cosine", "linear", "constant")
 
 
 @dataclass
@@ -28,33 +26,6 @@ class VisionConfig:
     use_tsa: bool = True
     tsa_temperature: float = 1.0
     tsa_kernel_size: int = 7
-
-
-@dataclass
-class MaskHeadConfig:
-    """The action-validity head and the annealed weight λ(step) of its BCE term (paper 003 eq. 4).
-
-    The paper only says λ "starts with a larger λ and decays it during training"; the numbers are ours:
-    λ goes from `lambda_start` to `lambda_end` over `decay_steps` (100k = the paper's training length, A.6)
-    and stays at `lambda_end` afterwards.
-    """
-
-    enabled: bool = True
-    lambda_start: float = 1.0
-    lambda_end: float = 0.1
-    decay_steps: int = 100_000
-    schedule: str = "cosine"  # cosine | linear | constant (constant = lambda_start throughout)
-
-    def weight(self, step: int) -> float:
-        """λ at optimizer step `step` (0-based)."""
-        if self.schedule == "constant" or self.decay_steps <= 0:
-            return float(self.lambda_start)
-        frac = min(max(step, 0) / self.decay_steps, 1.0)
-        if self.schedule == "linear":
-            shape = 1.0 - frac
-        else:  # cosine
-            shape = 0.5 * (1.0 + math.cos(math.pi * frac))
-        return float(self.lambda_end + (self.lambda_start - self.lambda_end) * shape)
 
 
 def _default_text() -> TextEncoderConfig:
@@ -167,13 +138,7 @@ class ActConfig:
             not (self.use_bca and self.text.mode == "none"),
             "use_bca=True needs text (text.mode != 'none'); set use_bca=False for a text-free policy",
         )
-        m = self.mask
-        need(m.schedule in LAMBDA_SCHEDULES, f"mask.schedule must be one of {LAMBDA_SCHEDULES}, got {m.schedule!r}")
-        need(
-            m.lambda_start >= 0 and m.lambda_end >= 0,
-            f"mask.lambda_start/lambda_end must be >= 0, got {m.lambda_start}, {m.lambda_end}",
-        )
-        need(m.decay_steps >= 0, f"mask.decay_steps must be >= 0, got {m.decay_steps}")
+        errors.extend(self.mask.errors())
         if errors:
             raise ValueError("invalid ActConfig: " + "; ".join(errors))
 

@@ -17,18 +17,16 @@ from collections.abc import Mapping
 from typing import Any
 
 import torch
-import torch.nn.functional as F
 from torch import Tensor, nn
 
 from data.keys import ACTION, OBS_STATE, TASK, image_key
 from models.act.configuration_act import ActConfig
 from models.act.processor import ActProcessor
 from models.common.fusion import BidirectionalCrossAttention
+from models.common.mask_head import mask_loss
 from models.common.text import TextEncoder
 from models.common.vision import VisionBackbone
-from models.policy import Policy, register_policy
-
-ACTION_IS_PAD = "action_is_pad"
+from models.policy import ACTION_IS_PAD, Policy, check_batch, register_policy
 
 
 def sinusoidal_positions(n: int, dim: int) -> Tensor:
@@ -249,36 +247,7 @@ class ActPolicy(Policy):
     # ---- inputs ---------------------------------------------------------------------------------------------
 
     def _check_batch(self, batch: Mapping[str, Any], training: bool) -> int:
-        """Raise ValueError naming the key and expected vs. got; returns the batch size."""
-        c = self.config
-        keys = sorted(batch)
-        if OBS_STATE not in batch:
-            raise ValueError(f"batch is missing key '{OBS_STATE}'; batch has keys {keys}")
-        state = batch[OBS_STATE]
-        if state.ndim != 2 or state.shape[1] != c.state_dim:
-            raise ValueError(f"'{OBS_STATE}': expected (B, state_dim={c.state_dim}), got {tuple(state.shape)}")
-        b = state.shape[0]
-        h, w = c.image_size
-        for cam in c.cameras:
-            key = image_key(cam)
-            if key not in batch:
-                raise ValueError(f"batch is missing key '{key}' (config.cameras={c.cameras}); batch has keys {keys}")
-            img = batch[key]
-            if tuple(img.shape) != (b, 3, h, w):
-                raise ValueError(f"'{key}': expected shape ({b}, 3, {h}, {w}) (B, 3, H, W), got {tuple(img.shape)}")
-        if c.use_text:
-            texts = batch.get(TASK)
-            if texts is None:
-                raise ValueError(f"batch is missing key '{TASK}' (text.mode={c.text.mode!r}); batch has keys {keys}")
-            if isinstance(texts, str) or len(texts) != b or not all(isinstance(t, str) for t in texts):
-                raise ValueError(f"'{TASK}': expected a list of {b} strings, got {texts!r:.200}")
-        if training:
-            for key, shape in ((ACTION, (b, c.chunk_size, c.action_dim)), (ACTION_IS_PAD, (b, c.chunk_size))):
-                if key not in batch:
-                    raise ValueError(f"batch is missing key '{key}' (needed for the loss); batch has keys {keys}")
-                if tuple(batch[key].shape) != shape:
-                    raise ValueError(f"'{key}': expected shape {shape}, got {tuple(batch[key].shape)}")
-        return b
+        return check_batch(self.config, batch, training)
 
     def _inputs(self, batch: Mapping[str, Any]) -> tuple[list[Tensor], Tensor, list[str] | None]:
         device = self.processor.state_mean.device
@@ -313,9 +282,8 @@ class ActPolicy(Policy):
         lam = c.mask.weight(step) if mask_logits is not None else 0.0
         if mask_logits is not None:
             # Target 1 = a real step, 0 = padded past the episode end; over all k steps (A.4).
-            bce = F.binary_cross_entropy_with_logits(mask_logits.float(), valid.float())
+            bce, acc = mask_loss(mask_logits, is_pad)
             loss = loss + lam * bce
-            acc = ((mask_logits > 0).float() == valid).float().mean()
             metrics.update(bce=bce.item(), mask_acc=acc.item())
         else:
             metrics["bce"] = 0.0

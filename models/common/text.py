@@ -15,6 +15,8 @@ import torch
 import transformers
 from torch import Tensor, nn
 
+from models.common.adapters import adapt, base_model, default_target_modules
+
 TEXT_MODES = ("dora", "frozen", "full", "none")
 
 # Files of which a local folder needs at least one for AutoTokenizer to build a tokenizer.
@@ -27,9 +29,6 @@ TOKENIZER_FILES = (
     "tokenizer.model",
     "sentencepiece.bpe.model",
 )
-# Module-path components of layers that produce a pooled / projected output we do not use (we read the per-token
-# last_hidden_state). They get neither adapters nor gradients: unused trainable parameters break DDP.
-UNUSED_OUTPUT_MODULES = frozenset({"pooler", "head", "heads", "lm_head", "classifier", "text_projection"})
 EXPORT_CONFIG = "text_encoder.json"
 ADAPTER_DIR = "adapter"
 FULL_ENCODER_DIR = "encoder"
@@ -67,7 +66,8 @@ class TextEncoderConfig:
             raise ValueError(f"text encoder max_length={self.max_length} must be >= 2")
 
 
-def _load_tokenizer(path: str):
+def load_tokenizer(path: str):
+    """AutoTokenizer from a local folder or a cached hub id, with a pad token; clear errors otherwise."""
     local = Path(path)
     if local.is_dir() and not any((local / name).is_file() for name in TOKENIZER_FILES):
         raise ValueError(
@@ -116,22 +116,6 @@ def _load_text_model(path: str) -> nn.Module:
         ) from None
 
 
-def _is_unused_output(name: str) -> bool:
-    return any(part in UNUSED_OUTPUT_MODULES for part in name.split("."))
-
-
-def default_target_modules(model: nn.Module) -> list[str]:
-    """Full names of every nn.Linear in `model` except pooled-output heads: the attention and MLP projections.
-
-    Choice: the paper says "we insert DoRA adapters into the linear layers"; full names (not suffixes such as "dense")
-    so that BERT's pooler.dense is not caught.
-    """
-    names = [n for n, m in model.named_modules() if isinstance(m, nn.Linear) and not _is_unused_output(n)]
-    if not names:
-        raise ValueError(f"found no nn.Linear layers for DoRA in {type(model).__name__}; set target_modules")
-    return names
-
-
 class TextEncoder(nn.Module):
     """Tokenizer + text model (+ DoRA) + Linear(hidden_size -> dim_model).
 
@@ -153,7 +137,7 @@ class TextEncoder(nn.Module):
             raise ValueError(f"text encoder name_or_path is required for mode={cfg.mode!r} (a hub id or local folder)")
         self.cfg = cfg
         self.dim_model = dim_model
-        self.tokenizer = _load_tokenizer(cfg.tokenizer_name_or_path or cfg.name_or_path)
+        self.tokenizer = load_tokenizer(cfg.tokenizer_name_or_path or cfg.name_or_path)
         model = _load_text_model(cfg.name_or_path)
         hidden_size = getattr(model.config, "hidden_size", None)
         if not isinstance(hidden_size, int):
@@ -162,33 +146,21 @@ class TextEncoder(nn.Module):
                 "encoder models that return last_hidden_state (SigLIP/SigLIP2/CLIP text towers, BERT-like models)"
             )
         self.hidden_size = hidden_size
-        self.target_modules: list[str] = []
-        if cfg.mode == "dora":
-            from peft import LoraConfig, get_peft_model
-
-            self.target_modules = list(cfg.target_modules) if cfg.target_modules else default_target_modules(model)
-            lora = LoraConfig(
-                r=cfg.lora_r,
-                lora_alpha=cfg.lora_alpha,
-                lora_dropout=cfg.lora_dropout,
-                target_modules=self.target_modules,
-                use_dora=True,
-                bias="none",
-            )
-            model = get_peft_model(model, lora)  # freezes every base weight, adds lora_A/B + lora_magnitude_vector
-        elif cfg.mode == "frozen":
-            model.requires_grad_(False)
-            model.eval()
-        else:  # full
-            for name, p in model.named_parameters():
-                p.requires_grad_(not _is_unused_output(name))
+        model, self.target_modules = adapt(
+            model,
+            cfg.mode,
+            lora_r=cfg.lora_r,
+            lora_alpha=cfg.lora_alpha,
+            lora_dropout=cfg.lora_dropout,
+            target_modules=cfg.target_modules,
+        )
         self.encoder = model
         self.proj = nn.Linear(hidden_size, dim_model)
 
     @property
     def base_model(self) -> nn.Module:
         """The transformers model underneath the peft wrapper (the same object in frozen / full mode)."""
-        return self.encoder.get_base_model() if hasattr(self.encoder, "get_base_model") else self.encoder
+        return base_model(self.encoder)
 
     def adapter_parameters(self) -> list[nn.Parameter]:
         """Trainable encoder parameters: DoRA's A, B, magnitude (dora), all but unused heads (full), none (frozen)."""
@@ -293,4 +265,4 @@ class TextEncoder(nn.Module):
         return encoder
 
 
-__all__ = ["TEXT_MODES", "TextEncoder", "TextEncoderConfig", "default_target_modules"]
+__all__ = ["TEXT_MODES", "TextEncoder", "TextEncoderConfig", "default_target_modules", "load_tokenizer"]
