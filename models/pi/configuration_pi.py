@@ -1,0 +1,229 @@
+"""PiConfig: a π-style policy (π0 / SmolVLA family) with an action-validity mask head.
+
+A vision-language prefix (a transformers vision tower + a transformers language model, each frozen with DoRA
+adapters, frozen, or fully trained) encodes the camera images, the instruction and the state once per chunk; a small
+transformer "action expert" turns k noisy action tokens into a velocity field by flow matching, and a mask head on
+its output tokens says which of the k steps are still valid (paper 003 §4.3, carried over from ACT).
+
+Plain dataclasses, so `dataclasses.asdict(cfg)` is the JSON stored in a checkpoint and `PiConfig(**that_json)`
+rebuilds the same model (nested dicts are turned back into their dataclasses).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from typing import Any
+
+from models.common.adapters import ADAPTER_MODES
+from models.common.mask_head import MaskHeadConfig
+
+
+@dataclass
+class PretrainedPartConfig:
+    """One pretrained transformers model of the prefix and how it trains.
+
+    name_or_path: a hub id (offline: it must already be in the HF cache) or a local folder readable by
+    `from_pretrained`. mode: dora (base frozen, DoRA adapters on every attention / MLP projection, or on
+    `target_modules`), frozen, or full.
+    """
+
+    name_or_path: str | None = None
+    mode: str = "dora"
+    lora_r: int = 8
+    lora_alpha: int = 16
+    lora_dropout: float = 0.0
+    target_modules: list[str] | None = None
+
+
+@dataclass
+class VisionTowerConfig(PretrainedPartConfig):
+    """A SigLIP-like vision tower (SiglipVisionModel, or the vision half of a SigLIP / CLIP checkpoint).
+
+    Each camera image is resized with padding (aspect kept, as π0 does) to the tower's own `image_size` and
+    normalised with `image_mean` / `image_std` (SigLIP's 0.5 / 0.5 by default: its inputs live in [-1, 1]).
+    """
+
+    image_mean: list[float] = field(default_factory=lambda: [0.5, 0.5, 0.5])
+    image_std: list[float] = field(default_factory=lambda: [0.5, 0.5, 0.5])
+
+
+@dataclass
+class LanguageModelConfig(PretrainedPartConfig):
+    """A language model with per-layer hidden states (Llama / Qwen2 / Gemma / SmolLM2 / BERT-like), fed embeddings.
+
+    max_length: instruction token budget. hidden_layer: which entry of `hidden_states` (index into the tuple of
+    n_layers + 1, negative from the end) the action expert reads; SmolVLA finds the middle of a VLM as good as its
+    top and cheaper, so this is a setting. tokenizer_name_or_path: where the tokenizer lives if not beside the weights.
+    """
+
+    max_length: int = 32
+    hidden_layer: int = -1
+    tokenizer_name_or_path: str | None = None
+
+
+@dataclass
+class ExpertConfig:
+    """The action expert: pre-norm transformer blocks over the k action tokens, cross-attending to the prefix."""
+
+    dim: int = 256
+    n_layers: int = 4
+    n_heads: int = 4
+    dim_feedforward: int = 1024
+    dropout: float = 0.0
+
+
+@dataclass
+class FlowConfig:
+    """Flow matching as in π0: x_t = t·ε + (1−t)·a, target ε − a, t ~ Beta(alpha, beta) scaled into (time_min, 1].
+
+    num_steps: Euler steps from t = 1 (noise) to t = 0 (actions) at inference.
+    """
+
+    num_steps: int = 10
+    time_beta_alpha: float = 1.5
+    time_beta_beta: float = 1.0
+    time_min: float = 0.001
+
+
+def _default_vision() -> VisionTowerConfig:
+    # GPU configs name a real SigLIP; the CPU demo builds a tiny random one (configs/policy/pi.yaml).
+    return VisionTowerConfig(name_or_path=None)
+
+
+def _default_language() -> LanguageModelConfig:
+    return LanguageModelConfig(name_or_path=None)
+
+
+@dataclass
+class PiConfig:
+    """π-style flow-matching policy + mask head. Defaults are a GPU-sized setting; configs/policy/pi.yaml shrinks it.
+
+    Shapes the policy expects (keys from data/keys.py): as ActConfig — observation.images.<cam> (B, 3, H, W) uint8
+    for every cam in `cameras`, observation.state (B, state_dim), action (B, chunk_size, action_dim) and
+    action_is_pad (B, chunk_size) for training, task: list[str] of length B (always read: the prefix needs it).
+
+    max_state_dim / max_action_dim: as in π0, state and actions are zero-padded to these sizes inside the model, so
+    one expert shape serves robots of different dimensions; a larger dimension is an error, not a silent cut.
+    """
+
+    cameras: list[str] = field(default_factory=lambda: ["top", "wrist"])
+    state_dim: int = 14
+    action_dim: int = 14
+    image_size: list[int] = field(default_factory=lambda: [240, 320])  # (H, W) of the dataset's camera images
+
+    chunk_size: int = 50  # k
+    n_action_steps: int = 50
+    max_state_dim: int = 32
+    max_action_dim: int = 32
+
+    vision: VisionTowerConfig = field(default_factory=_default_vision)
+    language: LanguageModelConfig = field(default_factory=_default_language)
+    expert: ExpertConfig = field(default_factory=ExpertConfig)
+    flow: FlowConfig = field(default_factory=FlowConfig)
+    mask: MaskHeadConfig = field(default_factory=MaskHeadConfig)
+
+    def __post_init__(self) -> None:
+        for name, cls in (
+            ("vision", VisionTowerConfig),
+            ("language", LanguageModelConfig),
+            ("expert", ExpertConfig),
+            ("flow", FlowConfig),
+            ("mask", MaskHeadConfig),
+        ):
+            value = getattr(self, name)
+            if not isinstance(value, cls):
+                setattr(self, name, _from_dict(cls, value, name))
+        self.cameras = list(self.cameras)
+        self.image_size = [int(s) for s in self.image_size]
+        for part in (self.vision, self.language):
+            if part.target_modules is not None:
+                part.target_modules = list(part.target_modules)
+        self.vision.image_mean = [float(v) for v in self.vision.image_mean]
+        self.vision.image_std = [float(v) for v in self.vision.image_std]
+        self.validate()
+
+    def validate(self) -> None:
+        """Raise ValueError naming every offending field and its value."""
+        errors: list[str] = []
+
+        def need(ok: bool, msg: str) -> None:
+            if not ok:
+                errors.append(msg)
+
+        need(len(self.cameras) >= 1, f"cameras must name at least one camera, got {self.cameras!r}")
+        need(len(set(self.cameras)) == len(self.cameras), f"cameras has duplicates: {self.cameras!r}")
+        need(
+            1 <= self.state_dim <= self.max_state_dim,
+            f"state_dim={self.state_dim} must be in [1, max_state_dim={self.max_state_dim}]",
+        )
+        need(
+            1 <= self.action_dim <= self.max_action_dim,
+            f"action_dim={self.action_dim} must be in [1, max_action_dim={self.max_action_dim}]",
+        )
+        need(
+            len(self.image_size) == 2 and all(s >= 1 for s in self.image_size),
+            f"image_size must be (H, W) with H, W >= 1, got {self.image_size!r}",
+        )
+        need(self.chunk_size >= 1, f"chunk_size must be >= 1, got {self.chunk_size}")
+        need(
+            1 <= self.n_action_steps <= self.chunk_size,
+            f"n_action_steps must be in [1, chunk_size={self.chunk_size}], got {self.n_action_steps}",
+        )
+        for name, part in (("vision", self.vision), ("language", self.language)):
+            need(bool(part.name_or_path), f"{name}.name_or_path must name a model or a local folder, got None")
+            need(part.mode in ADAPTER_MODES, f"{name}.mode must be one of {ADAPTER_MODES}, got {part.mode!r}")
+            need(part.lora_r >= 1, f"{name}.lora_r must be >= 1, got {part.lora_r}")
+            need(0.0 <= part.lora_dropout < 1.0, f"{name}.lora_dropout must be in [0, 1), got {part.lora_dropout}")
+        need(
+            len(self.vision.image_mean) == 3 and len(self.vision.image_std) == 3 and min(self.vision.image_std) > 0,
+            f"vision.image_mean / image_std must be 3 numbers (std > 0), got {self.vision.image_mean}, "
+            f"{self.vision.image_std}",
+        )
+        need(self.language.max_length >= 2, f"language.max_length must be >= 2, got {self.language.max_length}")
+        e = self.expert
+        need(e.dim >= 2 and e.dim % 2 == 0, f"expert.dim must be even and >= 2, got {e.dim}")
+        need(e.n_heads >= 1 and e.dim % e.n_heads == 0, f"expert.dim={e.dim} must be divisible by n_heads={e.n_heads}")
+        need(e.n_layers >= 1, f"expert.n_layers must be >= 1, got {e.n_layers}")
+        need(e.dim_feedforward >= 1, f"expert.dim_feedforward must be >= 1, got {e.dim_feedforward}")
+        need(0.0 <= e.dropout < 1.0, f"expert.dropout must be in [0, 1), got {e.dropout}")
+        f = self.flow
+        need(f.num_steps >= 1, f"flow.num_steps must be >= 1 (Euler steps from noise to actions), got {f.num_steps}")
+        need(
+            f.time_beta_alpha > 0 and f.time_beta_beta > 0,
+            f"flow.time_beta_alpha/beta must be > 0, got {f.time_beta_alpha}, {f.time_beta_beta}",
+        )
+        need(0.0 <= f.time_min < 1.0, f"flow.time_min must be in [0, 1), got {f.time_min}")
+        errors.extend(self.mask.errors())
+        if errors:
+            raise ValueError("invalid PiConfig: " + "; ".join(errors))
+
+    @property
+    def action_delta_indices(self) -> list[int]:
+        """Frame offsets of the action targets the dataset must deliver: the next k actions, t .. t+k-1."""
+        return list(range(self.chunk_size))
+
+    @property
+    def observation_delta_indices(self) -> None:
+        return None
+
+    @property
+    def use_text(self) -> bool:
+        """The instruction is part of the prefix, always."""
+        return True
+
+
+def _from_dict(cls: type, value: Any, name: str) -> Any:
+    """`cls(**value)` for a mapping, with an error that names the nested field and the unknown keys."""
+    if not hasattr(value, "keys"):
+        raise ValueError(f"PiConfig.{name} must be a {cls.__name__} or a mapping, got {type(value).__name__}")
+    value = dict(value)
+    known = {f.name for f in dataclasses.fields(cls)}
+    unknown = sorted(set(value) - known)
+    if unknown:
+        raise ValueError(f"PiConfig.{name}: unknown keys {unknown}; known keys are {sorted(known)}")
+    return cls(**value)
+
+
+# Smallest sizes that still exercise every part (tests, benchmarks, `debug=true`).
+TINY_EXPERT: dict[str, Any] = {"dim": 32, "n_layers": 1, "n_heads": 2, "dim_feedforward": 64}

@@ -1,0 +1,127 @@
+"""The π-style policy behind the `Policy` contract: prefix once, action expert by flow matching, mask head.
+
+Training (one flow time and one noise draw per sample, as π0):
+    memory = prefix(images, state, task);  x_t, u = interpolate(a, ε, t);  v, logits = expert(x_t, t, memory)
+    loss = masked MSE(v, u) over real steps and real action dims + λ(step)·BCE(logits, step is real)
+Inference: the prefix and its per-layer keys / values once, `flow.num_steps` Euler steps from noise, then the mask
+head read once on the final actions (t = time_min, the cleanest input it was trained on).
+
+Where LeRobot's π0 averages the flow loss over every step, padded ones included, ours counts real steps only: a
+padded step's target is a made-up action past the episode's end.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import torch
+import torch.nn.functional as F
+from torch import Tensor, nn
+
+from data.keys import ACTION, OBS_STATE, TASK, image_key
+from models.act.processor import ActProcessor
+from models.common.mask_head import mask_loss
+from models.pi.configuration_pi import PiConfig
+from models.pi.expert import ActionExpert
+from models.pi.flow import euler, interpolate, sample_time
+from models.pi.prefix import PrefixEncoder
+from models.policy import ACTION_IS_PAD, Policy, check_batch, register_policy
+
+
+class PiModel(nn.Module):
+    """Prefix encoder + action expert on normalised state / actions (zero-padded to max_action_dim)."""
+
+    def __init__(self, config: PiConfig):
+        super().__init__()
+        self.config = c = config
+        self.prefix = PrefixEncoder(c)
+        self.expert = ActionExpert(c.expert, self.prefix.width, c.chunk_size, c.max_action_dim, c.mask.enabled)
+
+    def sample(self, images: list[Tensor], state: Tensor, texts: list[str], noise: Tensor | None = None):
+        """(actions (B, k, max_action_dim) normalised, mask logits (B, k) or None), integrating from `noise`."""
+        c = self.config
+        cache = self.expert.cache(*self.prefix(images, state, texts))
+        if noise is None:
+            noise = torch.randn(state.shape[0], c.chunk_size, c.max_action_dim, device=state.device)
+        actions = euler(lambda x, t: self.expert(x, t, cache)[0], noise, c.flow.num_steps)
+        logits = None
+        if self.expert.mask_head is not None:
+            t = torch.full((state.shape[0],), c.flow.time_min, device=state.device)
+            logits = self.expert(actions, t, cache)[1]
+        return actions, logits
+
+
+@register_policy
+class PiPolicy(Policy):
+    """π-style flow-matching policy + action-validity mask head (see models/pi/configuration_pi.py)."""
+
+    name = "pi"
+    config_class = PiConfig
+
+    def __init__(self, config: PiConfig, stats: Mapping[str, Any] | None = None):
+        super().__init__()
+        config.validate()
+        self.config = config
+        self.processor = ActProcessor(config.state_dim, config.action_dim, stats)
+        self.model = PiModel(config)
+        self.reset()
+
+    def _check_batch(self, batch: Mapping[str, Any], training: bool) -> int:
+        return check_batch(self.config, batch, training)
+
+    def _inputs(self, batch: Mapping[str, Any]) -> tuple[list[Tensor], Tensor, list[str]]:
+        device = self.processor.state_mean.device
+        images = [batch[image_key(cam)].to(device) for cam in self.config.cameras]
+        return images, self.processor.normalize_state(batch[OBS_STATE].to(device)), list(batch[TASK])
+
+    def forward(self, batch: dict, step: int) -> tuple[Tensor, dict[str, float]]:
+        """Loss = flow MSE over real steps and action dims + λ(step)·BCE over all k steps; metrics as floats."""
+        c = self.config
+        b = self._check_batch(batch, training=True)
+        images, state, texts = self._inputs(batch)
+        device = state.device
+        is_pad = batch[ACTION_IS_PAD].to(device=device, dtype=torch.bool)
+        target = F.pad(self.processor.normalize_action(batch[ACTION].to(device)), (0, c.max_action_dim - c.action_dim))
+        noise = torch.randn_like(target)
+        t = sample_time(b, c.flow.time_beta_alpha, c.flow.time_beta_beta, c.flow.time_min, device)
+        x_t, u = interpolate(target, noise, t)
+        m = self.model
+        velocity, logits = m.expert(x_t, t, m.expert.cache(*m.prefix(images, state, texts)))
+
+        valid = (~is_pad).to(velocity.dtype)
+        err = (velocity - u)[..., : c.action_dim].pow(2) * valid[..., None]
+        flow = err.sum() / (valid.sum() * c.action_dim).clamp_min(1.0)
+        loss = flow
+        metrics = {"flow": flow.item()}
+        lam = c.mask.weight(step) if logits is not None else 0.0
+        if logits is not None:
+            bce, acc = mask_loss(logits, is_pad)
+            loss = loss + lam * bce
+            metrics.update(bce=bce.item(), mask_acc=acc.item())
+        else:
+            metrics["bce"] = 0.0
+        metrics.update(loss=loss.item(), **{"lambda": float(lam)})
+        return loss, metrics
+
+    @torch.no_grad()
+    def predict_action_chunk(self, batch: dict, noise: Tensor | None = None) -> dict[str, Tensor]:
+        """{"action": (B, k, D) unnormalised, "valid_prob": (B, k)}. noise: (B, k, max_action_dim) to fix the draw.
+
+        Without a mask head every step is reported valid (valid_prob = 1), so callers need no special case.
+        """
+        self._check_batch(batch, training=False)
+        images, state, texts = self._inputs(batch)
+        actions, logits = self.model.sample(images, state, texts, noise)
+        action = self.processor.unnormalize_action(actions[..., : self.config.action_dim])
+        valid_prob = torch.sigmoid(logits) if logits is not None else torch.ones_like(action[..., 0])
+        return {"action": action, "valid_prob": valid_prob}
+
+    def parameter_groups(self) -> dict[str, list[nn.Parameter]]:
+        """{"backbone": fully fine-tuned pretrained weights (backbone_lr), "other": DoRA adapters and the rest}."""
+        backbone = self.model.prefix.pretrained_parameters("full")
+        ids = {id(p) for p in backbone}
+        return {"backbone": backbone, "other": [p for p in self.parameters() if p.requires_grad and id(p) not in ids]}
+
+
+__all__ = ["PiModel", "PiPolicy"]

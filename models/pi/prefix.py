@@ -1,0 +1,200 @@
+"""The vision-language prefix of the π-style policy: camera images, the projected state and the instruction tokens
+run through a transformers language model, whose hidden states the action expert attends to.
+
+    images (all cameras) ─ resize with padding ─ vision tower (SigLIP) ─ Linear → LM width ─ + camera embedding ┐
+    state (zero-padded to max_state_dim) ─ Linear → LM width ──────────────────────────────────────────────────┤
+    instruction ─ tokenizer ─ LM input embeddings ─────────────────────────────────────────────────────────────┘
+        [images, state, text] ─ language model (inputs_embeds) ─ hidden_states[hidden_layer] → memory (B, P, H)
+
+Choices where π0 / SmolVLA and the issue leave room:
+- Two separate transformers models (a vision tower and a language model) rather than one VLM class: any SigLIP-like
+  tower and any LM with readable hidden states plug in, and a tiny random pair builds offline for the CPU demo.
+- The language model keeps its own attention pattern: bidirectional for BERT-like encoders, causal for decoder LMs
+  (π0 makes its prefix bidirectional by editing Gemma's mask, which is model-specific). The text comes last so a
+  causal model's instruction tokens see the images and the state; the expert reads every prefix token anyway.
+- Padding sits at the end of the prefix (right-padded text) with an attention mask, so positions are contiguous.
+"""
+
+from __future__ import annotations
+
+import torch
+import torch.nn.functional as F
+import transformers
+from torch import Tensor, nn
+
+from models.common.adapters import adapt, base_model
+from models.common.text import load_tokenizer
+from models.pi.configuration_pi import PiConfig
+
+
+def _load_config(path: str, what: str):
+    try:
+        return transformers.AutoConfig.from_pretrained(path)
+    except (OSError, ValueError, KeyError) as err:
+        raise ValueError(f"cannot read a transformers config from {what}.name_or_path={path!r}: {err}") from err
+
+
+def load_vision_tower(path: str) -> nn.Module:
+    """A vision tower (e.g. SiglipVisionModel) from its own checkpoint or from a dual SigLIP / CLIP checkpoint."""
+    config = _load_config(path, "vision")
+    target = getattr(config, "vision_config", None) or config
+    if not type(target).__name__.endswith("VisionConfig"):
+        raise ValueError(
+            f"vision.name_or_path={path!r} is a {config.model_type!r} checkpoint without a vision tower; allowed are "
+            "vision towers (SiglipVisionModel, CLIPVisionModel) or dual checkpoints that hold one (SigLIP, CLIP)"
+        )
+    # SiglipVisionConfig -> SiglipVisionModel; for a dual checkpoint this loads only the vision half's weights.
+    name = type(target).__name__.removesuffix("Config") + "Model"
+    cls = getattr(transformers, name, None)
+    if cls is None:
+        raise ValueError(f"{path!r}: vision tower class {name} is not in this transformers version")
+    return cls.from_pretrained(path)
+
+
+def load_language_model(path: str) -> nn.Module:
+    """The base model (no LM head) of a language-model checkpoint, through AutoModel."""
+    config = _load_config(path, "language")
+    if getattr(config, "text_config", None) is not None or getattr(config, "vision_config", None) is not None:
+        raise ValueError(
+            f"language.name_or_path={path!r} is a multi-modal {config.model_type!r} checkpoint; name its language "
+            "model checkpoint (and the vision tower under vision.name_or_path) instead"
+        )
+    try:
+        model = transformers.AutoModel.from_pretrained(path)
+    except ValueError as err:
+        raise ValueError(
+            f"language.name_or_path={path!r}: AutoModel cannot build {config.model_type!r}: {err}"
+        ) from None
+    if not isinstance(getattr(model.config, "hidden_size", None), int) or model.get_input_embeddings() is None:
+        raise ValueError(
+            f"language model at {path!r} ({type(model).__name__}) has no hidden_size or no input embeddings; allowed "
+            "are language models that take inputs_embeds and return hidden_states (Llama, Qwen2, Gemma, BERT, ...)"
+        )
+    return model
+
+
+def resize_with_pad(images: Tensor, size: int) -> Tensor:
+    """(B, 3, H, W) float in [0, 1] -> (B, 3, size, size): the longer side scaled to `size`, centred, black padding."""
+    _, _, h, w = images.shape
+    scale = size / max(h, w)
+    nh, nw = max(1, round(h * scale)), max(1, round(w * scale))
+    if (nh, nw) != (h, w):
+        images = F.interpolate(images, size=(nh, nw), mode="bilinear", align_corners=False, antialias=scale < 1)
+    top, left = (size - nh) // 2, (size - nw) // 2
+    return F.pad(images, (left, size - nw - left, top, size - nh - top))
+
+
+class PrefixEncoder(nn.Module):
+    """forward(images, state, texts) -> memory (B, P, hidden_size), pad (B, P) bool (True = padding).
+
+    images: one (B, 3, H, W) uint8 tensor per camera in `config.cameras` order; state: (B, state_dim) normalised;
+    texts: B instructions. P = n_cameras * image tokens + 1 + the longest tokenised instruction.
+    """
+
+    def __init__(self, config: PiConfig):
+        super().__init__()
+        self.config = c = config
+        self.tokenizer = load_tokenizer(c.language.tokenizer_name_or_path or c.language.name_or_path)
+        self.tokenizer.padding_side = "right"  # padding at the end of the prefix; see the module docstring
+
+        vision = load_vision_tower(c.vision.name_or_path)
+        self.vision_image_size = int(getattr(vision.config, "image_size", 0) or 0)
+        if self.vision_image_size < 1:
+            raise ValueError(f"vision tower at {c.vision.name_or_path!r} has no config.image_size")
+        with torch.no_grad():  # one dry run: the token count of any tower (CLS token or not), and that it works
+            out = vision(pixel_values=torch.zeros(1, 3, self.vision_image_size, self.vision_image_size))
+        hidden = getattr(out, "last_hidden_state", None)
+        if hidden is None or hidden.ndim != 3:
+            raise ValueError(f"vision tower at {c.vision.name_or_path!r} returns no per-patch last_hidden_state")
+        self.image_tokens, vision_width = int(hidden.shape[1]), int(hidden.shape[2])
+
+        language = load_language_model(c.language.name_or_path)
+        self.width = int(language.config.hidden_size)
+        n_layers = getattr(language.config, "num_hidden_layers", None)
+        if isinstance(n_layers, int) and not -(n_layers + 1) <= c.language.hidden_layer <= n_layers:
+            raise ValueError(
+                f"language.hidden_layer={c.language.hidden_layer} is outside the {n_layers + 1} hidden states of "
+                f"{c.language.name_or_path!r} (embeddings + {n_layers} layers)"
+            )
+        self.max_prefix = len(c.cameras) * self.image_tokens + 1 + c.language.max_length
+        context = getattr(language.config, "max_position_embeddings", None)
+        if isinstance(context, int) and self.max_prefix > context:
+            raise ValueError(
+                f"the prefix can be {self.max_prefix} tokens ({len(c.cameras)} cameras x {self.image_tokens} image "
+                f"tokens + 1 state + language.max_length={c.language.max_length}), longer than the language model's "
+                f"context of {context} (max_position_embeddings); use fewer cameras, a smaller vision image_size or "
+                "a shorter max_length"
+            )
+
+        lora = lambda part: dict(  # noqa: E731
+            lora_r=part.lora_r, lora_alpha=part.lora_alpha, lora_dropout=part.lora_dropout,
+            target_modules=part.target_modules,
+        )  # fmt: skip
+        self.vision, self.vision_targets = adapt(vision, c.vision.mode, **lora(c.vision))
+        self.language, self.language_targets = adapt(language, c.language.mode, **lora(c.language))
+
+        self.image_proj = nn.Linear(vision_width, self.width)  # the "multi-modal projector"
+        self.camera_embed = nn.Parameter(torch.zeros(len(c.cameras), self.width))
+        self.state_proj = nn.Linear(c.max_state_dim, self.width)
+        nn.init.normal_(self.camera_embed, std=0.02)
+        self.register_buffer("image_mean", torch.tensor(c.vision.image_mean).view(1, 3, 1, 1), persistent=False)
+        self.register_buffer("image_std", torch.tensor(c.vision.image_std).view(1, 3, 1, 1), persistent=False)
+
+    def train(self, mode: bool = True):
+        super().train(mode)
+        for part, module in ((self.config.vision, self.vision), (self.config.language, self.language)):
+            if part.mode == "frozen":
+                module.eval()  # a frozen model's features are a fixed function of its input: no dropout
+        return self
+
+    def pretrained_parameters(self, mode: str) -> list[nn.Parameter]:
+        """Trainable parameters of the vision tower and language model that are in `mode`."""
+        out = []
+        for part, module in ((self.config.vision, self.vision), (self.config.language, self.language)):
+            if part.mode == mode:
+                out.extend(p for p in module.parameters() if p.requires_grad)
+        return out
+
+    def encode_images(self, images: list[Tensor]) -> Tensor:
+        """One (B, 3, H, W) uint8 tensor per camera -> (B, n_cam * image_tokens, width); all cameras in one call."""
+        b = images[0].shape[0]
+        pixels = torch.cat(images, 0).to(self.image_mean.device)
+        pixels = pixels.float() / 255.0 if pixels.dtype == torch.uint8 else pixels.float()
+        pixels = (resize_with_pad(pixels, self.vision_image_size) - self.image_mean) / self.image_std
+        with torch.set_grad_enabled(torch.is_grad_enabled() and self.config.vision.mode != "frozen"):
+            hidden = self.vision(pixel_values=pixels).last_hidden_state  # (n_cam * B, N, Hv)
+        tokens = self.image_proj(hidden).view(len(images), b, self.image_tokens, self.width)
+        tokens = tokens + self.camera_embed[:, None, None, :].to(tokens.dtype)
+        return tokens.permute(1, 0, 2, 3).reshape(b, len(images) * self.image_tokens, self.width)
+
+    def tokenize(self, texts: list[str]) -> tuple[Tensor, Tensor]:
+        """texts: B strings -> input_ids (B, L), attention_mask (B, L) on the module's device."""
+        batch = self.tokenizer(
+            list(texts), padding="longest", truncation=True, max_length=self.config.language.max_length,
+            return_tensors="pt",
+        )  # fmt: skip
+        device = self.image_proj.weight.device
+        return batch["input_ids"].to(device), batch["attention_mask"].to(device)
+
+    def forward(self, images: list[Tensor], state: Tensor, texts: list[str]) -> tuple[Tensor, Tensor]:
+        c = self.config
+        b = state.shape[0]
+        visual = self.encode_images(images)
+        padded_state = F.pad(state, (0, c.max_state_dim - state.shape[1]))
+        state_token = self.state_proj(padded_state.to(visual.dtype))[:, None]
+        input_ids, text_mask = self.tokenize(texts)
+        text = base_model(self.language).get_input_embeddings()(input_ids).to(visual.dtype)
+        embeds = torch.cat([visual, state_token, text], dim=1)
+        real = torch.ones(b, visual.shape[1] + 1, dtype=text_mask.dtype, device=text_mask.device)
+        attention_mask = torch.cat([real, text_mask], dim=1)
+        out = self.language(inputs_embeds=embeds, attention_mask=attention_mask, output_hidden_states=True)
+        hidden_states = getattr(out, "hidden_states", None)
+        if not hidden_states:
+            raise ValueError(
+                f"language model at {c.language.name_or_path!r} returned no hidden_states "
+                f"(got {type(out).__name__}); allowed are models that honour output_hidden_states=True"
+            )
+        return hidden_states[c.language.hidden_layer], attention_mask == 0
+
+
+__all__ = ["PrefixEncoder", "load_language_model", "load_vision_tower", "resize_with_pad"]
