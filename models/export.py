@@ -2,7 +2,8 @@
 
     config.json          {"format_version", "policy", "config", "source"}: enough to rebuild the policy
     model.safetensors    weights and normalisation statistics
-    text_encoder/        the text model's files (tokenizer, config, safetensors weights), when it has one
+    text_encoder/        ACT: the text model's files (tokenizer, config, safetensors weights), when it has one
+    vision_tower/, language_model/   π: the prefix's pretrained models, the same way
     README.md            model card: data, training settings, metrics once known
 
 Loading never unpickles and never instantiates a class named by the files: the policy class comes
@@ -23,6 +24,8 @@ FORMAT_VERSION = 1
 CONFIG = "config.json"
 WEIGHTS = "model.safetensors"
 TEXT_DIR = "text_encoder"
+# Config sections that name a pretrained transformers model (`name_or_path`) -> the export's sub-folder holding it.
+PRETRAINED_DIRS = {"text": TEXT_DIR, "vision": "vision_tower", "language": "language_model"}
 # Files that would be unpickled by a careless loader; an export never contains them.
 PICKLE_SUFFIXES = (".pkl", ".pickle", ".pt", ".pth", ".bin", ".ckpt")
 
@@ -82,23 +85,28 @@ def check_export_folder(path: Path) -> dict[str, Any]:
     return record
 
 
-def _text_encoders(policy):
-    from models.common.text import TextEncoder
-
-    return [m for m in policy.modules() if isinstance(m, TextEncoder)]
-
-
-def _save_text_model(name_or_path: str, out: Path) -> None:
-    """Copy a local text-model folder (without pickles), or save a hub model's files as safetensors."""
+def _save_pretrained_folder(name_or_path: str, out: Path) -> None:
+    """Copy a local model folder, or a hub model's folder in the offline HF cache, leaving pickled files out."""
     source = Path(name_or_path)
-    if source.is_dir():
-        shutil.copytree(source, out, ignore=shutil.ignore_patterns(*[f"*{s}" for s in PICKLE_SUFFIXES]))
-        return
-    from transformers import AutoConfig, AutoModel, AutoTokenizer
+    if not source.is_dir():
+        from huggingface_hub import snapshot_download
 
-    AutoTokenizer.from_pretrained(name_or_path).save_pretrained(out)
-    AutoConfig.from_pretrained(name_or_path).save_pretrained(out)
-    AutoModel.from_pretrained(name_or_path).save_pretrained(out, safe_serialization=True)
+        try:
+            source = Path(snapshot_download(name_or_path, local_files_only=True))
+        except Exception as err:  # noqa: BLE001 - any failure here means "not available offline"
+            msg = f"cannot export {name_or_path!r}: it is neither a local folder nor in the offline HF cache ({err})"
+            raise ExportError(msg) from err
+    shutil.copytree(source, out, ignore=shutil.ignore_patterns(*[f"*{s}" for s in PICKLE_SUFFIXES]))
+
+
+def _pretrained_sections(config: dict[str, Any]) -> list[tuple[dict[str, Any], str]]:
+    """(config section, export sub-folder) for every section that names a pretrained model the policy loads."""
+    out = []
+    for key, folder in PRETRAINED_DIRS.items():
+        section = config.get(key)
+        if isinstance(section, dict) and section.get("name_or_path") and section.get("mode", "none") != "none":
+            out.append((section, folder))
+    return out
 
 
 def export_policy(checkpoint: Path, out: Path, card: dict[str, Any], use_ema: bool = False) -> Path:
@@ -109,13 +117,16 @@ def export_policy(checkpoint: Path, out: Path, card: dict[str, Any], use_ema: bo
     record = read_policy_config(checkpoint)
     config = json.loads(json.dumps(record["config"]))
     out.mkdir(parents=True)
-    text = config.get("text") or {}
-    if text.get("mode", "none") != "none" and text.get("name_or_path"):
-        _save_text_model(text["name_or_path"], out / TEXT_DIR)
+    for section, folder in _pretrained_sections(config):
+        _save_pretrained_folder(section["name_or_path"], out / folder)
+        tokenizer = section.get("tokenizer_name_or_path")
+        if tokenizer and tokenizer != section["name_or_path"]:
+            _save_pretrained_folder(tokenizer, out / folder / "tokenizer")
+            section["tokenizer_name_or_path"] = f"{folder}/tokenizer"
+        elif tokenizer:
+            section["tokenizer_name_or_path"] = folder
         # Relative to the export folder, so the folder can be moved or copied to a robot.
-        text["name_or_path"] = TEXT_DIR
-        if text.get("tokenizer_name_or_path"):
-            text["tokenizer_name_or_path"] = TEXT_DIR
+        section["name_or_path"] = folder
     weights = "ema.safetensors" if use_ema and (checkpoint / MODEL_DIR / "ema.safetensors").is_file() else WEIGHTS
     save_file(load_file(checkpoint / MODEL_DIR / weights), out / WEIGHTS)
     meta = {
@@ -129,12 +140,14 @@ def export_policy(checkpoint: Path, out: Path, card: dict[str, Any], use_ema: bo
     return out
 
 
-def _resolve_text_paths(config: dict[str, Any], folder: Path) -> dict[str, Any]:
+def _resolve_pretrained_paths(config: dict[str, Any], folder: Path) -> dict[str, Any]:
+    """Turn the export-relative model paths that `export_policy` wrote back into paths under `folder`."""
     config = json.loads(json.dumps(config))
-    text = config.get("text") or {}
-    for key in ("name_or_path", "tokenizer_name_or_path"):
-        if text.get(key) == TEXT_DIR:
-            text[key] = str(folder / TEXT_DIR)
+    for section, sub in _pretrained_sections(config):
+        for key in ("name_or_path", "tokenizer_name_or_path"):
+            value = section.get(key)
+            if value and (value == sub or value.startswith(f"{sub}/")):
+                section[key] = str(folder / value)
     return config
 
 
@@ -145,7 +158,7 @@ def load_exported(path: Path, device: str = "cpu"):
 
     path = Path(path)
     record = check_export_folder(path)
-    policy = make_policy(record["policy"], _resolve_text_paths(record["config"], path), stats=None)
+    policy = make_policy(record["policy"], _resolve_pretrained_paths(record["config"], path), stats=None)
     state = load_file(path / WEIGHTS)
     try:
         check_state_dict(policy, state, str(path))
@@ -153,6 +166,23 @@ def load_exported(path: Path, device: str = "cpu"):
         raise ExportError(str(err)) from None
     policy.load_state_dict(state)
     return policy.to(device).eval(), record
+
+
+def _architecture_line(policy: str, config: dict[str, Any]) -> str:
+    mask = (config.get("mask") or {}).get("enabled")
+    if policy == "pi":
+        vision, language = config.get("vision") or {}, config.get("language") or {}
+        expert, flow = config.get("expert") or {}, config.get("flow") or {}
+        return (
+            f"- chunk size {config.get('chunk_size')}, vision tower `{vision.get('mode')}`, language model "
+            f"`{language.get('mode')}` (hidden state {language.get('hidden_layer')}), expert dim {expert.get('dim')} "
+            f"x {expert.get('n_layers')} layers, {flow.get('num_steps')} Euler steps, mask head {mask}"
+        )
+    return (
+        f"- chunk size {config.get('chunk_size')}, dim_model {config.get('dim_model')}, text "
+        f"`{(config.get('text') or {}).get('mode')}`, TSA {(config.get('vision') or {}).get('use_tsa')}, "
+        f"BCA {config.get('use_bca')}, mask head {mask}"
+    )
 
 
 def model_card(meta: dict[str, Any], card: dict[str, Any]) -> str:
@@ -175,9 +205,7 @@ def model_card(meta: dict[str, Any], card: dict[str, Any]) -> str:
         "## Training",
         f"- steps: {fit.get('steps', '?')}, batch size {fit.get('batch_size', '?')}, lr {fit.get('lr', '?')}, "
         f"backbone lr {fit.get('backbone_lr', '?')}",
-        f"- chunk size {config.get('chunk_size')}, dim_model {config.get('dim_model')}, text "
-        f"`{(config.get('text') or {}).get('mode')}`, TSA {(config.get('vision') or {}).get('use_tsa')}, "
-        f"BCA {config.get('use_bca')}, mask head {(config.get('mask') or {}).get('enabled')}",
+        _architecture_line(meta["policy"], config),
         f"- final training metrics: {json.dumps({k: round(v, 4) for k, v in final.items() if isinstance(v, float)})}",
         "",
         "## Evaluation",

@@ -111,9 +111,18 @@ def package_dir(name: str) -> str:
     return str(Path(spec.origin).parent)
 
 
+def tiny_vision_tower() -> str:
+    """`${tiny_vision_tower:}` in a config: the CPU demo's random SigLIP vision tower, built once into the cache."""
+    from models.pi.tiny import demo_vision_tower
+
+    return demo_vision_tower()
+
+
 def register_configs() -> None:
     ConfigStore.instance().store(name="base_config", node=Config)
     OmegaConf.register_new_resolver("package_dir", package_dir, replace=True)
+    # Cached: a config reads it more than once (the policy dict is copied), and it builds files the first time.
+    OmegaConf.register_new_resolver("tiny_vision_tower", tiny_vision_tower, replace=True, use_cache=True)
 
 
 def validate_env(cfg: EnvConfig) -> None:

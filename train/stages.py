@@ -106,15 +106,29 @@ def run_triplets(cfg: Config) -> StageOutput:
     return out
 
 
-# `debug=true`: a policy this small trains a few steps in seconds on 2 cores.
+# `debug=true`: policies this small train a few steps in seconds on 2 cores. Nested dicts are merged key by key.
 DEBUG_POLICY = {
-    "dim_model": 64,
-    "n_heads": 4,
-    "dim_feedforward": 128,
-    "n_encoder_layers": 1,
-    "n_vae_encoder_layers": 1,
-    "n_decoder_layers": 1,
+    "act": {
+        "dim_model": 64,
+        "n_heads": 4,
+        "dim_feedforward": 128,
+        "n_encoder_layers": 1,
+        "n_vae_encoder_layers": 1,
+        "n_decoder_layers": 1,
+    },
+    "pi": {
+        "expert": {"dim": 64, "n_layers": 1, "n_heads": 4, "dim_feedforward": 128},
+        "language": {"max_length": 16},
+        "flow": {"num_steps": 3},
+    },
 }
+
+
+def _merged(base: dict, change: dict) -> dict:
+    out = dict(base)
+    for key, value in change.items():
+        out[key] = _merged(dict(out[key]), value) if isinstance(value, dict) and key in out else value
+    return out
 
 
 def _fit_dataset(cfg: Config) -> tuple[Path, str]:
@@ -146,7 +160,7 @@ def fit_settings(cfg: Config) -> tuple[FitConfig, dict]:
             log_every=1,
             warmup_steps=1,
         )
-        policy.update(DEBUG_POLICY)
+        policy = _merged(policy, DEBUG_POLICY.get(policy.get("name"), {}))
         policy["chunk_size"] = min(int(policy.get("chunk_size", 10)), 10)
         policy["n_action_steps"] = min(int(policy.get("n_action_steps", 10)), policy["chunk_size"])
     return fit_cfg, policy
