@@ -26,7 +26,7 @@ from tqdm import tqdm
 
 from data import keys
 from data.sim.limits import MAX_OBJECTS
-from data.writer import quiet_encoders, remove_staging_images
+from data.writer import create_dataset, quiet_encoders, remove_staging_images, save_episode
 from train.config import CollectConfig, EnvConfig
 
 SIDECAR = Path("meta") / "tabletop"
@@ -181,9 +181,7 @@ def _worker_rollout(attempt: int) -> EpisodeRecord:
     return rollout_expert(_WORKER["env"], attempt, _WORKER["seed"], _WORKER["noise"])
 
 
-def _rollouts(
-    cfg: CollectConfig, env_cfg: EnvConfig, seed: int, max_attempts: int
-) -> Iterator[EpisodeRecord]:
+def _rollouts(cfg: CollectConfig, env_cfg: EnvConfig, seed: int, max_attempts: int) -> Iterator[EpisodeRecord]:
     """Episodes in attempt order; the caller stops iterating once it has enough."""
     if cfg.workers == 0:
         _init_worker(env_cfg, cfg.task, cfg.shift, seed, cfg.noise)
@@ -236,9 +234,7 @@ def _sidecar_info(cfg: CollectConfig, env_cfg: EnvConfig, seed: int) -> dict[str
         "state": "end-effector position x, y, z (m, world frame) + gripper closure (0 open .. 1 closed)",
         "action": "absolute end-effector target x, y, z (m, world frame) + gripper command (0 open .. 1 closed)",
         "features": {
-            keys.mask_key(
-                "<camera>"
-            ): "(H, W) uint8 object instance ids; 0 = no object; id i is objects[i-1]",
+            keys.mask_key("<camera>"): "(H, W) uint8 object instance ids; 0 = no object; id i is objects[i-1]",
             keys.GT_OBJECT_POSITIONS: "(max_objects, 3) float32 world positions; row i is instance id i+1; "
             "rows past the episode's object count are zero",
             keys.SUBTASK_INDEX: "(1,) int64 index into the episode's sub-tasks (episodes.jsonl)",
@@ -249,22 +245,18 @@ def _sidecar_info(cfg: CollectConfig, env_cfg: EnvConfig, seed: int) -> dict[str
 
 def collect_demonstrations(out: Path, cfg: CollectConfig, env_cfg: EnvConfig, seed: int) -> CollectSummary:
     """Write `cfg.episodes` expert demonstrations to a new LeRobotDataset at `out` (must not exist)."""
-    from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
     from data.language import write_subtask_language
 
     out = Path(out)
     quiet_encoders()
     started = time.perf_counter()
-    dataset = LeRobotDataset.create(
+    dataset = create_dataset(
         repo_id=cfg.repo_id,
         fps=env_cfg.control_hz,
         features=dataset_features(env_cfg),
         root=out,
         robot_type="tabletop_floating_gripper",
-        use_videos=True,
-        # Encode frames as they are added instead of staging PNGs for an encoder run per episode.
-        streaming_encoding=True,
     )
     max_attempts = max(cfg.episodes, int(np.ceil(cfg.episodes * cfg.max_attempts_per_episode)))
     kept: list[EpisodeRecord] = []
@@ -321,8 +313,7 @@ def _write_episode(dataset, record: EpisodeRecord) -> None:
         frame = {name: values[t] for name, values in record.frames.items()}
         frame[keys.TASK] = record.instruction
         dataset.add_frame(frame)
-    # In-process encoding: with two small cameras a process pool per episode costs more than it saves.
-    dataset.save_episode(parallel_encoding=False)
+    save_episode(dataset)
 
 
 def _episode_metadata(episode_index: int, record: EpisodeRecord) -> dict[str, Any]:

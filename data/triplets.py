@@ -36,6 +36,7 @@ from data.augment import AugmentConfig, validate_augment_config
 from data.captions import CaptionConfig, validate_caption_config
 from data.segment.layout import EpisodeSegments, read_episode_masks, read_segments, read_source
 from data.views import check_fill, crop_box, crop_view, masked_view
+from data.writer import save_episode
 
 VIEWS = ("full", "masked", "crop")
 VIEWS_AS_EPISODES = "views_as_episodes"
@@ -181,18 +182,17 @@ def _write(dataset, ep: EpisodeViews, image_keys: dict[str, str], view_index: in
             frame[VIEW_INDEX] = np.array([view_index], dtype=np.int64)
         frame[keys.TASK] = ep.tasks[t]
         dataset.add_frame(frame)
-    dataset.save_episode(parallel_encoding=False)
+    save_episode(dataset)
     return n
 
 
 def build_triplets(out: Path, cfg: TripletsConfig, segment_root: Path, seed: int = 0, debug: bool = False) -> dict:
     """Write the triplet dataset at `out` (must not exist) from a completed `segment` output."""
-    from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
     from data.augment import augment_episode_images, extra_frames, load_exemplars
     from data.captions import caption_episode
     from data.segment.source import SourceDataset
-    from data.writer import quiet_encoders, remove_staging_images
+    from data.writer import create_dataset, quiet_encoders, remove_staging_images
 
     validate_triplets(cfg)
     quiet_encoders()
@@ -225,24 +225,20 @@ def build_triplets(out: Path, cfg: TripletsConfig, segment_root: Path, seed: int
     # with probability frac(ratio).
     copies = [extra_frames(cfg.augment.ratio, rng) for _ in segments]
 
-    main = LeRobotDataset.create(
+    main = create_dataset(
         repo_id=cfg.repo_id,
         fps=src.fps,
         root=out,
         robot_type=src.meta.robot_type,
-        use_videos=True,
-        streaming_encoding=True,
         features=_features(src.meta.features, camera_keys, masked_cams, as_episodes=False),
     )
     per_view = None
     if cfg.views_as_episodes:
-        per_view = LeRobotDataset.create(
+        per_view = create_dataset(
             repo_id=f"{cfg.repo_id}_{VIEWS_AS_EPISODES}",
             fps=src.fps,
             root=out / VIEWS_AS_EPISODES,
             robot_type=src.meta.robot_type,
-            use_videos=True,
-            streaming_encoding=True,
             features=_features(src.meta.features, camera_keys, masked_cams, as_episodes=True),
         )
     frames = episodes = empty_crops = 0

@@ -24,3 +24,31 @@ def remove_staging_images(root: Path) -> None:
     images = Path(root) / "images"
     if images.is_dir() and not any(p.is_file() for p in images.rglob("*")):
         shutil.rmtree(images)
+
+
+# lerobot's streaming encoder drops a frame, with only a log warning, when a camera's queue stays full for 0.1 s; on a
+# busy 2-core machine it did. Our stages add the frames of an episode that is already in memory, so the producer
+# always outruns the encoder and the queue fills to the episode's length whatever its bound: an unbounded queue
+# (maxsize 0) costs no more memory than that and never drops.
+UNBOUNDED_ENCODER_QUEUE = 0
+
+
+def create_dataset(**kwargs):
+    """`LeRobotDataset.create(**kwargs)` with videos encoded as frames are added, and a queue that never drops."""
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    return LeRobotDataset.create(
+        **kwargs, use_videos=True, streaming_encoding=True, encoder_queue_maxsize=UNBOUNDED_ENCODER_QUEUE
+    )
+
+
+def save_episode(dataset) -> None:
+    """`dataset.save_episode()`, refusing an episode whose video lost frames (the encoder only warns about it).
+
+    In-process encoding: with small cameras a process pool per episode costs more than it saves.
+    """
+    encoder = getattr(getattr(dataset, "writer", None), "_streaming_encoder", None)
+    dropped = {k: n for k, n in (getattr(encoder, "_dropped_frames", None) or {}).items() if n}
+    if dropped:
+        raise RuntimeError(f"the video encoder dropped frames {dropped}; the episode is not saved")
+    dataset.save_episode(parallel_encoding=False)
