@@ -83,6 +83,9 @@ class PiPolicy(Policy):
         device = state.device
         is_pad = batch[ACTION_IS_PAD].to(device=device, dtype=torch.bool)
         target = F.pad(self.processor.normalize_action(batch[ACTION].to(device)), (0, c.max_action_dim - c.action_dim))
+        # Padded steps carry no flow loss, and their made-up targets must not reach the real steps either: the
+        # expert's self-attention would carry them over. Zero (the mean action) is a neutral stand-in.
+        target = target.masked_fill(is_pad[..., None], 0.0)
         noise = torch.randn_like(target)
         t = sample_time(b, c.flow.time_beta_alpha, c.flow.time_beta_beta, c.flow.time_min, device)
         x_t, u = interpolate(target, noise, t)

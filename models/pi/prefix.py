@@ -65,9 +65,11 @@ def load_language_model(path: str) -> nn.Module:
         raise ValueError(
             f"language.name_or_path={path!r}: AutoModel cannot build {config.model_type!r}: {err}"
         ) from None
-    if not isinstance(getattr(model.config, "hidden_size", None), int) or model.get_input_embeddings() is None:
+    # A token embedding table, not e.g. a vision tower's patch convolution (AutoModel builds those too).
+    embeddings = model.get_input_embeddings()
+    if not isinstance(getattr(model.config, "hidden_size", None), int) or not isinstance(embeddings, nn.Embedding):
         raise ValueError(
-            f"language model at {path!r} ({type(model).__name__}) has no hidden_size or no input embeddings; allowed "
+            f"language model at {path!r} ({type(model).__name__}) has no hidden_size or no token embeddings; allowed "
             "are language models that take inputs_embeds and return hidden_states (Llama, Qwen2, Gemma, BERT, ...)"
         )
     return model

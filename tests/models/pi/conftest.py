@@ -1,0 +1,230 @@
+"""Shared fixtures for the π-style policy tests: tiny offline backbones, a test-size PiConfig, synthetic episodes."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from data.keys import ACTION, OBS_STATE, TASK, image_key
+
+TASKS = ["pick the red cube", "push the blue block", "open the box"]
+VOCAB = sorted({w for t in TASKS for w in t.split()} | {"place", "green", "ball", "on", "a"})
+
+# The tiny SigLIP vision tower: 32 x 32 input, 8-pixel patches -> 16 tokens per camera.
+VISION_SIZES = dict(
+    image_size=32, patch_size=8, hidden_size=32, intermediate_size=64, num_hidden_layers=1, num_attention_heads=2
+)
+IMAGE_TOKENS = 16
+
+
+def _save_tokenizer(folder) -> int:
+    """A whitespace WordLevel tokenizer (pad id 0) saved into folder; returns its vocabulary size."""
+    from tokenizers import Tokenizer, models, pre_tokenizers
+    from transformers import PreTrainedTokenizerFast
+
+    vocab = {"[PAD]": 0, "[UNK]": 1, **{w: i + 2 for i, w in enumerate(VOCAB)}}
+    tok = Tokenizer(models.WordLevel(vocab=vocab, unk_token="[UNK]"))
+    tok.pre_tokenizer = pre_tokenizers.Whitespace()
+    PreTrainedTokenizerFast(tokenizer_object=tok, pad_token="[PAD]", unk_token="[UNK]").save_pretrained(folder)
+    return len(vocab)
+
+
+def _save_llama(folder, tokenizer: bool = True, max_position_embeddings: int = 128) -> str:
+    """A random 2-layer LlamaModel (causal) saved with save_pretrained, with the tokenizer beside it or not."""
+    from transformers import LlamaConfig, LlamaModel
+
+    vocab_size = _save_tokenizer(folder) if tokenizer else len(VOCAB) + 2
+    torch.manual_seed(0)
+    config = LlamaConfig(
+        hidden_size=32,
+        intermediate_size=64,
+        num_hidden_layers=2,
+        num_attention_heads=2,
+        num_key_value_heads=1,
+        vocab_size=vocab_size,
+        max_position_embeddings=max_position_embeddings,
+        pad_token_id=0,
+    )
+    LlamaModel(config).save_pretrained(folder)
+    return str(folder)
+
+
+@pytest.fixture(scope="session")
+def tiny_vision_path(tmp_path_factory) -> str:
+    from models.pi.tiny import save_tiny_vision_tower
+
+    return str(save_tiny_vision_tower(tmp_path_factory.mktemp("tiny_siglip_vision"), **VISION_SIZES))
+
+
+@pytest.fixture(scope="session")
+def tiny_llama_path(tmp_path_factory) -> str:
+    return _save_llama(tmp_path_factory.mktemp("tiny_llama"))
+
+
+@pytest.fixture(scope="session")
+def llama_without_tokenizer_path(tmp_path_factory) -> str:
+    return _save_llama(tmp_path_factory.mktemp("tiny_llama_no_tokenizer"), tokenizer=False)
+
+
+@pytest.fixture(scope="session")
+def short_context_llama_path(tmp_path_factory) -> str:
+    """A Llama whose context (20 positions) is shorter than 16 image tokens + 1 state + 16 text tokens."""
+    return _save_llama(tmp_path_factory.mktemp("tiny_llama_ctx20"), max_position_embeddings=20)
+
+
+@pytest.fixture(scope="session")
+def tiny_bert_path(tmp_path_factory) -> str:
+    """A random 2-layer BertModel (bidirectional) + the same tokenizer."""
+    from transformers import BertConfig, BertModel
+
+    folder = tmp_path_factory.mktemp("tiny_bert")
+    vocab_size = _save_tokenizer(folder)
+    torch.manual_seed(0)
+    config = BertConfig(
+        vocab_size=vocab_size,
+        hidden_size=32,
+        num_hidden_layers=2,
+        num_attention_heads=2,
+        intermediate_size=64,
+        max_position_embeddings=64,
+        pad_token_id=0,
+    )
+    BertModel(config).save_pretrained(folder)
+    return str(folder)
+
+
+@pytest.fixture
+def make_config(tiny_vision_path, tiny_llama_path):
+    """make_config(**overrides) -> PiConfig at test size (1 camera, k = 8, expert dim 32, 4 Euler steps).
+
+    A dict override of vision / language / expert / flow / mask is merged into the test-size dict, not replacing it.
+    """
+    from models.pi import PiConfig
+
+    def make(**overrides):
+        base = dict(
+            cameras=["top"],
+            state_dim=4,
+            action_dim=3,
+            image_size=[64, 64],
+            chunk_size=8,
+            n_action_steps=8,
+            max_state_dim=8,
+            max_action_dim=8,
+            vision=dict(name_or_path=tiny_vision_path, mode="full"),
+            language=dict(name_or_path=tiny_llama_path, mode="dora", lora_r=4, lora_alpha=8, max_length=16),
+            expert=dict(dim=32, n_layers=1, n_heads=2, dim_feedforward=64),
+            flow=dict(num_steps=4),
+            mask=dict(lambda_start=1.0, lambda_end=0.5, decay_steps=200),
+        )
+        for key, value in overrides.items():
+            if isinstance(value, dict) and isinstance(base.get(key), dict):
+                base[key] = {**base[key], **value}
+            else:
+                base[key] = value
+        return PiConfig(**base)
+
+    return make
+
+
+class SyntheticEpisodes:
+    """E episodes of length T with a smooth per-episode action trajectory (as tests/models/act/conftest.py).
+
+    Frame t of episode e: the state holds the current action and the progress t/T; the image shows the episode's
+    colour and a bar whose width grows with t (both plus noise). The action chunk is a_e(t .. t+k-1), zero-padded
+    and flagged `action_is_pad` past the episode end, so the number of valid steps is min(k, T - t).
+    """
+
+    def __init__(self, n_episodes: int = 3, length: int = 12, chunk: int = 8, size: int = 64, cameras=("top",)):
+        self.E, self.T, self.k, self.size, self.cameras = n_episodes, length, chunk, size, list(cameras)
+        t = np.arange(length)[None, :, None] / length
+        e = np.arange(n_episodes)[:, None, None]
+        # (E, T, 3): a different phase / slope per episode.
+        self.actions = np.concatenate(
+            [np.sin(2 * np.pi * t + e), np.cos(np.pi * t * (1 + e)), 2 * t - 1 + 0.3 * e], axis=2
+        ).astype(np.float32)
+        self.colours = np.array([[220, 40, 40], [40, 40, 220], [40, 200, 40]], dtype=np.float32)[:n_episodes]
+
+    def stats(self) -> dict:
+        flat = self.actions.reshape(-1, 3)
+        state = np.concatenate([flat, np.linspace(0, 1, len(flat))[:, None]], 1)
+        return {
+            OBS_STATE: {"mean": state.mean(0).tolist(), "std": state.std(0).tolist()},
+            ACTION: {"mean": flat.mean(0).tolist(), "std": flat.std(0).tolist()},
+        }
+
+    def batch(self, frames: list[tuple[int, int]], seed: int, noise: float = 0.02) -> dict:
+        """frames: (episode, t) pairs -> a policy batch."""
+        rng = np.random.default_rng(seed)
+        b, k, s = len(frames), self.k, self.size
+        images = np.zeros((b, 3, s, s), np.float32)
+        state = np.zeros((b, 4), np.float32)
+        action = np.zeros((b, k, 3), np.float32)
+        is_pad = np.ones((b, k), bool)
+        for j, (e, t) in enumerate(frames):
+            images[j] = self.colours[e][:, None, None] * 0.5
+            width = int(round(s * (t + 1) / self.T))
+            images[j, :, : s // 4, :width] = 255.0  # progress bar along the top
+            state[j, :3] = self.actions[e, t]
+            state[j, 3] = t / self.T
+            n_valid = min(k, self.T - t)
+            action[j, :n_valid] = self.actions[e, t : t + n_valid]
+            is_pad[j, :n_valid] = False
+        images = np.clip(images + rng.normal(0, 255 * noise, images.shape), 0, 255).astype(np.uint8)
+        state = state + rng.normal(0, noise, state.shape).astype(np.float32)
+        out = {image_key(cam): torch.from_numpy(images.copy()) for cam in self.cameras}
+        out.update(
+            {
+                OBS_STATE: torch.from_numpy(state),
+                ACTION: torch.from_numpy(action),
+                "action_is_pad": torch.from_numpy(is_pad),
+                TASK: [TASKS[e] for e, _ in frames],
+            }
+        )
+        return out
+
+
+@pytest.fixture
+def episodes() -> SyntheticEpisodes:
+    return SyntheticEpisodes()
+
+
+@pytest.fixture
+def make_episodes():
+    """make_episodes(**kw) -> SyntheticEpisodes(**kw) (conftest cannot be imported under --import-mode=importlib)."""
+    return SyntheticEpisodes
+
+
+@pytest.fixture
+def make_policy_for(episodes):
+    """make_policy_for(config, seed=0) -> PiPolicy built under torch.manual_seed(seed) with the episodes' stats."""
+    from models.pi import PiPolicy
+
+    def make(config, seed: int = 0):
+        torch.manual_seed(seed)
+        return PiPolicy(config, episodes.stats())
+
+    return make
+
+
+def train(policy, batch_fn, steps: int, lr: float = 3e-3) -> list[dict]:
+    """AdamW (no weight decay, one rate for both groups) on `policy` for `steps` steps; batch_fn(step) -> batch."""
+    groups = policy.parameter_groups()
+    opt = torch.optim.AdamW([{"params": groups["backbone"]}, {"params": groups["other"]}], lr=lr, weight_decay=0.0)
+    policy.train()
+    history = []
+    for step in range(steps):
+        loss, metrics = policy(batch_fn(step), step)
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(policy.parameters(), 10.0)
+        opt.step()
+        history.append(metrics)
+    return history
+
+
+@pytest.fixture
+def helpers():
+    """train as a namespace (conftest functions cannot be imported under --import-mode=importlib)."""
+    return type("Helpers", (), {"train": staticmethod(train)})
