@@ -1,4 +1,4 @@
-"""The contract every policy follows (ACT now, a π-style policy later) and the registry the loop builds from.
+"""The contract every policy follows (ACT, the π-style policy) and the registry the loop builds from.
 
 The training loop, checkpointing and inference only ever talk to a `Policy`:
 

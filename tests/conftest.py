@@ -8,6 +8,11 @@ os.environ.setdefault("PYOPENGL_PLATFORM", os.environ["MUJOCO_GL"])
 os.environ.setdefault("HF_HUB_OFFLINE", "1")
 os.environ.setdefault("HF_DATASETS_OFFLINE", "1")
 os.environ.setdefault("WANDB_MODE", "offline")
+# Built-in tiny models (`${tiny_vision_tower:}`) go to a per-run folder, not the user's cache.
+if "OBJMASK_CACHE" not in os.environ:
+    import tempfile
+
+    os.environ["OBJMASK_CACHE"] = tempfile.mkdtemp(prefix="objmask-test-cache-")
 
 
 import subprocess  # noqa: E402
