@@ -26,7 +26,7 @@ from tqdm import tqdm
 
 from data import keys
 from data.sim.limits import MAX_OBJECTS
-from data.writer import create_dataset, quiet_encoders, remove_staging_images, save_episode
+from data.writer import create_dataset, finalize, quiet_encoders, remove_staging_images, save_episode
 from train.config import CollectConfig, EnvConfig
 
 SIDECAR = Path("meta") / "tabletop"
@@ -276,7 +276,7 @@ def collect_demonstrations(out: Path, cfg: CollectConfig, env_cfg: EnvConfig, se
             if len(kept) == cfg.episodes:
                 break
     bar.close()
-    dataset.finalize()
+    finalize(dataset)
     remove_staging_images(out)
     if len(kept) < cfg.episodes:
         raise RuntimeError(

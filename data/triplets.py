@@ -36,7 +36,7 @@ from data.augment import AugmentConfig, validate_augment_config
 from data.captions import CaptionConfig, validate_caption_config
 from data.segment.layout import EpisodeSegments, read_episode_masks, read_segments, read_source
 from data.views import check_fill, crop_box, crop_view, masked_view
-from data.writer import save_episode
+from data.writer import finalize, save_episode
 
 VIEWS = ("full", "masked", "crop")
 VIEWS_AS_EPISODES = "views_as_episodes"
@@ -277,10 +277,10 @@ def build_triplets(out: Path, cfg: TripletsConfig, segment_root: Path, seed: int
                     _write(per_view, ep, mapping, v)
             if len(previews) < 2 and not augmented:
                 previews.append(ep)
-    main.finalize()
+    finalize(main)
     remove_staging_images(out)
     if per_view is not None:
-        per_view.finalize()
+        finalize(per_view)
         remove_staging_images(out / VIEWS_AS_EPISODES)
     if cfg.preview and previews:
         from data.preview import save_triplet_preview

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 import shutil
+from collections.abc import Iterator
 from pathlib import Path
 
 
@@ -42,6 +44,26 @@ def create_dataset(**kwargs):
     )
 
 
+@contextlib.contextmanager
+def keep_scheduling() -> Iterator[None]:
+    """Put the calling thread's scheduling policy back as it was after the block.
+
+    SVT-AV1 (lerobot's default video encoder), run as root, switches the thread that opens it to SCHED_FIFO at
+    priority 99 and leaves it there; every process started from that thread afterwards inherits it. On our 2-core
+    machine two such processes spinning in an OpenMP wait starved everything else: a 2-step test fit ran for 30
+    minutes. Encoding goes through here, so the pipeline's later stages and workers run at normal priority.
+    """
+    if not hasattr(os, "sched_getscheduler"):  # not Linux
+        yield
+        return
+    policy, param = os.sched_getscheduler(0), os.sched_getparam(0)
+    try:
+        yield
+    finally:
+        if (os.sched_getscheduler(0), os.sched_getparam(0).sched_priority) != (policy, param.sched_priority):
+            os.sched_setscheduler(0, policy, param)
+
+
 def save_episode(dataset) -> None:
     """`dataset.save_episode()`, refusing an episode whose video lost frames (the encoder only warns about it).
 
@@ -51,4 +73,11 @@ def save_episode(dataset) -> None:
     dropped = {k: n for k, n in (getattr(encoder, "_dropped_frames", None) or {}).items() if n}
     if dropped:
         raise RuntimeError(f"the video encoder dropped frames {dropped}; the episode is not saved")
-    dataset.save_episode(parallel_encoding=False)
+    with keep_scheduling():
+        dataset.save_episode(parallel_encoding=False)
+
+
+def finalize(dataset) -> None:
+    """`dataset.finalize()` (flushes the last episode's videos) at normal scheduling priority afterwards."""
+    with keep_scheduling():
+        dataset.finalize()

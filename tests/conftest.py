@@ -32,6 +32,21 @@ def _train(*overrides: str, cwd: Path | None = None) -> subprocess.CompletedProc
     )
 
 
+def _normal_priority() -> None:
+    # SVT-AV1, lerobot's default encoder, switches a root thread that encodes to SCHED_FIFO 99 for good (see
+    # data/writer.py: keep_scheduling); a fixture that writes a dataset directly must not leave later tests and
+    # their subprocesses real-time.
+    if hasattr(os, "sched_getscheduler") and os.sched_getscheduler(0) != os.SCHED_OTHER:
+        os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+
+
+@pytest.fixture(autouse=True)
+def _normal_scheduling():
+    _normal_priority()
+    yield
+    _normal_priority()
+
+
 @pytest.fixture
 def train_cli():
     return _train
