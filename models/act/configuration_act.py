@@ -6,11 +6,11 @@ Plain dataclasses, so `dataclasses.asdict(cfg)` is the JSON stored in a checkpoi
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
 from models.common.mask_head import MaskHeadConfig
+from models.common.nested import from_mapping
 from models.common.text import TEXT_MODES, TextEncoderConfig
 
 
@@ -158,15 +158,7 @@ class ActConfig:
 
 
 def _from_dict(cls: type, value: Any, name: str) -> Any:
-    """`cls(**value)` for a mapping, with an error that names the nested field and the unknown keys."""
-    if not hasattr(value, "keys"):
-        raise ValueError(f"ActConfig.{name} must be a {cls.__name__} or a mapping, got {type(value).__name__}")
-    value = dict(value)
-    known = {f.name for f in dataclasses.fields(cls)}
-    unknown = sorted(set(value) - known)
-    if unknown:
-        raise ValueError(f"ActConfig.{name}: unknown keys {unknown}; known keys are {sorted(known)}")
-    return cls(**value)
+    return from_mapping(cls, value, f"ActConfig.{name}")
 
 
 # The smallest ACT that still exercises every part (tests, benchmarks): a step takes well under a second on 2 cores.

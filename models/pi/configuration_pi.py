@@ -11,12 +11,12 @@ rebuilds the same model (nested dicts are turned back into their dataclasses).
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
 from models.common.adapters import ADAPTER_MODES
 from models.common.mask_head import MaskHeadConfig
+from models.common.nested import from_mapping
 
 
 @dataclass
@@ -214,15 +214,7 @@ class PiConfig:
 
 
 def _from_dict(cls: type, value: Any, name: str) -> Any:
-    """`cls(**value)` for a mapping, with an error that names the nested field and the unknown keys."""
-    if not hasattr(value, "keys"):
-        raise ValueError(f"PiConfig.{name} must be a {cls.__name__} or a mapping, got {type(value).__name__}")
-    value = dict(value)
-    known = {f.name for f in dataclasses.fields(cls)}
-    unknown = sorted(set(value) - known)
-    if unknown:
-        raise ValueError(f"PiConfig.{name}: unknown keys {unknown}; known keys are {sorted(known)}")
-    return cls(**value)
+    return from_mapping(cls, value, f"PiConfig.{name}")
 
 
 # Smallest sizes that still exercise every part (tests, benchmarks, `debug=true`).
