@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import os
+import shlex
 import sys
 import time
 import traceback
@@ -55,6 +56,12 @@ def main(dict_cfg: DictConfig) -> None:
     from train.stages import run
 
     _distributed_env_from_submitit()
+    if cfg.results.table and not cfg.results.command:
+        # The command that reproduces this job (in a multirun: this job's own values), kept with its results.
+        from hydra.core.hydra_config import HydraConfig
+
+        overrides = " ".join(shlex.quote(o) for o in HydraConfig.get().overrides.task)
+        cfg.results.command = f".venv/bin/python -m train {overrides}"
     _status("running", pid=os.getpid())
     try:
         outputs = run(cfg)

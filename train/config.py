@@ -20,6 +20,7 @@ from data.segment.config import SegmentConfig
 from data.triplets import TripletsConfig
 from train.evaluation import EvalConfig
 from train.loop import FitConfig
+from train.results import ResultsConfig
 
 
 class Stage(Enum):
@@ -82,6 +83,10 @@ class ExportConfig:
 class Config:
     stage: Stage = Stage.all
     workdir: str = "runs/demo"
+    # Where the data stages (collect, segment, triplets) read and write; empty = workdir. Experiments
+    # that train several policies on one dataset point every cell here, so the data is built once and
+    # reused (a stage reuses a completed output made with the same settings).
+    data_workdir: str | None = None
     # An external LeRobotDataset for `segment` instead of DIR/collect.
     source: str | None = None
     debug: bool = False
@@ -97,10 +102,20 @@ class Config:
     name: str = "demo"
     # stage=evaluate: the export folder to roll out (default: DIR/export) and the evaluation settings.
     checkpoint: str | None = None
+    # Where stage=evaluate writes; empty = DIR/evaluate. Ablations that roll one policy out under several
+    # evaluation settings give each its own folder (a folder is reused only for identical settings).
+    evaluate_dir: str | None = None
     eval: EvalConfig = field(default_factory=EvalConfig)
+    # An ablation cell: after `evaluate`, its metrics are recorded in <results.dir>/<results.table>.json.
+    results: ResultsConfig = field(default_factory=ResultsConfig)
     # The policy group (`policy=act`): its `name` picks the class in models.policy.POLICIES, the other
     # keys are that policy's config fields, checked by its config class when the policy is built.
     policy: dict[str, Any] = field(default_factory=lambda: {"name": "act"})
+
+
+def data_root(cfg: Config) -> Path:
+    """The folder that holds the data stages' outputs (collect, segment, triplets)."""
+    return Path(cfg.data_workdir or cfg.workdir)
 
 
 def package_dir(name: str) -> str:

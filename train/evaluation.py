@@ -774,6 +774,16 @@ def run_evaluate(cfg) -> Any:
             for g, m in metrics["presets"].items()
         }
 
-    out = build_atomically(Path(cfg.workdir), "evaluate", settings, build, overwrite=cfg.overwrite)
+    target = Path(getattr(cfg, "evaluate_dir", None) or Path(cfg.workdir) / "evaluate")
+    out = build_atomically(target.parent, target.name, settings, build, overwrite=cfg.overwrite)
+    results = getattr(cfg, "results", None)
+    if results is not None and results.table:
+        from train.atomic import read_marker
+        from train.results import record_cell
+
+        # The fit that made the checkpoint: an export lives in DIR/export beside DIR/fit.
+        fit_dir = checkpoint.parent / "fit"
+        fit_record = read_marker(fit_dir) if fit_dir.is_dir() else None
+        record_cell(dataclasses.replace(results, debug=cfg.debug), out.path / METRICS, fit_record)
     print(out.path / METRICS, flush=True)
     return out

@@ -395,6 +395,8 @@ def fit(
         "resumed_from": start_step,
         "samples_per_s": samples / max(step_s, 1e-9),
         "data_wait_share": wait_s / max(step_s, 1e-9),
+        # Seconds inside training steps (data + forward + backward + optimizer) of this run, resumed part only.
+        "step_time_s": step_s,
         "final": history[-1] if history else {},
         "train_episodes": train_eps,
         "val_episodes": val_eps,

@@ -14,7 +14,16 @@ from collections.abc import Callable
 from pathlib import Path
 
 from train.atomic import StageOutput, StageOutputError, build_atomically
-from train.config import PIPELINE, CollectConfig, Config, ConfigError, Stage, validate_collect, validate_env
+from train.config import (
+    PIPELINE,
+    CollectConfig,
+    Config,
+    ConfigError,
+    Stage,
+    data_root,
+    validate_collect,
+    validate_env,
+)
 from train.evaluation import run_evaluate
 from train.loop import FitConfig
 
@@ -42,7 +51,7 @@ def run_collect(cfg: Config) -> StageOutput:
     def build(tmp: Path) -> dict:
         return collect_demonstrations(tmp, collect_cfg, cfg.env, seed=cfg.seed).as_dict()
 
-    return build_atomically(Path(cfg.workdir), "collect", settings, build, overwrite=cfg.overwrite)
+    return build_atomically(data_root(cfg), "collect", settings, build, overwrite=cfg.overwrite)
 
 
 def _segment_source(cfg: Config) -> tuple[Path, str]:
@@ -54,7 +63,7 @@ def _segment_source(cfg: Config) -> tuple[Path, str]:
         if not (root / "meta" / "info.json").is_file():
             raise ConfigError(f"source={cfg.source} is not a LeRobotDataset (no meta/info.json)")
         return root, f"local/{root.name}"
-    root = Path(cfg.workdir) / "collect"
+    root = data_root(cfg) / "collect"
     if not is_complete(root):
         raise ConfigError(f"stage=segment needs a completed {root} (run stage=collect first) or source=PATH")
     return root.resolve(), cfg.collect.repo_id
@@ -77,7 +86,7 @@ def run_segment(cfg: Config) -> StageOutput:
     def build(tmp: Path) -> dict:
         return segment_dataset(tmp, cfg.segment, source_root, repo_id=repo_id, seed=cfg.seed, debug=cfg.debug)
 
-    return build_atomically(Path(cfg.workdir), "segment", settings, build, overwrite=cfg.overwrite)
+    return build_atomically(data_root(cfg), "segment", settings, build, overwrite=cfg.overwrite)
 
 
 def run_triplets(cfg: Config) -> StageOutput:
@@ -85,7 +94,7 @@ def run_triplets(cfg: Config) -> StageOutput:
     from train.atomic import is_complete
 
     validate_triplets(cfg.triplets)
-    segment_root = Path(cfg.workdir) / "segment"
+    segment_root = data_root(cfg) / "segment"
     if not is_complete(segment_root):
         raise ConfigError(f"stage=triplets needs a completed {segment_root} (run stage=segment first)")
     settings = {
@@ -98,8 +107,8 @@ def run_triplets(cfg: Config) -> StageOutput:
     def build(tmp: Path) -> dict:
         return build_triplets(tmp, cfg.triplets, segment_root, seed=cfg.seed, debug=cfg.debug)
 
-    out = build_atomically(Path(cfg.workdir), "triplets", settings, build, overwrite=cfg.overwrite)
-    link = Path(cfg.workdir) / f"triplets_{VIEWS_AS_EPISODES}"
+    out = build_atomically(data_root(cfg), "triplets", settings, build, overwrite=cfg.overwrite)
+    link = data_root(cfg) / f"triplets_{VIEWS_AS_EPISODES}"
     if cfg.triplets.views_as_episodes and not link.exists():
         # A relative link into the completed output: `lerobot-train --dataset.root=DIR/triplets_views_as_episodes`.
         link.symlink_to(Path("triplets") / VIEWS_AS_EPISODES, target_is_directory=True)
@@ -141,10 +150,10 @@ def _fit_dataset(cfg: Config) -> tuple[Path, str]:
             raise ConfigError(f"fit.dataset={cfg.fit.dataset} is not a LeRobotDataset (no meta/info.json)")
         return root, cfg.fit.repo_id
     for stage, repo_id in (("triplets", cfg.triplets.repo_id), ("collect", cfg.collect.repo_id)):
-        root = Path(cfg.workdir) / stage
+        root = data_root(cfg) / stage
         if is_complete(root):
             return root.resolve(), repo_id
-    raise ConfigError(f"stage=fit needs fit.dataset=PATH or a completed {Path(cfg.workdir) / 'triplets'} or collect")
+    raise ConfigError(f"stage=fit needs fit.dataset=PATH or a completed {data_root(cfg) / 'triplets'} or collect")
 
 
 def fit_settings(cfg: Config) -> tuple[FitConfig, dict]:
@@ -304,6 +313,9 @@ def run_stage(name: str, cfg: Config) -> StageOutput:
 
 def run(cfg: Config) -> list[StageOutput]:
     """Run `cfg.stage`, or with `stage=all` every stage of the pipeline in order."""
+    from train.results import validate_results
+
+    validate_results(cfg.results)
     stage = cfg.stage.value if isinstance(cfg.stage, Stage) else str(cfg.stage)
     if stage != "all":
         return [run_stage(stage, cfg)]
@@ -318,8 +330,8 @@ def _print_where_things_are(cfg: Config) -> None:
     things = {
         "checkpoint": Path(cfg.export.checkpoints_dir) / cfg.name,
         "metrics": workdir / "evaluate" / "metrics.json",
-        "collect contact sheet": workdir / "collect" / "contact_sheet.png",
-        "triplet preview": workdir / "triplets" / "preview.png",
+        "collect contact sheet": data_root(cfg) / "collect" / "contact_sheet.png",
+        "triplet preview": data_root(cfg) / "triplets" / "preview.png",
         "loss curves": workdir / "fit" / "loss_curves.png",
         "trajectory plot": workdir / "evaluate" / "trajectory_naive_vs_align.png",
         "videos": workdir / "evaluate" / "videos",
