@@ -1,0 +1,117 @@
+"""The ablation presets (configs/experiment/): every one composes to a typed cell, the cells of a table do
+not collide, and one preset runs end to end (debug sizes) into a results file with its command."""
+
+import json
+from itertools import product
+from pathlib import Path
+
+import pytest
+from hydra import compose, initialize_config_dir
+from omegaconf import OmegaConf
+
+from train.config import Config, register_configs
+from train.report import TABLES, render_results
+
+ROOT = Path(__file__).resolve().parents[2]
+PRESETS = sorted(p.stem for p in (ROOT / "configs" / "experiment").glob("*.yaml") if not p.stem.startswith("_"))
+# The sweeps in each table's reproduce command(s), as (preset, overrides) combinations.
+SWEEPS = {
+    "tuning": [("tuning", ["fit.steps=1500"]), ("tuning", ["fit.steps=3000"])],
+    "views": [
+        (f"views_{v}", [f"collect.episodes={d}"])
+        for v, d in product(("full", "masked", "crop", "triplets", "triplets_aug"), (25, 75))
+    ],
+    "chunking": [("chunking_baselines", [f"eval.execution={e}"]) for e in ("naive", "ensemble")]
+    + [("chunking", [f"eval.offset={o}"]) for o in (1, 2, 5, 10)],
+    "switching": [
+        ("switching", [f"policy={p}", f"eval.switching={s}"]) for p, s in product(("act", "pi"), ("mask", "fixed"))
+    ],
+    "encoders": [(f"encoders_{v}", []) for v in ("dora", "frozen", "none", "no_tsa", "no_bca")],
+    "pi": [(f"pi_{t}", [f"policy={p}"]) for t, p in product(("pick_place", "two_pick_place"), ("act", "pi"))],
+}
+
+
+def _compose(preset: str, overrides: list[str]) -> Config:
+    register_configs()
+    with initialize_config_dir(config_dir=str(ROOT / "configs"), version_base="1.3"):
+        cfg = compose("config", overrides=[f"+experiment={preset}", *overrides])
+    OmegaConf.resolve(cfg)
+    return OmegaConf.to_object(cfg)
+
+
+def test_every_table_has_its_sweeps_and_every_preset_is_swept():
+    assert set(SWEEPS) == {spec.name for spec in TABLES}
+    assert {preset for cells in SWEEPS.values() for preset, _ in cells} == set(PRESETS)
+
+
+@pytest.mark.parametrize("table", sorted(SWEEPS))
+def test_the_cells_of_a_table_compose_with_distinct_labels_and_outputs(table):
+    spec = next(s for s in TABLES if s.name == table)
+    labels, outputs = [], []
+    for preset, overrides in SWEEPS[table]:
+        cfg = _compose(preset, overrides)
+        assert cfg.results.table == table, preset
+        assert set(spec.rows) <= set(cfg.results.cell), (preset, cfg.results.cell)
+        labels.append(tuple(cfg.results.cell[k] for k in spec.rows))
+        outputs.append(cfg.evaluate_dir or str(Path(cfg.workdir) / "evaluate"))
+        # The preset's sweep values reach the config (no silent no-op override).
+        for override in overrides:
+            key, value = override.split("=")
+            if key != "policy":
+                node = cfg
+                for part in key.split("."):
+                    node = getattr(node, part)
+                assert str(node) == value, (preset, override)
+    assert len(set(labels)) == len(labels), labels
+    assert len(set(outputs)) == len(outputs), outputs
+
+
+def test_cells_that_share_a_training_share_its_workdir():
+    # Tables 2, 4 and 5 reuse table 1's triplets run; table 5's two_pick_place cells are table 3's mask cells.
+    triplets = _compose("views_triplets", ["collect.episodes=75"])
+    for preset, overrides in (("chunking", []), ("encoders_dora", []), ("pi_pick_place", ["policy=act"])):
+        assert _compose(preset, overrides).workdir == triplets.workdir, preset
+    assert _compose("encoders_dora", []).evaluate_dir is None and triplets.evaluate_dir is None
+    for policy in ("act", "pi"):
+        mask = _compose("switching", [f"policy={policy}", "eval.switching=mask"])
+        pi = _compose("pi_two_pick_place", [f"policy={policy}"])
+        assert (pi.workdir, pi.evaluate_dir) == (mask.workdir, mask.evaluate_dir)
+    # Cells that train differently never share a workdir.
+    trained = [_compose(p, o) for p, o in SWEEPS["views"] + SWEEPS["encoders"][1:]]
+    assert len({c.workdir for c in trained}) == len(trained)
+
+
+def test_an_experiment_preset_runs_end_to_end_into_its_results_file(tmp_path, train_cli):
+    """`+experiment=tuning` at debug sizes: data, fit, export, evaluate, and the cell with its command."""
+    results = tmp_path / "results"
+    args = (
+        "+experiment=tuning",
+        "debug=true",
+        f"workdir={tmp_path / 'w'}",
+        f"data_workdir={tmp_path / 'data'}",
+        f"results.dir={results}",
+        "eval.workers=1",
+        "collect.contact_sheet=false",
+        "triplets.preview=false",
+    )
+    proc = train_cli(*args, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert sorted(p.name for p in (tmp_path / "data").iterdir() if not p.name.startswith(".")) == [
+        "collect",
+        "segment",
+        "triplets",
+    ]
+    assert not (tmp_path / "w" / "collect").exists() and (tmp_path / "w" / "evaluate" / "metrics.json").is_file()
+    table = json.loads((results / "tuning.json").read_text())
+    (cell,) = table["cells"]
+    # The labels are the preset's settings; debug=true shrank the run, so the cell says it is a debug run.
+    assert cell["labels"] == {"demos": 75, "steps": 1500, "backbone_lr": 1e-4, "cameras": "top+wrist"}
+    assert cell["debug"] is True
+    assert cell["command"] == ".venv/bin/python -m train " + " ".join(args)
+    assert cell["eval"]["episodes"] == 1 and cell["presets"]["clean"]["episodes"] == 1
+    assert cell["fit"]["steps"] == 6 and cell["fit"]["train_episodes"] >= 1
+    metrics = json.loads((tmp_path / "w" / "evaluate" / "metrics.json").read_text())
+    assert cell["presets"]["clean"]["successes"] == metrics["presets"]["clean"]["successes"]
+    # A debug run is never shown as a result.
+    with pytest.raises(ValueError, match="debug run"):
+        render_results(results)
