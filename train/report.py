@@ -85,8 +85,8 @@ TABLES: tuple[TableSpec, ...] = (
             Column("jerk RMS (m/s³)", "jerk"),
         ),
         reproduce=(
-            ".venv/bin/python -m train -m +experiment=chunking eval.execution=naive,ensemble",
-            ".venv/bin/python -m train -m +experiment=chunking eval.execution=align eval.offset=1,2,5,10",
+            ".venv/bin/python -m train -m +experiment=chunking_baselines eval.execution=naive,ensemble",
+            ".venv/bin/python -m train -m +experiment=chunking eval.offset=1,2,5,10",
         ),
         order={"execution": ("naive", "ensemble", "align")},
         notes="One policy (table 1's triplets cell at 75 demonstrations), rolled out with each execution mode on "

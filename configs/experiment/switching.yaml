@@ -12,9 +12,9 @@ eval:
   presets: [clean, all]
   switching: mask
   policy_opts:
-    # fixed: the scripted expert's mean sub-task lengths on this family (grasp, place, grasp, place),
-    # measured from the 75 demonstrations' sub-task labels (README "Results").
-    steps_per_subtask: [30, 35, 30, 35]
+    # fixed: the scripted expert's mean sub-task lengths on this family (grasp, place, grasp, place):
+    # 32.6, 31.6, 32.7, 34.2 control steps over 20 expert episodes (seed 0, attempts 0-19, noise 1.0).
+    steps_per_subtask: [33, 32, 33, 34]
 results:
   table: switching
   cell:

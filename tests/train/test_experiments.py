@@ -2,6 +2,7 @@
 not collide, and one preset runs end to end (debug sizes) into a results file with its command."""
 
 import json
+import shlex
 from itertools import product
 from pathlib import Path
 
@@ -14,21 +15,24 @@ from train.report import TABLES, render_results
 
 ROOT = Path(__file__).resolve().parents[2]
 PRESETS = sorted(p.stem for p in (ROOT / "configs" / "experiment").glob("*.yaml") if not p.stem.startswith("_"))
-# The sweeps in each table's reproduce command(s), as (preset, overrides) combinations.
-SWEEPS = {
-    "tuning": [("tuning", ["fit.steps=1500"]), ("tuning", ["fit.steps=3000"])],
-    "views": [
-        (f"views_{v}", [f"collect.episodes={d}"])
-        for v, d in product(("full", "masked", "crop", "triplets", "triplets_aug"), (25, 75))
-    ],
-    "chunking": [("chunking_baselines", [f"eval.execution={e}"]) for e in ("naive", "ensemble")]
-    + [("chunking", [f"eval.offset={o}"]) for o in (1, 2, 5, 10)],
-    "switching": [
-        ("switching", [f"policy={p}", f"eval.switching={s}"]) for p, s in product(("act", "pi"), ("mask", "fixed"))
-    ],
-    "encoders": [(f"encoders_{v}", []) for v in ("dora", "frozen", "none", "no_tsa", "no_bca")],
-    "pi": [(f"pi_{t}", [f"policy={p}"]) for t, p in product(("pick_place", "two_pick_place"), ("act", "pi"))],
-}
+
+
+def _sweeps(command: str) -> list[tuple[str, list[str]]]:
+    """The cells of a `python -m train -m key=a,b ...` command: (preset, overrides) for every combination."""
+    words = shlex.split(command)
+    assert words[:4] == [".venv/bin/python", "-m", "train", "-m"], command
+    presets, axes = [], []
+    for word in words[4:]:
+        key, values = word.split("=", 1)
+        if key == "+experiment":
+            presets = values.split(",")
+        else:
+            axes.append([f"{key}={v}" for v in values.split(",")])
+    return [(preset, list(combo)) for preset in presets for combo in product(*axes)]
+
+
+# Each table's cells, as its README reproduce command(s) sweep them.
+SWEEPS = {spec.name: [cell for command in spec.reproduce for cell in _sweeps(command)] for spec in TABLES}
 
 
 def _compose(preset: str, overrides: list[str]) -> Config:
@@ -39,9 +43,9 @@ def _compose(preset: str, overrides: list[str]) -> Config:
     return OmegaConf.to_object(cfg)
 
 
-def test_every_table_has_its_sweeps_and_every_preset_is_swept():
-    assert set(SWEEPS) == {spec.name for spec in TABLES}
+def test_every_preset_is_in_a_reproduce_command():
     assert {preset for cells in SWEEPS.values() for preset, _ in cells} == set(PRESETS)
+    assert all(SWEEPS.values())
 
 
 @pytest.mark.parametrize("table", sorted(SWEEPS))
