@@ -3,6 +3,8 @@ not collide, and one preset runs end to end (debug sizes) into a results file wi
 
 import json
 import shlex
+import subprocess
+import sys
 from itertools import product
 from pathlib import Path
 
@@ -119,3 +121,20 @@ def test_an_experiment_preset_runs_end_to_end_into_its_results_file(tmp_path, tr
     # A debug run is never shown as a result.
     with pytest.raises(ValueError, match="debug run"):
         render_results(results)
+
+
+def test_run_ablations_runs_every_reproduce_command_in_table_order():
+    proc = subprocess.run(
+        [sys.executable, str(ROOT / "scripts" / "run_ablations.py"), "--dry-run", "--", "eval.episodes=3"],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    printed = [line[2:] for line in proc.stdout.splitlines() if line.startswith("$ ")]
+    assert printed == [f"{command} eval.episodes=3" for spec in TABLES for command in spec.reproduce]
+    bad = subprocess.run(
+        [sys.executable, str(ROOT / "scripts" / "run_ablations.py"), "--dry-run", "--tables", "nope"],
+        capture_output=True,
+        text=True,
+    )
+    assert bad.returncode == 2 and "unknown tables ['nope']" in bad.stderr
