@@ -53,7 +53,11 @@ TABLES: tuple[TableSpec, ...] = (
         title="0. The default policy, in distribution",
         source="issue 7's first rule: pick_place on `clean` should reach 90 %",
         rows=("demos", "steps", "backbone_lr", "cameras"),
-        columns=(Column("success (clean)", "success"), Column("steps to success", "steps")),
+        columns=(
+            Column("success (clean)", "success"),
+            Column("grasp sub-task (clean)", "subtask:0"),
+            Column("steps to success", "steps"),
+        ),
         reproduce=(".venv/bin/python -m train -m +experiment=tuning fit.steps=1500,3000",),
         notes="ACT (CPU size: dim 256, ResNet-18 from random weights, MiniLM text encoder with DoRA, TSA, BCA) trained "
         "on the triplets of `pick_place` demonstrations, evaluated on `clean` (the training distribution).",
@@ -69,7 +73,7 @@ TABLES: tuple[TableSpec, ...] = (
             "views_triplets_aug collect.episodes=25,75",
         ),
         order={"views": ("full", "+masked", "+crop", "triplets", "triplets+aug")},
-        notes="ACT (CPU size, top camera) trained on the full views only, full + masked, full + crop, all three "
+        notes="ACT (CPU size, both cameras) trained on the full views only, full + masked, full + crop, all three "
         "views (`fit.data.views=sample`), and the triplets with appearance augmentation; evaluated with "
         "`execution=align`, offset 2, mask-head switching.",
     ),
@@ -80,6 +84,7 @@ TABLES: tuple[TableSpec, ...] = (
         rows=("execution", "offset"),
         columns=(
             Column("success (clean)", "success"),
+            Column("grasp sub-task", "subtask:0"),
             Column("boundary jump (m)", "jump"),
             Column("within-chunk jump (m)", "within"),
             Column("jerk RMS (m/s³)", "jerk"),
@@ -89,9 +94,11 @@ TABLES: tuple[TableSpec, ...] = (
             ".venv/bin/python -m train -m +experiment=chunking eval.offset=1,2,5,10",
         ),
         order={"execution": ("naive", "ensemble", "align")},
-        notes="One policy (table 1's triplets cell at 75 demonstrations), rolled out with each execution mode on "
-        "paired layouts. Boundary jump: mean change of the commanded end-effector target at the steps where a new "
-        "chunk takes over; within-chunk: the same between consecutive steps of one chunk.",
+        notes="One trained policy rolled out with each execution mode on paired layouts (the presets' default is "
+        "table 1's triplets run at 75 demonstrations; a cell whose command sets `workdir=` used that run instead). "
+        "Boundary jump: mean change of the commanded end-effector target at the steps where a new chunk takes over; "
+        "within-chunk: the same between consecutive steps of one chunk (temporal ensembling re-plans at every step, so "
+        "every step is a boundary and it has no within-chunk figure).",
     ),
     TableSpec(
         name="switching",
