@@ -342,11 +342,15 @@ def plot_results(results_dir: Path, out_dir: Path) -> list[Path]:
                 marker="o",
                 label="align",
             )
-        for cell in chunking["cells"]:
-            if cell["labels"].get("execution") != "align":
-                ax.axhline(
-                    cell["presets"]["clean"]["boundary_jump_mean"], ls="--", lw=1, label=cell["labels"]["execution"]
-                )
+        others = [c for c in chunking["cells"] if c["labels"].get("execution") != "align"]
+        for colour, cell in enumerate(others, start=1):
+            ax.axhline(
+                cell["presets"]["clean"]["boundary_jump_mean"],
+                ls="--",
+                lw=1,
+                color=f"C{colour}",
+                label=cell["labels"]["execution"],
+            )
         ax.set_xlabel("align offset (steps)")
         ax.set_ylabel("mean boundary jump (m)")
         ax.set_title("Chunk-boundary jump vs alignment offset (clean)")

@@ -158,3 +158,21 @@ def test_the_readme_results_section_is_generated_from_the_committed_json(tmp_pat
         text=True,
     )
     assert script.returncode == 1 and "out of date" in script.stderr
+
+
+def test_plots_of_views_and_chunking(tmp_path):
+    from PIL import Image
+
+    from train.report import PLOTS, plot_results
+
+    out = tmp_path / "r"
+    for views, k in (("full", 1), ("triplets", 4)):
+        cfg = ResultsConfig(table="views", cell={"demos": 75, "views": views}, dir=str(out))
+        record_cell(cfg, _metrics(tmp_path, {"clean": _preset(k, 5), "all": _preset(0, 5)}))
+    for execution, offset, jump in (("naive", "—", 0.02), ("align", 2, 0.003), ("align", 5, 0.004)):
+        cfg = ResultsConfig(table="chunking", cell={"execution": execution, "offset": offset}, dir=str(out))
+        record_cell(cfg, _metrics(tmp_path, {"clean": _preset(0, 5, jump)}))
+    written = plot_results(out, tmp_path / "plots")
+    assert sorted(p.name for p in written) == sorted(PLOTS.values())
+    for path in written:
+        assert Image.open(path).size[0] > 300
