@@ -118,6 +118,11 @@ def data_root(cfg: Config) -> Path:
     return Path(cfg.data_workdir or cfg.workdir)
 
 
+def evaluate_root(cfg: Config) -> Path:
+    """The folder stage=evaluate writes: `evaluate_dir`, else DIR/evaluate."""
+    return Path(cfg.evaluate_dir or Path(cfg.workdir) / "evaluate")
+
+
 def package_dir(name: str) -> str:
     """`${package_dir:pkg}` in a config: the folder of an installed package (e.g. one that ships a model)."""
     spec = importlib.util.find_spec(name)

@@ -749,7 +749,7 @@ def run_evaluate(cfg) -> Any:
     atomically and reused when nothing changed; prints the metrics path as its last line."""
     from models.export import CONFIG
     from train.atomic import build_atomically
-    from train.config import validate_env
+    from train.config import evaluate_root, validate_env
 
     eval_cfg = debug_eval(cfg.eval) if cfg.debug else cfg.eval
     validate_env(cfg.env)
@@ -774,16 +774,15 @@ def run_evaluate(cfg) -> Any:
             for g, m in metrics["presets"].items()
         }
 
-    target = Path(getattr(cfg, "evaluate_dir", None) or Path(cfg.workdir) / "evaluate")
+    target = evaluate_root(cfg)
     out = build_atomically(target.parent, target.name, settings, build, overwrite=cfg.overwrite)
-    results = getattr(cfg, "results", None)
-    if results is not None and results.table:
+    if cfg.results.table:
         from train.atomic import read_marker
         from train.results import record_cell
 
         # The fit that made the checkpoint: an export lives in DIR/export beside DIR/fit.
         fit_dir = checkpoint.parent / "fit"
         fit_record = read_marker(fit_dir) if fit_dir.is_dir() else None
-        record_cell(dataclasses.replace(results, debug=cfg.debug), out.path / METRICS, fit_record)
+        record_cell(dataclasses.replace(cfg.results, debug=cfg.debug), out.path / METRICS, fit_record)
     print(out.path / METRICS, flush=True)
     return out

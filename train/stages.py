@@ -21,6 +21,7 @@ from train.config import (
     ConfigError,
     Stage,
     data_root,
+    evaluate_root,
     validate_collect,
     validate_env,
 )
@@ -329,12 +330,12 @@ def _print_where_things_are(cfg: Config) -> None:
     workdir = Path(cfg.workdir)
     things = {
         "checkpoint": Path(cfg.export.checkpoints_dir) / cfg.name,
-        "metrics": workdir / "evaluate" / "metrics.json",
+        "metrics": evaluate_root(cfg) / "metrics.json",
         "collect contact sheet": data_root(cfg) / "collect" / "contact_sheet.png",
         "triplet preview": data_root(cfg) / "triplets" / "preview.png",
         "loss curves": workdir / "fit" / "loss_curves.png",
-        "trajectory plot": workdir / "evaluate" / "trajectory_naive_vs_align.png",
-        "videos": workdir / "evaluate" / "videos",
+        "trajectory plot": evaluate_root(cfg) / "trajectory_naive_vs_align.png",
+        "videos": evaluate_root(cfg) / "videos",
     }
     print("[all] done:")
     for what, path in things.items():
