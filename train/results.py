@@ -125,6 +125,18 @@ def cell_record(cfg: ResultsConfig, metrics: dict[str, Any], fit_record: dict[st
     }
 
 
+# Labels added to a table after some of its cells were recorded: the value those older cells ran with, so they
+# keep their row (and a rerun of such a cell replaces it instead of sitting beside it).
+LABEL_DEFAULTS: dict[str, dict[str, Any]] = {
+    "tuning": {"features": "layer4"},  # policy.vision.feature_layer arrived after table 0's first cell; it was 4
+}
+
+
+def cell_labels(table: str, cell: dict[str, Any]) -> dict[str, Any]:
+    """The cell's labels with the table's `LABEL_DEFAULTS` filled in where the cell predates a label."""
+    return {**LABEL_DEFAULTS.get(table, {}), **cell["labels"]}
+
+
 def record_cell(cfg: ResultsConfig, metrics_path: Path, fit_record: dict[str, Any] | None = None) -> Path:
     """Write the cell into <dir>/<table>.json (replacing the cell with the same labels); returns the file."""
     validate_results(cfg)
@@ -132,7 +144,8 @@ def record_cell(cfg: ResultsConfig, metrics_path: Path, fit_record: dict[str, An
     cell = cell_record(cfg, metrics, fit_record)
     path = Path(cfg.dir) / f"{cfg.table}.json"
     table = json.loads(path.read_text()) if path.is_file() else {"table": cfg.table, "cells": []}
-    table["cells"] = [c for c in table["cells"] if c["labels"] != cell["labels"]] + [cell]
+    same = cell_labels(cfg.table, cell)
+    table["cells"] = [c for c in table["cells"] if cell_labels(cfg.table, c) != same] + [cell]
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_suffix(f".tmp-{os.getpid()}")
     tmp.write_text(json.dumps(table, indent=1) + "\n")

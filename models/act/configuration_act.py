@@ -20,12 +20,15 @@ class VisionConfig:
 
     weights: passed to `VisionBackbone` as is: None = random init, "imagenet" = torchvision's cached ImageNet file,
     or a path to a resnet18 state dict (.pth / .safetensors). Nothing is downloaded.
+    feature_layer: the resnet18 stage the tokens come from: 4 (stride 32, ACT's choice) or 3 (stride 16, 4x the
+    tokens; see `VisionBackbone`). Checkpoints written before the field existed read as 4.
     """
 
     weights: str | None = None
     use_tsa: bool = True
     tsa_temperature: float = 1.0
     tsa_kernel_size: int = 7
+    feature_layer: int = 4
 
 
 def _default_text() -> TextEncoderConfig:
@@ -127,6 +130,8 @@ class ActConfig:
             self.vision.tsa_kernel_size >= 1 and self.vision.tsa_kernel_size % 2 == 1,
             f"vision.tsa_kernel_size must be odd and >= 1, got {self.vision.tsa_kernel_size}",
         )
+        layer = self.vision.feature_layer
+        need(layer in (3, 4), f"vision.feature_layer must be 3 or 4, got {layer}")
         need(self.text.mode in TEXT_MODES, f"text.mode must be one of {TEXT_MODES}, got {self.text.mode!r}")
         need(
             self.text.mode == "none" or bool(self.text.name_or_path),

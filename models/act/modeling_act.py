@@ -112,6 +112,7 @@ class ActModel(nn.Module):
             use_tsa=c.vision.use_tsa,
             tsa_temperature=c.vision.tsa_temperature,
             tsa_kernel_size=c.vision.tsa_kernel_size,
+            feature_layer=c.vision.feature_layer,
         )
         self.camera_embed = nn.Embedding(len(c.cameras), d)
 

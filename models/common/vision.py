@@ -15,8 +15,9 @@ import torchvision
 from torch import Tensor, nn
 from torchvision.ops.misc import FrozenBatchNorm2d
 
-RESNET18_CHANNELS = 512  # channels of torchvision resnet18's layer4
-RESNET18_STRIDE = 32  # input pixels per layer4 cell
+# Channels and stride (input pixels per feature cell) of torchvision resnet18's last two stages.
+RESNET18_LAYERS = {3: (256, 16), 4: (512, 32)}
+RESNET18_CHANNELS, RESNET18_STRIDE = RESNET18_LAYERS[4]
 IMAGENET_WEIGHTS = "imagenet"  # `weights=` value meaning "torchvision's own cached ImageNet file"
 
 
@@ -114,11 +115,15 @@ def load_resnet18_state_dict(weights: str | Path) -> dict[str, Tensor]:
 
 
 class VisionBackbone(nn.Module):
-    """ResNet-18 trunk (torchvision, up to layer4) + optional TSA + 1x1 projection to dim_model + 2-D sinusoidal
-    positions.
+    """ResNet-18 trunk (torchvision, up to layer4, or layer3) + optional TSA + 1x1 projection to dim_model + 2-D
+    sinusoidal positions.
 
     images: (B, 3, H, W) ImageNet-normalised -> tokens (B, N, dim_model), pos (1, N, dim_model),
-    N = ceil(H/32) * ceil(W/32) (96x128 -> 3x4 = 12 tokens).
+    N = ceil(H/s) * ceil(W/s) with s = 32 for layer4 (96x128 -> 3x4 = 12 tokens), 16 for layer3 (-> 6x8 = 48).
+
+    feature_layer: ACT reads layer4 at 480x640 (15x20 cells). At the CPU demo's 96x128 layer4 leaves 3x4 cells of
+    a quarter of the image wide each, far wider than an object, so where an object is must be read from the
+    features' content alone; layer3 keeps 6x8 cells, 4x the tokens, and skips layer4's 8M parameters.
 
     Choices: TSA acts on the 512-channel layer4 map, before the projection (the paper applies it to "the encoded camera
     image features"); pass `tsa=` one module to several backbones to share it across cameras as the paper does.
@@ -135,12 +140,16 @@ class VisionBackbone(nn.Module):
         use_tsa: bool = True,
         tsa_temperature: float = 1.0,
         tsa_kernel_size: int = 7,
+        feature_layer: int = 4,
         *,
         frozen_bn: bool = True,
         tsa: TemperatureScaledSpatialAttention | None = None,
     ):
         super().__init__()
+        if feature_layer not in RESNET18_LAYERS:
+            raise ValueError(f"vision.feature_layer={feature_layer!r}: allowed stages {sorted(RESNET18_LAYERS)}")
         self.dim_model = dim_model
+        self.feature_layer = feature_layer
         resnet = torchvision.models.resnet18(weights=None, norm_layer=FrozenBatchNorm2d if frozen_bn else None)
         if weights is not None:
             state = load_resnet18_state_dict(weights)
@@ -155,19 +164,15 @@ class VisionBackbone(nn.Module):
                     f"{' ...' if len(missing) > 5 else ''}, unexpected {unexpected[:5]}"
                     f"{' ...' if len(unexpected) > 5 else ''}"
                 )
-        self.trunk = nn.Sequential(
-            OrderedDict(
-                (name, getattr(resnet, name))
-                for name in ("conv1", "bn1", "relu", "maxpool", "layer1", "layer2", "layer3", "layer4")
-            )
-        )
+        stages = ("conv1", "bn1", "relu", "maxpool", "layer1", "layer2", "layer3", "layer4")[: 4 + feature_layer]
+        self.trunk = nn.Sequential(OrderedDict((name, getattr(resnet, name)) for name in stages))
         if tsa is not None:
             self.tsa = tsa
         elif use_tsa:
             self.tsa = TemperatureScaledSpatialAttention(tsa_kernel_size, tsa_temperature)
         else:
             self.tsa = None
-        self.proj = nn.Conv2d(RESNET18_CHANNELS, dim_model, kernel_size=1)
+        self.proj = nn.Conv2d(RESNET18_LAYERS[feature_layer][0], dim_model, kernel_size=1)
         self._pos_cache: dict[tuple, Tensor] = {}
 
     def backbone_parameters(self) -> list[nn.Parameter]:
@@ -185,7 +190,7 @@ class VisionBackbone(nn.Module):
         """images: (B, 3, H, W) -> tokens (B, N, dim_model), pos (1, N, dim_model)."""
         if images.ndim != 4 or images.shape[1] != 3:
             raise ValueError(f"VisionBackbone expects images (B, 3, H, W), got {tuple(images.shape)}")
-        features = self.trunk(images)  # (B, 512, h, w)
+        features = self.trunk(images)  # (B, 512 or 256, h, w)
         if self.tsa is not None:
             features = self.tsa(features)
         features = self.proj(features)  # (B, D, h, w)

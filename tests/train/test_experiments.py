@@ -66,7 +66,7 @@ def test_the_cells_of_a_table_compose_with_distinct_labels_and_outputs(table):
             if key != "policy":
                 node = cfg
                 for part in key.split("."):
-                    node = getattr(node, part)
+                    node = node[part] if isinstance(node, dict) else getattr(node, part)  # cfg.policy is a dict
                 assert str(node) == value, (preset, override)
     assert len(set(labels)) == len(labels), labels
     assert len(set(outputs)) == len(outputs), outputs

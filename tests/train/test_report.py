@@ -86,6 +86,24 @@ def test_record_cell_replaces_the_cell_with_the_same_labels(tmp_path):
     assert "CPU cores" in first["machine"] and cells[1]["fit"] == {}
 
 
+def test_a_cell_recorded_before_a_label_existed_reads_as_its_default(tmp_path):
+    # Table 0's first cell predates `features`; it ran with layer4, which LABEL_DEFAULTS says.
+    old = {"demos": 75, "steps": 3000, "backbone_lr": 1e-4, "cameras": "top+wrist"}
+    path = record_cell(
+        ResultsConfig(table="tuning", cell=old, dir=str(tmp_path / "r")), _metrics(tmp_path, {"clean": _preset(0, 5)})
+    )
+    layer3 = ResultsConfig(table="tuning", cell={**old, "features": "layer3"}, dir=str(tmp_path / "r"))
+    record_cell(layer3, _metrics(tmp_path, {"clean": _preset(2, 5)}))
+    rows = [line for line in render_results(tmp_path / "r").splitlines() if line.startswith("| 75 ")]
+    assert [r.split(" | ")[3] for r in rows] == ["layer3", "layer4"] and "2/5" in rows[0] and "0/5" in rows[1]
+    # Rerunning the old cell with the label now spelled out replaces it instead of adding a third row.
+    rerun = ResultsConfig(table="tuning", cell={**old, "features": "layer4"}, dir=str(tmp_path / "r"))
+    record_cell(rerun, _metrics(tmp_path, {"clean": _preset(1, 5)}))
+    cells = json.loads(path.read_text())["cells"]
+    assert sorted(c["labels"]["features"] for c in cells) == ["layer3", "layer4"]
+    assert next(c for c in cells if c["labels"]["features"] == "layer4")["presets"]["clean"]["successes"] == 1
+
+
 @pytest.mark.parametrize(
     "cfg, message",
     [

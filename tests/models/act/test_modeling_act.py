@@ -112,8 +112,9 @@ def test_parameter_groups_split_trainable_parameters(make_config, episodes):
     assert any(p.grad is not None and p.grad.abs().sum() > 0 for n, p in policy.named_parameters() if "lora_B" in n)
 
 
-def test_state_dict_round_trip_through_safetensors(make_config, episodes, tmp_path):
-    policy = _policy(make_config, episodes, text=True)
+@pytest.mark.parametrize("feature_layer", [4, 3])
+def test_state_dict_round_trip_through_safetensors(make_config, episodes, tmp_path, feature_layer):
+    policy = _policy(make_config, episodes, text=True, vision={"feature_layer": feature_layer})
     # One optimiser step so that no parameter still sits at its initial value (e.g. DoRA's lora_B = 0).
     loss, _ = policy(episodes.batch(FRAMES, seed=0), step=0)
     loss.backward()
@@ -127,6 +128,7 @@ def test_state_dict_round_trip_through_safetensors(make_config, episodes, tmp_pa
     fresh = make_policy("act", config_dict, stats=None)
     missing, unexpected = fresh.load_state_dict(load_file(tmp_path / "model.safetensors"))
     assert not missing and not unexpected
+    assert any(k.startswith("model.vision.trunk.layer4.") for k in policy.state_dict()) == (feature_layer == 4)
 
     batch = episodes.batch(FRAMES, seed=1)
     a, b = policy.eval().predict_action_chunk(batch), fresh.eval().predict_action_chunk(batch)

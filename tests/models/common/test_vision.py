@@ -81,6 +81,21 @@ def test_backbone_shapes_96x128_random_init():
     assert not any(p is backbone.proj.weight for p in backbone.backbone_parameters())
 
 
+def test_layer3_features_give_6x8_tokens_and_load_imagenet_files_without_layer4(tmp_path):
+    torch.manual_seed(0)
+    backbone = VisionBackbone(dim_model=64, feature_layer=3)
+    tokens, pos = backbone(torch.randn(2, 3, 96, 128))
+    assert tokens.shape == (2, 48, 64) and pos.shape == (1, 48, 64)
+    assert not hasattr(backbone.trunk, "layer4") and backbone.proj.in_channels == 256
+    # A full resnet18 file still loads: its layer3 weights land in the trunk, layer4's are simply not used.
+    state = {k: v.clone() for k, v in torchvision.models.resnet18(weights=None).state_dict().items()}
+    torch.save(state, tmp_path / "r18.pth")
+    loaded = VisionBackbone(dim_model=64, weights=str(tmp_path / "r18.pth"), feature_layer=3)
+    assert torch.equal(loaded.trunk.layer3[1].conv2.weight, state["layer3.1.conv2.weight"])
+    with pytest.raises(ValueError, match="feature_layer"):
+        VisionBackbone(dim_model=64, feature_layer=2)
+
+
 def test_positions_distinct_and_bounded():
     pos = sinusoidal_positions_2d(3, 4, 32)
     assert pos.shape == (1, 12, 32) and pos.abs().max() <= 1
