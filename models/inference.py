@@ -293,6 +293,16 @@ class InferencePolicy:
         info["switched"] = self._end_step(valid_prob)
         return self._finish(self._last_action, info, t0)
 
+    def predict_chunk(self, obs: Mapping[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+        """The whole chunk the policy predicts for `obs` under the current sub-task's instruction, executing none of
+        it (no step is counted, nothing is ensembled): actions (k, D) float32 in the dataset's units, valid_prob (k,).
+        For diagnostics such as `train.diagnose`; a controller steps with `__call__`."""
+        if self.plan is None:
+            raise RuntimeError("no plan yet: call reset(plan=[...]) before predict_chunk")
+        self._check_obs(obs)
+        actions, valid, _ = self._predict(obs)
+        return actions, valid
+
     def _finish(self, action: np.ndarray, info: dict, t0: float) -> np.ndarray:
         info.update(done=self.done, step=self.steps, latency_s=time.perf_counter() - t0)
         self.last_info = info
