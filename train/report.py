@@ -60,10 +60,7 @@ TABLES: tuple[TableSpec, ...] = (
             Column("grasp sub-task (clean)", "subtask:0"),
             Column("steps to success", "steps"),
         ),
-        reproduce=(
-            ".venv/bin/python -m train -m +experiment=tuning fit.steps=1500,3000 policy.vision.feature_layer=4",
-            ".venv/bin/python -m train -m +experiment=tuning fit.steps=3000 policy.vision.feature_layer=3",
-        ),
+        reproduce=(".venv/bin/python -m train -m +experiment=tuning fit.steps=3000 collect.episodes=75,300",),
         notes="ACT (CPU size: dim 256, ResNet-18 from random weights, MiniLM text encoder with DoRA, TSA, BCA) trained "
         "on the triplets of `pick_place` demonstrations, evaluated on `clean` (the training distribution). "
         "`features`: the image tokens come from ResNet-18's layer4 (stride 32: 3×4 tokens per camera at 96×128, "
@@ -102,7 +99,9 @@ TABLES: tuple[TableSpec, ...] = (
         ),
         order={"execution": ("naive", "ensemble", "align")},
         notes="One trained policy rolled out with each execution mode on paired layouts (the presets' default is "
-        "table 1's triplets run at 75 demonstrations; a cell whose command sets `workdir=` used that run instead). "
+        "table 1's triplets run at 75 demonstrations; a cell whose command sets `workdir=` used that run instead: "
+        "`runs/ablations/act/tuning_d75_s3000_blr0.0001` is table 0's 3000-step layer4 run, a folder "
+        "`+experiment=tuning fit.steps=3000` now names `..._l4`). "
         "Boundary jump: mean change of the commanded end-effector target at the steps where a new chunk takes over; "
         "within-chunk: the same between consecutive steps of one chunk (temporal ensembling re-plans at every step, so "
         "every step is a boundary and it has no within-chunk figure).",
