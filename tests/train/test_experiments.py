@@ -111,7 +111,13 @@ def test_an_experiment_preset_runs_end_to_end_into_its_results_file(tmp_path, tr
     table = json.loads((results / "tuning.json").read_text())
     (cell,) = table["cells"]
     # The labels are the preset's settings; debug=true shrank the run, so the cell says it is a debug run.
-    assert cell["labels"] == {"demos": 75, "steps": 1500, "backbone_lr": 1e-4, "cameras": "top+wrist"}
+    assert cell["labels"] == {
+        "demos": 75,
+        "steps": 1500,
+        "backbone_lr": 1e-4,
+        "features": "layer4",
+        "cameras": "top+wrist",
+    }
     assert cell["debug"] is True
     assert cell["command"] == ".venv/bin/python -m train " + " ".join(args)
     assert cell["eval"]["episodes"] == 1 and cell["presets"]["clean"]["episodes"] == 1
