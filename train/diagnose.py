@@ -23,7 +23,9 @@ from typing import Any
 
 import numpy as np
 
+from data.collect import SIDECAR
 from train.config import EnvConfig
+from train.evaluation import EvalConfig, episode_env_seed
 
 
 def _stats(errors: list[np.ndarray], cosines: list[float]) -> dict[str, Any]:
@@ -59,9 +61,7 @@ def compare_first_chunk(env, policy, env_seed: int) -> tuple[np.ndarray, float]:
 
 def layout_seeds(collect_dir: Path, fit_dir: Path, layouts: int, seed: int, seed_offset: int) -> dict[str, list[int]]:
     """Env seeds per split (see the module docstring), at most `layouts` each."""
-    from train.evaluation import episode_env_seed
-
-    sidecar = Path(collect_dir) / "meta" / "tabletop" / "episodes.jsonl"
+    sidecar = Path(collect_dir) / SIDECAR / "episodes.jsonl"
     summary = Path(fit_dir) / "summary.json"
     for path, what in ((sidecar, "the collect stage's per-episode seeds"), (summary, "the fit's train/held-out split")):
         if not path.is_file():
@@ -84,7 +84,7 @@ def first_chunk_check(
     task: str = "pick_place",
     layouts: int = 20,
     seed: int = 0,
-    seed_offset: int = 10_000,
+    seed_offset: int = EvalConfig.seed_offset,  # evaluate_policy's layouts unless told otherwise
 ) -> dict[str, dict[str, Any]]:
     """{split: stats} for the exported policy at `checkpoint`; see the module docstring."""
     from data.collect import make_env

@@ -17,7 +17,6 @@ from torchvision.ops.misc import FrozenBatchNorm2d
 
 # Channels and stride (input pixels per feature cell) of torchvision resnet18's last two stages.
 RESNET18_LAYERS = {3: (256, 16), 4: (512, 32)}
-RESNET18_CHANNELS, RESNET18_STRIDE = RESNET18_LAYERS[4]
 IMAGENET_WEIGHTS = "imagenet"  # `weights=` value meaning "torchvision's own cached ImageNet file"
 
 
@@ -125,8 +124,9 @@ class VisionBackbone(nn.Module):
     a quarter of the image wide each, far wider than an object, so where an object is must be read from the
     features' content alone; layer3 keeps 6x8 cells, 4x the tokens, and skips layer4's 8M parameters.
 
-    Choices: TSA acts on the 512-channel layer4 map, before the projection (the paper applies it to "the encoded camera
-    image features"); pass `tsa=` one module to several backbones to share it across cameras as the paper does.
+    Choices: TSA acts on the trunk's last map (512-channel layer4 or 256-channel layer3), before the projection (the
+    paper applies it to "the encoded camera image features"); pass `tsa=` one module to several backbones to share it
+    across cameras as the paper does.
     BatchNorm is frozen by default (DETR / ACT / LeRobot do the same): with small per-camera batches, training-mode
     statistics are noisy, they make DDP differ from a single process on the combined batch, and they would mix the
     full / masked / crop views of a triplet batch. With random init the frozen layers are the identity, and activations
