@@ -54,17 +54,23 @@ TABLES: tuple[TableSpec, ...] = (
         name="tuning",
         title="0. The default policy, in distribution",
         source="issue 7's first rule: pick_place on `clean` should reach 90 %",
-        rows=("demos", "steps", "backbone_lr", "features", "cameras"),
+        rows=("demos", "steps", "backbone_lr", "features", "distractors", "cameras"),
         columns=(
             Column("success (clean)", "success"),
             Column("grasp sub-task (clean)", "subtask:0"),
             Column("steps to success", "steps"),
         ),
-        reproduce=(".venv/bin/python -m train -m +experiment=tuning fit.steps=3000 collect.episodes=75,300",),
+        reproduce=(
+            ".venv/bin/python -m train -m +experiment=tuning fit.steps=3000 collect.episodes=75,300",
+            ".venv/bin/python -m train -m +experiment=tuning fit.steps=3000 env.n_distractors=0 "
+            "data_workdir=runs/ablations/data/pick_place_d75_aug0.0_s0_x0 "
+            "workdir=runs/ablations/act/tuning_d75_s3000_blr0.0001_l4_x0",
+        ),
         notes="ACT (CPU size: dim 256, ResNet-18 from random weights, MiniLM text encoder with DoRA, TSA, BCA) trained "
         "on the triplets of `pick_place` demonstrations, evaluated on `clean` (the training distribution). "
         "`features`: the image tokens come from ResNet-18's layer4 (stride 32: 3×4 tokens per camera at 96×128, "
-        "ACT's choice) or layer3 (stride 16: 6×8).",
+        "ACT's choice) or layer3 (stride 16: 6×8). `distractors`: clutter objects besides the target and the "
+        "receptacle, in training and evaluation alike (3 is the benchmark; 0 asks only where the two objects are).",
     ),
     TableSpec(
         name="views",

@@ -128,7 +128,8 @@ def cell_record(cfg: ResultsConfig, metrics: dict[str, Any], fit_record: dict[st
 # Labels added to a table after some of its cells were recorded: the value those older cells ran with, so they
 # keep their row (and a rerun of such a cell replaces it instead of sitting beside it).
 LABEL_DEFAULTS: dict[str, dict[str, Any]] = {
-    "tuning": {"features": "layer4"},  # policy.vision.feature_layer arrived after table 0's first cell; it was 4
+    # policy.vision.feature_layer and env.n_distractors arrived after table 0's first cells; they were 4 and 3.
+    "tuning": {"features": "layer4", "distractors": 3},
 }
 
 
