@@ -2,8 +2,9 @@
 # Table 0: what it takes for the default ACT to solve pick_place in distribution (clean). Sweep the
 # training budget, the data and the image tokens: fit.steps=..., collect.episodes=..., fit.backbone_lr=...,
 # policy.vision.feature_layer=3|4, env.n_distractors=0..
-# The folders name neither env.n_distractors nor the task: a cell that changes them also sets workdir= and
-# data_workdir= (a reused folder made with other settings stops the run with a message, it is never mixed in).
+# Neither folder names env.n_distractors (nor does the workdir name collect.task): a cell that changes them also
+# sets workdir= and data_workdir= (a reused folder made with other settings stops the run with a message, it is
+# never mixed in).
 defaults:
   - _ablation
 workdir: runs/ablations/${policy.name}/tuning_d${collect.episodes}_s${fit.steps}_blr${fit.backbone_lr}_l${policy.vision.feature_layer}
