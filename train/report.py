@@ -54,7 +54,7 @@ TABLES: tuple[TableSpec, ...] = (
         name="tuning",
         title="0. The default policy, in distribution",
         source="issue 7's first rule: pick_place on `clean` should reach 90 %",
-        rows=("demos", "steps", "backbone_lr", "features", "distractors", "cameras"),
+        rows=("demos", "steps", "backbone_lr", "features", "norm", "distractors", "cameras"),
         columns=(
             Column("success (clean)", "success"),
             Column("grasp sub-task (clean)", "subtask:0"),
@@ -65,11 +65,15 @@ TABLES: tuple[TableSpec, ...] = (
             ".venv/bin/python -m train -m +experiment=tuning fit.steps=3000 env.n_distractors=0 "
             "data_workdir=runs/ablations/data/pick_place_d75_aug0.0_s0_x0 "
             "workdir=runs/ablations/act/tuning_d75_s3000_blr0.0001_l4_x0",
+            ".venv/bin/python -m train -m +experiment=tuning fit.steps=3000 policy.vision.norm=group "
+            "workdir=runs/ablations/act/tuning_d75_s3000_blr0.0001_l4_gn",
         ),
         notes="ACT (CPU size: dim 256, ResNet-18 from random weights, MiniLM text encoder with DoRA, TSA, BCA) trained "
         "on the triplets of `pick_place` demonstrations, evaluated on `clean` (the training distribution). "
         "`features`: the image tokens come from ResNet-18's layer4 (stride 32: 3×4 tokens per camera at 96×128, "
-        "ACT's choice) or layer3 (stride 16: 6×8). `distractors`: clutter objects besides the target and the "
+        "ACT's choice) or layer3 (stride 16: 6×8). `norm`: the trunk's normalisation, frozen BatchNorm (ACT's, which "
+        "with random weights is no normalisation at all) or GroupNorm (diffusion_policy's for a trunk trained from "
+        "scratch). `distractors`: clutter objects besides the target and the "
         "receptacle, in training and evaluation alike (3 is the benchmark; 0 asks only where the two objects are).",
     ),
     TableSpec(

@@ -12,6 +12,7 @@ from typing import Any
 from models.common.mask_head import MaskHeadConfig
 from models.common.nested import from_mapping
 from models.common.text import TEXT_MODES, TextEncoderConfig
+from models.common.vision import NORMS
 
 
 @dataclass
@@ -22,6 +23,8 @@ class VisionConfig:
     or a path to a resnet18 state dict (.pth / .safetensors). Nothing is downloaded.
     feature_layer: the resnet18 stage the tokens come from: 4 (stride 32, ACT's choice) or 3 (stride 16, 4x the
     tokens; see `VisionBackbone`). Checkpoints written before the field existed read as 4.
+    norm: "frozen_bn" (ACT's, for a pretrained trunk) or "group" (GroupNorm, for a trunk trained from scratch; see
+    `VisionBackbone`). Checkpoints written before the field existed read as "frozen_bn".
     """
 
     weights: str | None = None
@@ -29,6 +32,7 @@ class VisionConfig:
     tsa_temperature: float = 1.0
     tsa_kernel_size: int = 7
     feature_layer: int = 4
+    norm: str = "frozen_bn"
 
 
 def _default_text() -> TextEncoderConfig:
@@ -132,6 +136,7 @@ class ActConfig:
         )
         layer = self.vision.feature_layer
         need(layer in (3, 4), f"vision.feature_layer must be 3 or 4, got {layer}")
+        need(self.vision.norm in NORMS, f"vision.norm must be one of {list(NORMS)}, got {self.vision.norm!r}")
         need(self.text.mode in TEXT_MODES, f"text.mode must be one of {TEXT_MODES}, got {self.text.mode!r}")
         need(
             self.text.mode == "none" or bool(self.text.name_or_path),

@@ -113,6 +113,7 @@ class ActModel(nn.Module):
             tsa_temperature=c.vision.tsa_temperature,
             tsa_kernel_size=c.vision.tsa_kernel_size,
             feature_layer=c.vision.feature_layer,
+            norm=c.vision.norm,
         )
         self.camera_embed = nn.Embedding(len(c.cameras), d)
 

@@ -18,6 +18,14 @@ from torchvision.ops.misc import FrozenBatchNorm2d
 # Channels and stride (input pixels per feature cell) of torchvision resnet18's last two stages.
 RESNET18_LAYERS = {3: (256, 16), 4: (512, 32)}
 IMAGENET_WEIGHTS = "imagenet"  # `weights=` value meaning "torchvision's own cached ImageNet file"
+# What normalises the trunk's activations: frozen BatchNorm (ACT / DETR / LeRobot, meant for a pretrained trunk) or
+# GroupNorm with C/16 groups (diffusion_policy's choice for a trunk trained from scratch).
+NORMS = ("frozen_bn", "group")
+GROUP_NORM_CHANNELS = 16  # channels per group: 64 -> 4 groups ... 512 -> 32 groups
+
+
+def _group_norm(channels: int) -> nn.GroupNorm:
+    return nn.GroupNorm(max(1, channels // GROUP_NORM_CHANNELS), channels)
 
 
 class TemperatureScaledSpatialAttention(nn.Module):
@@ -127,10 +135,14 @@ class VisionBackbone(nn.Module):
     Choices: TSA acts on the trunk's last map (512-channel layer4 or 256-channel layer3), before the projection (the
     paper applies it to "the encoded camera image features"); pass `tsa=` one module to several backbones to share it
     across cameras as the paper does.
-    BatchNorm is frozen by default (DETR / ACT / LeRobot do the same): with small per-camera batches, training-mode
-    statistics are noisy, they make DDP differ from a single process on the combined batch, and they would mix the
-    full / masked / crop views of a triplet batch. With random init the frozen layers are the identity, and activations
-    stay O(1) through layer4 with torchvision's init.
+    norm: "frozen_bn" (default) freezes BatchNorm as DETR / ACT / LeRobot do: with small per-camera batches,
+    training-mode statistics are noisy, they make DDP differ from a single process on the combined batch, and they
+    would mix the full / masked / crop views of a triplet batch. With random init the frozen layers are the identity,
+    so a trunk trained from scratch is a ResNet without any normalisation. "group" puts GroupNorm in every BatchNorm's
+    place (per-sample statistics, so none of the three problems above); diffusion_policy does this for trunks trained
+    from scratch. With pretrained `weights` and "group" the BatchNorm running statistics are dropped and the affine
+    scale and shift are loaded into the GroupNorms (a different normalisation: the features are not the pretrained
+    ones until fine-tuned).
     """
 
     def __init__(
@@ -141,20 +153,26 @@ class VisionBackbone(nn.Module):
         tsa_temperature: float = 1.0,
         tsa_kernel_size: int = 7,
         feature_layer: int = 4,
+        norm: str = "frozen_bn",
         *,
-        frozen_bn: bool = True,
         tsa: TemperatureScaledSpatialAttention | None = None,
     ):
         super().__init__()
         if feature_layer not in RESNET18_LAYERS:
             raise ValueError(f"vision.feature_layer={feature_layer!r}: allowed stages {sorted(RESNET18_LAYERS)}")
+        if norm not in NORMS:
+            raise ValueError(f"vision norm={norm!r}: allowed {list(NORMS)}")
         self.dim_model = dim_model
         self.feature_layer = feature_layer
-        resnet = torchvision.models.resnet18(weights=None, norm_layer=FrozenBatchNorm2d if frozen_bn else None)
+        self.norm = norm
+        norm_layer = FrozenBatchNorm2d if norm == "frozen_bn" else _group_norm
+        resnet = torchvision.models.resnet18(weights=None, norm_layer=norm_layer)
         if weights is not None:
             state = load_resnet18_state_dict(weights)
             # The classifier is not part of the trunk: accept files with or without it.
             state = {k: v for k, v in state.items() if not k.startswith("fc.")}
+            if norm == "group":  # GroupNorm keeps no running statistics
+                state = {k: v for k, v in state.items() if not k.endswith(("running_mean", "running_var"))}
             missing, unexpected = resnet.load_state_dict(state, strict=False)
             missing = [k for k in missing if not k.startswith("fc.")]
             unexpected = [k for k in unexpected if not k.endswith("num_batches_tracked")]
@@ -201,6 +219,7 @@ class VisionBackbone(nn.Module):
 
 __all__ = [
     "IMAGENET_WEIGHTS",
+    "NORMS",
     "TemperatureScaledSpatialAttention",
     "VisionBackbone",
     "load_resnet18_state_dict",

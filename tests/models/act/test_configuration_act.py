@@ -36,6 +36,7 @@ def test_defaults_are_the_paper_setting_and_round_trip_through_json():
         ({"mask": {"warmup": 3}}, "ActConfig.mask: unknown keys ['warmup']"),
         ({"vision": {"tsa_temperature": 0.0}}, "vision.tsa_temperature must be > 0, got 0.0"),
         ({"vision": {"feature_layer": 2}}, "vision.feature_layer must be 3 or 4, got 2"),
+        ({"vision": {"norm": "batch"}}, "vision.norm must be one of ['frozen_bn', 'group'], got 'batch'"),
         ({"dropout": 1.0}, "dropout must be in [0, 1), got 1.0"),
     ],
 )

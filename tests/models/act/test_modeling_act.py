@@ -112,9 +112,9 @@ def test_parameter_groups_split_trainable_parameters(make_config, episodes):
     assert any(p.grad is not None and p.grad.abs().sum() > 0 for n, p in policy.named_parameters() if "lora_B" in n)
 
 
-@pytest.mark.parametrize("feature_layer", [4, 3])
-def test_state_dict_round_trip_through_safetensors(make_config, episodes, tmp_path, feature_layer):
-    policy = _policy(make_config, episodes, text=True, vision={"feature_layer": feature_layer})
+@pytest.mark.parametrize(("feature_layer", "norm"), [(4, "frozen_bn"), (3, "group")])
+def test_state_dict_round_trip_through_safetensors(make_config, episodes, tmp_path, feature_layer, norm):
+    policy = _policy(make_config, episodes, text=True, vision={"feature_layer": feature_layer, "norm": norm})
     # One optimiser step so that no parameter still sits at its initial value (e.g. DoRA's lora_B = 0).
     loss, _ = policy(episodes.batch(FRAMES, seed=0), step=0)
     loss.backward()

@@ -4,6 +4,7 @@ import pytest
 import torch
 import torchvision
 from safetensors.torch import save_file
+from torchvision.ops.misc import FrozenBatchNorm2d
 
 from models.common.vision import TemperatureScaledSpatialAttention, VisionBackbone, sinusoidal_positions_2d
 
@@ -94,6 +95,37 @@ def test_layer3_features_give_6x8_tokens_and_load_imagenet_files_without_layer4(
     assert torch.equal(loaded.trunk.layer3[1].conv2.weight, state["layer3.1.conv2.weight"])
     with pytest.raises(ValueError, match="feature_layer"):
         VisionBackbone(dim_model=64, feature_layer=2)
+
+
+def test_group_norm_trunk_normalises_what_frozen_batchnorm_passes_through():
+    torch.manual_seed(0)
+    group = VisionBackbone(dim_model=32, use_tsa=False, norm="group")
+    norms = [m for m in group.trunk.modules() if isinstance(m, torch.nn.GroupNorm)]
+    assert len(norms) == 20 and not any(isinstance(m, FrozenBatchNorm2d) for m in group.trunk.modules())
+    assert {(m.num_groups, m.num_channels) for m in norms} == {(4, 64), (8, 128), (16, 256), (32, 512)}
+    frozen = VisionBackbone(dim_model=32, use_tsa=False)
+    x = torch.randn(2, 3, 64, 96)
+    with torch.no_grad():
+        # conv1 has no bias: frozen (identity) BatchNorm lets a brighter image give larger features, GroupNorm's
+        # per-sample statistics undo the scale at the first norm, so the features are the same.
+        assert not torch.allclose(frozen.trunk(3 * x), frozen.trunk(x), atol=1e-3)
+        torch.testing.assert_close(group.trunk(3 * x), group.trunk(x), rtol=1e-3, atol=1e-3)  # GroupNorm eps
+        # Per-sample statistics: a sample's features do not depend on the rest of its batch.
+        torch.testing.assert_close(group.trunk(x)[:1], group.trunk(x[:1]), rtol=1e-5, atol=1e-5)
+    with pytest.raises(ValueError, match="norm='batch'"):
+        VisionBackbone(dim_model=32, norm="batch")
+
+
+def test_group_norm_trunk_loads_a_batchnorm_file_without_its_running_statistics(tmp_path):
+    torch.manual_seed(1)
+    state = {k: v.clone() for k, v in torchvision.models.resnet18(weights=None).state_dict().items()}
+    with torch.no_grad():
+        state["layer2.0.bn1.weight"].uniform_(0.5, 1.5)
+    torch.save(state, tmp_path / "r18.pth")
+    backbone = VisionBackbone(dim_model=32, weights=str(tmp_path / "r18.pth"), norm="group")
+    assert torch.equal(backbone.trunk.layer2[0].bn1.weight, state["layer2.0.bn1.weight"])
+    assert torch.equal(backbone.trunk.layer4[1].conv2.weight, state["layer4.1.conv2.weight"])
+    assert not any(k.endswith("running_mean") for k in backbone.state_dict())
 
 
 def test_positions_distinct_and_bounded():
