@@ -1,9 +1,14 @@
 """Self-describing exported policies: `checkpoints/<name>/` is plain data a robot can load.
 
-    config.json          {"format_version", "policy", "config", "source"}: enough to rebuild the policy
-    model.safetensors    weights and normalisation statistics
+    config.json          {"format_version", "policy", "config", "source", "weights_in_folders"}: enough to rebuild
+                         the policy
+    model.safetensors    weights and normalisation statistics, less the pretrained weights training left unchanged
     text_encoder/        ACT: the text model's files (tokenizer, config, safetensors weights), when it has one
     vision_tower/, language_model/   π: the prefix's pretrained models, the same way
+
+A pretrained model that training left untouched (a frozen encoder, the base weights under DoRA) is stored once,
+in its folder: config.json's "weights_in_folders" lists those keys of the policy and a SHA-256 of their bytes, the
+loader takes them from the policy it builds from the folders, and refuses the export when they differ.
     README.md            model card: data, training settings, metrics once known
 
 Loading never unpickles and never instantiates a class named by the files: the policy class comes
@@ -13,14 +18,17 @@ checked against the model before they are copied in; every mismatch is named.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import shutil
 from pathlib import Path
 from typing import Any
 
+import torch
 from safetensors.torch import load_file, save_file
 
-FORMAT_VERSION = 1
+# 2: model.safetensors may leave out the weights listed in "weights_in_folders" (version 1 exports still load).
+FORMAT_VERSION = 2
 CONFIG = "config.json"
 WEIGHTS = "model.safetensors"
 TEXT_DIR = "text_encoder"
@@ -128,16 +136,81 @@ def export_policy(checkpoint: Path, out: Path, card: dict[str, Any], use_ema: bo
         # Relative to the export folder, so the folder can be moved or copied to a robot.
         section["name_or_path"] = folder
     weights = "ema.safetensors" if use_ema and (checkpoint / MODEL_DIR / "ema.safetensors").is_file() else WEIGHTS
-    save_file(load_file(checkpoint / MODEL_DIR / weights), out / WEIGHTS)
+    state = load_file(checkpoint / MODEL_DIR / weights)
+    in_folders = _weights_in_folders(record["policy"], config, out, state)
+    save_file({k: v for k, v in state.items() if k not in in_folders}, out / WEIGHTS)
     meta = {
         "format_version": FORMAT_VERSION,
         "policy": record["policy"],
         "config": config,
         "source": {"checkpoint": str(checkpoint), "weights": weights},
+        "weights_in_folders": {"keys": sorted(in_folders), "sha256": _digest({k: state[k] for k in in_folders})},
     }
     (out / CONFIG).write_text(json.dumps(meta, indent=2))
     (out / "README.md").write_text(model_card(meta, card))
     return out
+
+
+def _digest(tensors: dict[str, torch.Tensor]) -> str:
+    """SHA-256 over the names, dtypes, shapes and bytes of `tensors`, in key order."""
+    h = hashlib.sha256()
+    for key in sorted(tensors):
+        t = tensors[key].detach().cpu().contiguous()
+        h.update(f"{key}|{t.dtype}|{tuple(t.shape)}|".encode())
+        h.update(t.reshape(-1).view(torch.uint8).numpy().tobytes())
+    return h.hexdigest()
+
+
+def _pretrained_prefixes(policy: torch.nn.Module) -> list[str]:
+    """State-dict prefixes of the outermost transformers models inside `policy` (with any peft layers in them)."""
+    import transformers
+
+    prefixes: list[str] = []
+    for name, module in policy.named_modules():
+        if isinstance(module, transformers.PreTrainedModel) and not any(name.startswith(p) for p in prefixes):
+            prefixes.append(f"{name}.")
+    return prefixes
+
+
+def _weights_in_folders(policy_name: str, config: dict[str, Any], out: Path, state: dict[str, torch.Tensor]) -> set:
+    """Keys of `state` inside a pretrained model that a policy built from the export's folders holds bit for bit.
+
+    Only keys under a transformers model count, so a value that merely happens to match a fresh random init is never
+    left out; the SHA-256 written beside the keys catches anything else (another file in the folder, an init that
+    changed) when the export is loaded.
+    """
+    if not _pretrained_sections(config):
+        return set()
+    from models.policy import make_policy
+
+    with torch.random.fork_rng(devices=[]):  # building draws random inits: keep the caller's stream as it was
+        built = make_policy(policy_name, _resolve_pretrained_paths(config, out), stats=None)
+    prefixes = tuple(_pretrained_prefixes(built))
+    own = built.state_dict()
+    return {
+        k
+        for k, v in state.items()
+        if k.startswith(prefixes) and k in own and own[k].shape == v.shape and torch.equal(own[k], v)
+    }
+
+
+def _restore_folder_weights(policy, state: dict[str, torch.Tensor], record: dict[str, Any], path: Path) -> dict:
+    """`state` plus the weights the export keeps only in its pretrained folders, checked against their SHA-256."""
+    listed = record.get("weights_in_folders") or {"keys": []}
+    if not listed["keys"]:
+        return state
+    own = policy.state_dict()
+    absent = [k for k in listed["keys"] if k not in own]
+    if absent:
+        raise ExportError(f"{path}: the policy has no {absent[:3]}, listed in {CONFIG}'s weights_in_folders")
+    restored = {k: own[k] for k in listed["keys"]}
+    if _digest(restored) != listed["sha256"]:
+        folders = sorted({folder for _, folder in _pretrained_sections(record["config"])})
+        raise ExportError(
+            f"{path}: the pretrained weights in {folders} are not the ones this policy was exported with "
+            f"({len(restored)} tensors, SHA-256 differs); export it again from its checkpoint"
+        )
+    return {**state, **restored}
 
 
 def _resolve_pretrained_paths(config: dict[str, Any], folder: Path) -> dict[str, Any]:
@@ -159,7 +232,7 @@ def load_exported(path: Path, device: str = "cpu"):
     path = Path(path)
     record = check_export_folder(path)
     policy = make_policy(record["policy"], _resolve_pretrained_paths(record["config"], path), stats=None)
-    state = load_file(path / WEIGHTS)
+    state = _restore_folder_weights(policy, load_file(path / WEIGHTS), record, path)
     try:
         check_state_dict(policy, state, str(path))
     except CheckpointError as err:

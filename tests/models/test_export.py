@@ -63,6 +63,49 @@ def test_exported_predictions_equal_training_ones(trained, tmp_path):
     assert torch.equal(a["action"], b["action"]) and torch.equal(a["valid_prob"], b["valid_prob"])
 
 
+def test_pretrained_weights_left_unchanged_are_stored_once(trained, tmp_path):
+    from safetensors.torch import load_file, save_file
+
+    out = export_policy(trained, tmp_path / "once", {})
+    meta = json.loads((out / "config.json").read_text())
+    in_folders = set(meta["weights_in_folders"]["keys"])
+    trained_state = load_file(trained / "pretrained_model" / "model.safetensors")
+    exported_state = load_file(out / "model.safetensors")
+    # DoRA's frozen base weights come from text_encoder/; its adapters and everything outside the encoder stay.
+    assert in_folders and all(k.startswith("model.text.encoder.") for k in in_folders)
+    assert not in_folders & set(exported_state) and in_folders | set(exported_state) == set(trained_state)
+    adapters = {k for k in trained_state if "lora_" in k}
+    assert adapters and adapters <= set(exported_state)
+    checkpoint_bytes = (trained / "pretrained_model" / "model.safetensors").stat().st_size
+    export_bytes = (out / "model.safetensors").stat().st_size
+    text_bytes = (out / "text_encoder" / "model.safetensors").stat().st_size
+    assert checkpoint_bytes - export_bytes > 0.9 * text_bytes
+
+    # Another text model in the folder (same shapes, other numbers) is refused, not silently used.
+    weights = load_file(out / "text_encoder" / "model.safetensors")
+    first = sorted(k for k in weights if weights[k].dtype.is_floating_point)[0]
+    weights[first] = weights[first] + 1e-3
+    save_file(weights, out / "text_encoder" / "model.safetensors")
+    with pytest.raises(ExportError, match="SHA-256 differs"):
+        load_exported(out)
+
+
+def test_format_1_exports_with_every_weight_still_load(trained, tmp_path):
+    from safetensors.torch import load_file, save_file
+
+    out = export_policy(trained, tmp_path / "v1", {})
+    record = json.loads((out / "config.json").read_text())
+    record["format_version"] = 1
+    del record["weights_in_folders"]
+    (out / "config.json").write_text(json.dumps(record))
+    save_file(load_file(trained / "pretrained_model" / "model.safetensors"), out / "model.safetensors")
+    old, _ = load_exported(out)
+    new, _ = load_exported(export_policy(trained, tmp_path / "v2", {}))
+    batch = _batch(record["config"])
+    with torch.no_grad():
+        assert torch.equal(old.predict_action_chunk(batch)["action"], new.predict_action_chunk(batch)["action"])
+
+
 def test_export_folder_moves_with_its_files(trained, tmp_path):
     out = export_policy(trained, tmp_path / "a", {})
     moved = shutil.move(str(out), str(tmp_path / "elsewhere"))
