@@ -6,7 +6,7 @@
 
 `scripts/results_table.py` is the command line; `tests/train/test_report.py` regenerates the section from the
 committed JSON and fails when the README disagrees. Nothing here runs a policy: a table shows what its JSON
-holds, and a cell that was not run is absent, never filled in.
+holds, and a cell that was not run shows as "not run", never filled in.
 """
 
 from __future__ import annotations
@@ -42,6 +42,10 @@ class TableSpec:
     # Row order: for each label key the values in the order rows should appear (others follow, sorted).
     order: dict[str, tuple[Any, ...]] = field(default_factory=dict)
     notes: str = ""
+    # Every cell the reproduce commands make, as its `rows` labels (tests/train/test_experiments.py composes the
+    # commands and checks this list): a planned cell missing from the JSON is a "not run" row, so a table shows
+    # what is missing as well as what was measured.
+    planned: tuple[tuple[Any, ...], ...] = ()
 
 
 def _presets(*names: str) -> tuple[Column, ...]:
@@ -55,6 +59,15 @@ TABLES: tuple[TableSpec, ...] = (
         title="0. The default policy, in distribution",
         source="issue 7's first rule: pick_place on `clean` should reach 90 %",
         rows=("demos", "steps", "backbone_lr", "features", "norm", "distractors", "cameras"),
+        planned=tuple(
+            (demos, 3000, 0.0001, "layer4", norm, distractors, "top+wrist")
+            for demos, norm, distractors in (
+                (75, "frozen_bn", 3),
+                (300, "frozen_bn", 3),
+                (75, "frozen_bn", 0),
+                (75, "group", 3),
+            )
+        ),
         columns=(
             Column("success (clean)", "success"),
             Column("grasp sub-task (clean)", "subtask:0"),
@@ -87,6 +100,7 @@ TABLES: tuple[TableSpec, ...] = (
             "views_triplets_aug collect.episodes=25,75",
         ),
         order={"views": ("full", "+masked", "+crop", "triplets", "triplets+aug")},
+        planned=tuple((d, v) for d in (25, 75) for v in ("full", "+masked", "+crop", "triplets", "triplets+aug")),
         notes="ACT (CPU size, both cameras) trained on the full views only, full + masked, full + crop, all three "
         "views (`fit.data.views=sample`), and the triplets with appearance augmentation; evaluated with "
         "`execution=align`, offset 2, mask-head switching.",
@@ -108,6 +122,7 @@ TABLES: tuple[TableSpec, ...] = (
             ".venv/bin/python -m train -m +experiment=chunking eval.offset=1,2,5,10",
         ),
         order={"execution": ("naive", "ensemble", "align")},
+        planned=(("naive", "—"), ("ensemble", "—"), *(("align", o) for o in (1, 2, 5, 10))),
         notes="One trained policy rolled out with each execution mode on paired layouts (the presets' default is "
         "table 1's triplets run at 75 demonstrations; a cell whose command sets `workdir=` used that run instead: "
         "`runs/ablations/act/tuning_d75_s3000_blr0.0001` is table 0's 3000-step layer4 run, a folder "
@@ -135,6 +150,7 @@ TABLES: tuple[TableSpec, ...] = (
             ".venv/bin/python -m train -m +experiment=switching policy=pi eval.switching=mask,fixed",
         ),
         order={"policy": ("act", "pi"), "switching": ("mask", "fixed")},
+        planned=tuple((p, s) for p in ("act", "pi") for s in ("mask", "fixed")),
         notes="`two_pick_place` (4 sub-tasks). `mask`: the completion checker switches the instruction after 3 "
         "consecutive executed actions with invalid probability > 0.75; `fixed`: after the expert's mean sub-task "
         "length (`eval.policy_opts.steps_per_subtask`). Sub-task columns: the env's per-sub-task success rate.",
@@ -150,6 +166,13 @@ TABLES: tuple[TableSpec, ...] = (
             "encoders_no_bca",
         ),
         order={"text": ("dora", "frozen", "none"), "tsa": (True, False), "bca": (True, False)},
+        planned=(
+            ("dora", True, True),
+            ("frozen", True, True),
+            ("none", True, False),  # without text there is nothing for BCA to fuse
+            ("dora", False, True),
+            ("dora", True, False),
+        ),
         notes="ACT on table 1's 75-demonstration triplets: the text encoder fine-tuned with DoRA, frozen, or absent "
         "(no instruction); temperature-scaled spatial attention (TSA) off; bidirectional cross-attention (BCA) off.",
     ),
@@ -164,6 +187,7 @@ TABLES: tuple[TableSpec, ...] = (
             ".venv/bin/python -m train -m +experiment=pi_two_pick_place policy=act,pi",
         ),
         order={"task": ("pick_place", "two_pick_place"), "policy": ("act", "pi")},
+        planned=tuple((t, p) for t in ("pick_place", "two_pick_place") for p in ("act", "pi")),
         notes="The CPU-demo π policy (tiny SigLIP tower, MiniLM with DoRA, 3-layer expert, 10 Euler steps) and ACT, "
         "same data, same training budget, same evaluation.",
     ),
@@ -251,16 +275,27 @@ def _budget(cells: list[dict[str, Any]]) -> str:
     return "\n".join(f"- {line}" for line in lines)
 
 
+def _row_labels(spec: TableSpec, cell: dict[str, Any]) -> tuple:
+    labels = cell_labels(spec.name, cell)
+    return tuple(labels.get(name) for name in spec.rows)
+
+
 def render_table(spec: TableSpec, table: dict[str, Any] | None, plots_dir: str) -> str:
     out = [f"### {spec.title} ({spec.source})", "", spec.notes, ""]
-    cells = sorted(table["cells"], key=lambda c: _row_key(spec, c)) if table else []
+    cells = table["cells"] if table else []
     if not cells:
         return "\n".join([*out, "Not run yet.", ""])
+    measured = {_row_labels(spec, c) for c in cells}
+    # A planned cell without a measurement: its labels, no presets (every column reads "not run").
+    missing = [
+        {"labels": dict(zip(spec.rows, row, strict=True)), "presets": {}} for row in spec.planned if row not in measured
+    ]
     out.append("| " + " | ".join([*spec.rows, *(c.header for c in spec.columns)]) + " |")
     out.append("|" + "---|" * (len(spec.rows) + len(spec.columns)))
-    for cell in cells:
+    for cell in sorted([*cells, *missing], key=lambda c: _row_key(spec, c)):
         labels = [_label(cell_labels(spec.name, cell).get(name, "")) for name in spec.rows]
         out.append("| " + " | ".join([*labels, *(cell_text(cell, c) for c in spec.columns)]) + " |")
+    cells = sorted(cells, key=lambda c: _row_key(spec, c))
     small = min(c["eval"]["episodes"] for c in cells)
     out += ["", "Scale:", _budget(cells)]
     if small < 50:

@@ -70,6 +70,8 @@ def test_the_cells_of_a_table_compose_with_distinct_labels_and_outputs(table):
                 assert str(node) == value, (preset, override)
     assert len(set(labels)) == len(labels), labels
     assert len(set(outputs)) == len(outputs), outputs
+    # The README's "not run" rows are exactly the cells these commands make.
+    assert set(spec.planned) == set(labels) and len(spec.planned) == len(labels), (spec.planned, labels)
 
 
 def test_cells_that_share_a_training_share_its_workdir():

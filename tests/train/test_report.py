@@ -94,7 +94,7 @@ def test_a_cell_recorded_before_a_label_existed_reads_as_its_default(tmp_path):
     )
     layer3 = ResultsConfig(table="tuning", cell={**old, "features": "layer3"}, dir=str(tmp_path / "r"))
     record_cell(layer3, _metrics(tmp_path, {"clean": _preset(2, 5)}))
-    rows = [line for line in render_results(tmp_path / "r").splitlines() if line.startswith("| 75 ")]
+    rows = [line for line in render_results(tmp_path / "r").splitlines() if line.startswith("| 75 ") and "/5 =" in line]
     assert [r.split(" | ")[3] for r in rows] == ["layer3", "layer4"] and "2/5" in rows[0] and "0/5" in rows[1]
     # Rerunning the old cell with the label now spelled out replaces it instead of adding a third row.
     rerun = ResultsConfig(table="tuning", cell={**old, "features": "layer4"}, dir=str(tmp_path / "r"))
@@ -126,11 +126,24 @@ def test_tables_show_counts_rates_and_wilson_intervals_and_nothing_that_was_not_
         record_cell(cfg, _metrics(tmp_path, {"clean": _preset(k, 5), "all": _preset(0, 5)}), _fit_record())
     text = render_results(out)
     lo, hi = wilson_interval(4, 5)
-    rows = [line for line in text.splitlines() if line.startswith("| 75 ") or line.startswith("| 25 ")]
+    rows = [line for line in text.splitlines() if line.startswith(("| 75 ", "| 25 ")) and "/5 =" in line]
     # Rows in the spec's order (demos as given, views: full before triplets), one cell per preset run.
     assert [r.split(" | ")[:2] for r in rows] == [["| 25", "full"], ["| 75", "full"], ["| 75", "triplets"]]
     assert f"4/5 = 0.80 [{lo:.2f}, {hi:.2f}]" in rows[2] and "0/5 = 0.00" in rows[2]
     assert "not run" in rows[2]  # distractors, table, lighting, camera were not evaluated
+    # Every other planned cell of the table is a row of "not run", in the table's row order.
+    views = next(s for s in TABLES if s.name == "views")
+    section = text.split("### 1.")[1].split("###")[0]
+    table_rows = [
+        line.split(" | ") for line in section.splitlines() if line.startswith("| 25 ") or line.startswith("| 75 ")
+    ]
+    assert [(int(r[0][2:]), r[1]) for r in table_rows] == sorted(
+        views.planned, key=lambda row: (row[0], views.order["views"].index(row[1]))
+    )
+    unmeasured = [
+        r for r in table_rows if (r[0], r[1]) not in (("| 25", "full"), ("| 75", "full"), ("| 75", "triplets"))
+    ]
+    assert len(unmeasured) == 7 and all(set(r[2:]) == {"not run", "not run |"} for r in unmeasured)
     assert "Fewer than the 50 episodes" in text and "`c 75 triplets`" in text
     # Tables without a file say so instead of showing numbers.
     assert text.count("Not run yet.") == len(TABLES) - 1
