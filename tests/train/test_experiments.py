@@ -118,6 +118,7 @@ def test_an_experiment_preset_runs_end_to_end_into_its_results_file(tmp_path, tr
         "steps": 1500,
         "backbone_lr": 1e-4,
         "features": "layer4",
+        "norm": "frozen_bn",
         "distractors": 3,
         "cameras": "top+wrist",
     }
