@@ -5,11 +5,11 @@
     model.safetensors    weights and normalisation statistics, less the pretrained weights training left unchanged
     text_encoder/        ACT: the text model's files (tokenizer, config, safetensors weights), when it has one
     vision_tower/, language_model/   π: the prefix's pretrained models, the same way
+    README.md            model card: data, training settings, metrics once known
 
 A pretrained model that training left untouched (a frozen encoder, the base weights under DoRA) is stored once,
 in its folder: config.json's "weights_in_folders" lists those keys of the policy and a SHA-256 of their bytes, the
 loader takes them from the policy it builds from the folders, and refuses the export when they differ.
-    README.md            model card: data, training settings, metrics once known
 
 Loading never unpickles and never instantiates a class named by the files: the policy class comes
 from our registry by name, its config is checked by its dataclass, and the weights' keys and shapes are

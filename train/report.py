@@ -282,7 +282,7 @@ def _row_labels(spec: TableSpec, cell: dict[str, Any]) -> tuple:
 
 def render_table(spec: TableSpec, table: dict[str, Any] | None, plots_dir: str) -> str:
     out = [f"### {spec.title} ({spec.source})", "", spec.notes, ""]
-    cells = table["cells"] if table else []
+    cells = sorted(table["cells"], key=lambda c: _row_key(spec, c)) if table else []
     if not cells:
         return "\n".join([*out, "Not run yet.", ""])
     measured = {_row_labels(spec, c) for c in cells}
@@ -293,9 +293,8 @@ def render_table(spec: TableSpec, table: dict[str, Any] | None, plots_dir: str) 
     out.append("| " + " | ".join([*spec.rows, *(c.header for c in spec.columns)]) + " |")
     out.append("|" + "---|" * (len(spec.rows) + len(spec.columns)))
     for cell in sorted([*cells, *missing], key=lambda c: _row_key(spec, c)):
-        labels = [_label(cell_labels(spec.name, cell).get(name, "")) for name in spec.rows]
+        labels = [_label("" if value is None else value) for value in _row_labels(spec, cell)]
         out.append("| " + " | ".join([*labels, *(cell_text(cell, c) for c in spec.columns)]) + " |")
-    cells = sorted(cells, key=lambda c: _row_key(spec, c))
     small = min(c["eval"]["episodes"] for c in cells)
     out += ["", "Scale:", _budget(cells)]
     if small < 50:

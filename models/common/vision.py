@@ -164,7 +164,6 @@ class VisionBackbone(nn.Module):
             raise ValueError(f"vision norm={norm!r}: allowed {list(NORMS)}")
         self.dim_model = dim_model
         self.feature_layer = feature_layer
-        self.norm = norm
         norm_layer = FrozenBatchNorm2d if norm == "frozen_bn" else _group_norm
         resnet = torchvision.models.resnet18(weights=None, norm_layer=norm_layer)
         if weights is not None:
