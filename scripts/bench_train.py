@@ -1,12 +1,14 @@
 """Training speed: our ACT (fit loop, frame cache) against LeRobot's ACT (its dataset, DataLoader and
 processor pipeline), at the same size on the same LeRobotDataset, in one command.
 
-    .venv/bin/python scripts/bench_train.py [--dataset DIR/collect] [--steps 30] [--batch 8]
+    .venv/bin/python scripts/bench_train.py [--dataset DIR/collect] [--steps 30] [--batch 8] [--amp]
 
 Same size = dim_model, heads, feed-forward width, encoder/decoder/VAE layers, chunk, image size, batch;
 no text, no BCA, no pretrained backbone (random ResNet-18 in both). Both are timed end to end (data
 loading + forward + backward + AdamW step) after `--warmup` untimed steps; prints samples/s of each,
 the ratio, and our data-wait share of the step. Without --dataset it collects 6 pick_place episodes.
+--amp also times ours under bf16 autocast (what `fit.amp=bf16` does; on a CPU, channels-last convolutions)
+and prints its ratio to ours in fp32.
 """
 
 from __future__ import annotations
@@ -37,7 +39,7 @@ SIZE = {
 }
 
 
-def bench_ours(root: Path, repo_id: str, steps: int, warmup: int, batch: int, device: str) -> dict:
+def bench_ours(root: Path, repo_id: str, steps: int, warmup: int, batch: int, device: str, bf16: bool = False) -> dict:
     from data.training_set import TrainingSetConfig, collate, train_val_datasets
     from models.policy import make_policy
 
@@ -59,7 +61,12 @@ def bench_ours(root: Path, repo_id: str, steps: int, warmup: int, batch: int, de
         [{"params": groups["backbone"], "lr": 1e-5}, {"params": groups["other"]}], lr=1e-4, fused=device == "cuda"
     )
     loader = DataLoader(train_set, batch_size=batch, shuffle=True, drop_last=True, collate_fn=collate)
-    return _timed(policy, optimizer, loader, steps, warmup, device, lambda b: policy(b, 0)[0])
+
+    def loss_of(b: dict) -> torch.Tensor:
+        with torch.autocast(device_type=torch.device(device).type, dtype=torch.bfloat16, enabled=bf16):
+            return policy(b, 0)[0]
+
+    return _timed(policy, optimizer, loader, steps, warmup, device, loss_of)
 
 
 def bench_lerobot(root: Path, repo_id: str, steps: int, warmup: int, batch: int, device: str, workers: int) -> dict:
@@ -144,6 +151,7 @@ def main() -> None:
     parser.add_argument("--device", default="cuda" if torch.cuda.is_available() else "cpu")
     # LeRobot decodes video per sample; DataLoader workers are how its users hide that (lerobot-train: 4).
     parser.add_argument("--lerobot-workers", type=int, default=2)
+    parser.add_argument("--amp", action="store_true", help="also time ours under bf16 autocast")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         root = args.dataset
@@ -159,6 +167,9 @@ def main() -> None:
         )
         torch.manual_seed(0)
         ours = bench_ours(root, args.repo_id, args.steps, args.warmup, args.batch, args.device)
+        if args.amp:
+            torch.manual_seed(0)
+            ours_bf16 = bench_ours(root, args.repo_id, args.steps, args.warmup, args.batch, args.device, bf16=True)
     name = torch.cuda.get_device_name() if args.device == "cuda" else f"{os.cpu_count()} CPUs"
     print()
     print(
@@ -176,6 +187,9 @@ def main() -> None:
         f"data wait {100 * ours['data_wait']:.1f}% of the step"
     )
     print(f"ratio ours / LeRobot: {ours['samples_per_s'] / theirs['samples_per_s']:.2f}x")
+    if args.amp:
+        print(f"our ACT, bf16 autocast:           {ours_bf16['samples_per_s']:8.1f} samples/s")
+        print(f"ratio ours bf16 / ours fp32: {ours_bf16['samples_per_s'] / ours['samples_per_s']:.2f}x")
 
 
 if __name__ == "__main__":

@@ -56,7 +56,10 @@ class FitConfig:
     warmup_steps: int = 100
     min_lr_ratio: float = 0.1  # cosine decays to lr * min_lr_ratio
     grad_clip: float = 10.0
-    amp: str = "auto"  # auto (bf16 on GPUs that have it, else fp16) | bf16 | fp16 | none; CPU always fp32
+    # auto: bf16 on GPUs that have it, else fp16; fp32 on CPUs (so CPU runs, tests and the committed CPU
+    # results stay exact). bf16 on a CPU: autocast with bf16 convolutions and matmuls, and channels-last
+    # convolution weights; ~2x the samples/s where the CPU has AMX (scripts/bench_train.py --amp).
+    amp: str = "auto"  # auto | bf16 | fp16 (GPU only) | none
     ema_decay: float = 0.0  # 0 = off
     val_every: int = 500
     save_every: int = 500
@@ -84,6 +87,8 @@ def validate_fit(cfg: FitConfig) -> None:
         raise ValueError(f"fit.logger='{cfg.logger}' is not a logger; allowed: {', '.join(LOGGERS)}")
     if cfg.amp not in AMP_MODES:
         raise ValueError(f"fit.amp='{cfg.amp}' is not valid; allowed: {', '.join(AMP_MODES)}")
+    if cfg.amp == "fp16" and _device(cfg.device).type == "cpu":
+        raise ValueError("fit.amp=fp16 needs a GPU (float16 on a CPU is slow and needs loss scaling); use bf16 or none")
     if not 0 <= cfg.ema_decay < 1:
         raise ValueError(f"fit.ema_decay={cfg.ema_decay} must be in [0, 1)")
 
@@ -183,6 +188,8 @@ def _to_device(batch: dict, device: torch.device) -> dict:
 
 
 def _autocast(cfg: FitConfig, device: torch.device):
+    if device.type == "cpu" and cfg.amp == "bf16":
+        return torch.autocast(device_type="cpu", dtype=torch.bfloat16), None
     if device.type != "cuda" or cfg.amp == "none":
         return torch.autocast(device_type=device.type, enabled=False), None
     dtype = (

@@ -207,6 +207,10 @@ class VisionBackbone(nn.Module):
         """images: (B, 3, H, W) -> tokens (B, N, dim_model), pos (1, N, dim_model)."""
         if images.ndim != 4 or images.shape[1] != 3:
             raise ValueError(f"VisionBackbone expects images (B, 3, H, W), got {tuple(images.shape)}")
+        if images.device.type == "cpu" and torch.is_autocast_enabled("cpu"):
+            # oneDNN's bf16 convolutions are fastest channels-last (~1.2x on the trunk's fwd+bwd, AMX CPU);
+            # fp32 keeps the default layout so fp32 CPU runs stay as they were.
+            images = images.contiguous(memory_format=torch.channels_last)
         features = self.trunk(images)  # (B, 512 or 256, h, w)
         if self.tsa is not None:
             features = self.tsa(features)

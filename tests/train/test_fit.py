@@ -184,6 +184,31 @@ def test_nan_loss_stops_with_step_and_keeps_the_last_checkpoint(triplets, tmp_pa
     assert last_checkpoint(tmp_path / "run").name == "000002"
 
 
+@pytest.mark.parametrize(("amp", "autocast"), [("auto", False), ("bf16", True)])
+def test_cpu_fit_autocasts_to_bf16_only_when_asked(triplets, tmp_path, monkeypatch, amp, autocast):
+    from models.act.modeling_act import ActPolicy
+
+    original = ActPolicy.forward
+    seen = []
+
+    def recording(self, batch, step):
+        bf16 = torch.is_autocast_enabled("cpu") and torch.get_autocast_dtype("cpu") == torch.bfloat16
+        seen.append((self.training, bf16))
+        return original(self, batch, step)
+
+    monkeypatch.setattr(ActPolicy, "forward", recording)
+    summary = fit(_fit_cfg(amp=amp, device="cpu"), "act", TINY, tmp_path / "run", triplets)
+    training = [bf16 for train, bf16 in seen if train]
+    assert training == [autocast] * 4
+    assert not any(bf16 for train, bf16 in seen if not train)  # validation runs in fp32 either way
+    assert summary["final"]["step"] == 4 and torch.isfinite(torch.tensor(summary["final"]["loss"]))
+
+
+def test_fp16_on_a_cpu_is_refused(triplets, tmp_path):
+    with pytest.raises(ValueError, match="fit.amp=fp16 needs a GPU"):
+        fit(_fit_cfg(amp="fp16", device="cpu"), "act", TINY, tmp_path / "run", triplets)
+
+
 def test_resume_refuses_another_policy_shape(triplets, tmp_path):
     fit(_fit_cfg(steps=2), "act", TINY, tmp_path / "run", triplets)
     from train.checkpoint import CheckpointError

@@ -82,6 +82,24 @@ def test_backbone_shapes_96x128_random_init():
     assert not any(p is backbone.proj.weight for p in backbone.backbone_parameters())
 
 
+def test_backbone_under_cpu_bf16_autocast_runs_channels_last_and_stays_close_to_fp32():
+    torch.manual_seed(0)
+    backbone = VisionBackbone(dim_model=64).eval()
+    seen = []
+    backbone.trunk.register_forward_pre_hook(
+        lambda _m, args: seen.append(args[0].is_contiguous(memory_format=torch.channels_last))
+    )
+    images = torch.rand(2, 3, 96, 128)
+    with torch.no_grad():
+        fp32, _ = backbone(images)
+        with torch.autocast("cpu", dtype=torch.bfloat16):
+            bf16, _ = backbone(images)
+    assert seen == [False, True]  # fp32 keeps the default layout; bf16 goes channels-last for oneDNN
+    assert bf16.dtype == torch.bfloat16
+    rel = (bf16.float() - fp32).norm() / fp32.norm()
+    assert 0 < rel < 0.05, rel  # bf16 arithmetic (8-bit mantissa), not another function
+
+
 def test_layer3_features_give_6x8_tokens_and_load_imagenet_files_without_layer4(tmp_path):
     torch.manual_seed(0)
     backbone = VisionBackbone(dim_model=64, feature_layer=3)
