@@ -138,9 +138,17 @@ def tiny_vision_tower() -> str:
     return demo_vision_tower()
 
 
+def only_if(value: Any, expected: Any, then: Any, otherwise: Any = None) -> Any:
+    """`${only_if:${eval.switching},fixed,{...},{}}`: `then` when value == expected, else `otherwise`. For
+    settings that one value of a sweep needs and the others refuse (InferencePolicy rejects
+    steps_per_subtask under switching=mask rather than ignore it)."""
+    return then if value == expected else otherwise
+
+
 def register_configs() -> None:
     ConfigStore.instance().store(name="base_config", node=Config)
     OmegaConf.register_new_resolver("package_dir", package_dir, replace=True)
+    OmegaConf.register_new_resolver("only_if", only_if, replace=True)
     # Cached: a config reads it more than once (the policy dict is copied), and it builds files the first time.
     OmegaConf.register_new_resolver("tiny_vision_tower", tiny_vision_tower, replace=True, use_cache=True)
 

@@ -652,6 +652,9 @@ def evaluate_policy(checkpoint: Path, cfg: EvalConfig, env_cfg, out_dir: Path, s
             _close_worker_envs()
             torch.set_num_threads(threads)
     else:
+        # Load it here first: a Pool whose initializer raises respawns the worker forever instead of failing,
+        # so a bad setting (eval.policy_opts) or export would hang the stage rather than name the problem.
+        _load_policy(str(checkpoint), cfg, cfg.execution)  # raises here if it would in the workers; then dropped
         with mp.get_context("spawn").Pool(cfg.workers, initializer=_init_worker, initargs=(*init, True)) as pool:
             for result in pool.imap_unordered(_run_task, tasks):
                 collect(result)

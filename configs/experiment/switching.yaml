@@ -11,10 +11,10 @@ eval:
   task: two_pick_place
   presets: [clean, all]
   switching: mask
-  policy_opts:
-    # fixed: the scripted expert's mean sub-task lengths on this family (grasp, place, grasp, place):
-    # 32.6, 31.6, 32.7, 34.2 control steps over 20 expert episodes (seed 0, attempts 0-19, noise 1.0).
-    steps_per_subtask: [33, 32, 33, 34]
+  # fixed: the scripted expert's mean sub-task lengths on this family (grasp, place, grasp, place):
+  # 32.6, 31.6, 32.7, 34.2 control steps over 20 expert episodes (seed 0, attempts 0-19, noise 1.0).
+  # Empty under switching=mask, which refuses steps_per_subtask rather than ignore it.
+  policy_opts: ${only_if:${eval.switching},fixed,{steps_per_subtask:[33, 32, 33, 34]},{}}
 results:
   table: switching
   cell:

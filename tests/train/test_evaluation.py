@@ -231,6 +231,13 @@ def test_any_gymnasium_env_id(exported, tmp_path):
     assert (tmp_path / "gym" / metrics["presets"][env_id]["video"]).is_file() and "trajectory" not in metrics
 
 
+def test_parallel_rollouts_with_a_bad_policy_option_fail_instead_of_hanging(exported, tmp_path):
+    # A multiprocessing Pool respawns a worker whose initializer raises, forever: the stage must raise first.
+    cfg = EvalConfig(**{**SMALL, "presets": ["clean"]}, workers=2, policy_opts={"steps_per_subtask": [3, 3]})
+    with pytest.raises(ValueError, match="steps_per_subtask=\\[3, 3\\] is only used with switching='fixed'"):
+        evaluate_policy(exported, cfg, EnvConfig(), tmp_path / "bad")
+
+
 class ExpertAsPolicy:
     """The scripted expert behind InferencePolicy's interface, with a 'chunk' starting every 4 steps."""
 

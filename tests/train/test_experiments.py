@@ -74,6 +74,47 @@ def test_the_cells_of_a_table_compose_with_distinct_labels_and_outputs(table):
     assert set(spec.planned) == set(labels) and len(spec.planned) == len(labels), (spec.planned, labels)
 
 
+@pytest.mark.parametrize("table", sorted(SWEEPS))
+def test_every_cell_s_evaluation_settings_are_accepted_by_the_inference_wrapper(table):
+    """What stage=evaluate hands InferencePolicy (execution, offset, switching, eval.policy_opts) is valid for
+    each cell, e.g. switching=mask does not get the fixed rule's steps_per_subtask."""
+    import torch
+
+    from data.keys import ACTION, OBS_STATE
+    from models.inference import InferencePolicy
+    from models.policy import make_policy
+
+    for preset, overrides in SWEEPS[table]:
+        cfg = _compose(preset, overrides)
+        tiny = dict(
+            cameras=["top"],
+            state_dim=4,
+            action_dim=4,
+            image_size=[32, 32],
+            chunk_size=cfg.policy["chunk_size"],
+            n_action_steps=cfg.policy["n_action_steps"],
+            dim_model=32,
+            n_heads=2,
+            dim_feedforward=64,
+            n_encoder_layers=1,
+            n_decoder_layers=1,
+            n_vae_encoder_layers=1,
+            latent_dim=8,
+            text={"mode": "none"},
+            use_bca=False,
+        )
+        stats = {key: {"mean": [0.0] * 4, "std": [1.0] * 4} for key in (OBS_STATE, ACTION)}
+        torch.manual_seed(0)
+        ev = cfg.eval
+        InferencePolicy(
+            make_policy("act", tiny, stats),
+            execution=ev.execution,
+            offset=ev.offset,
+            switching=ev.switching,
+            **ev.policy_opts,
+        )
+
+
 def test_cells_that_share_a_training_share_its_workdir():
     # Tables 2, 4 and 5 reuse table 1's triplets run; table 5's two_pick_place cells are table 3's mask cells.
     triplets = _compose("views_triplets", ["collect.episodes=75"])
