@@ -81,28 +81,23 @@ def test_every_cell_s_evaluation_settings_are_accepted_by_the_inference_wrapper(
     import torch
 
     from data.keys import ACTION, OBS_STATE
+    from models.act.configuration_act import TINY_SIZE
     from models.inference import InferencePolicy
     from models.policy import make_policy
 
     for preset, overrides in SWEEPS[table]:
         cfg = _compose(preset, overrides)
-        tiny = dict(
-            cameras=["top"],
-            state_dim=4,
-            action_dim=4,
-            image_size=[32, 32],
-            chunk_size=cfg.policy["chunk_size"],
-            n_action_steps=cfg.policy["n_action_steps"],
-            dim_model=32,
-            n_heads=2,
-            dim_feedforward=64,
-            n_encoder_layers=1,
-            n_decoder_layers=1,
-            n_vae_encoder_layers=1,
-            latent_dim=8,
-            text={"mode": "none"},
-            use_bca=False,
-        )
+        tiny = {
+            **TINY_SIZE,
+            "cameras": ["top"],
+            "state_dim": 4,
+            "action_dim": 4,
+            "image_size": [32, 32],
+            "chunk_size": cfg.policy["chunk_size"],
+            "n_action_steps": cfg.policy["n_action_steps"],
+            "text": {"mode": "none"},
+            "use_bca": False,
+        }
         stats = {key: {"mean": [0.0] * 4, "std": [1.0] * 4} for key in (OBS_STATE, ACTION)}
         torch.manual_seed(0)
         ev = cfg.eval
