@@ -57,8 +57,8 @@ class FitConfig:
     min_lr_ratio: float = 0.1  # cosine decays to lr * min_lr_ratio
     grad_clip: float = 10.0
     # auto: bf16 on GPUs that have it, else fp16; fp32 on CPUs (so CPU runs, tests and the committed CPU
-    # results stay exact). bf16 on a CPU: autocast with bf16 convolutions and matmuls, and channels-last
-    # convolution weights; ~2x the samples/s where the CPU has AMX (scripts/bench_train.py --amp).
+    # results stay exact). bf16 on a CPU: autocast with bf16 convolutions and matmuls, the trunk's input
+    # channels-last; 1.24x the samples/s of the CPU ACT on an AMX CPU (README, Benchmarks).
     amp: str = "auto"  # auto | bf16 | fp16 (GPU only) | none
     ema_decay: float = 0.0  # 0 = off
     val_every: int = 500

@@ -85,6 +85,7 @@ def test_every_cell_s_evaluation_settings_are_accepted_by_the_inference_wrapper(
     from models.inference import InferencePolicy
     from models.policy import make_policy
 
+    stats = {key: {"mean": [0.0] * 4, "std": [1.0] * 4} for key in (OBS_STATE, ACTION)}
     for preset, overrides in SWEEPS[table]:
         cfg = _compose(preset, overrides)
         tiny = {
@@ -98,7 +99,6 @@ def test_every_cell_s_evaluation_settings_are_accepted_by_the_inference_wrapper(
             "text": {"mode": "none"},
             "use_bca": False,
         }
-        stats = {key: {"mean": [0.0] * 4, "std": [1.0] * 4} for key in (OBS_STATE, ACTION)}
         torch.manual_seed(0)
         ev = cfg.eval
         InferencePolicy(
