@@ -58,14 +58,15 @@ TABLES: tuple[TableSpec, ...] = (
         name="tuning",
         title="0. The default policy, in distribution",
         source="issue 7's first rule: pick_place on `clean` should reach 90 %",
-        rows=("demos", "steps", "backbone_lr", "features", "norm", "distractors", "cameras"),
+        rows=("demos", "steps", "backbone_lr", "features", "norm", "distractors", "image", "cameras"),
         planned=tuple(
-            (demos, 3000, 0.0001, "layer4", norm, distractors, "top+wrist")
-            for demos, norm, distractors in (
-                (75, "frozen_bn", 3),
-                (300, "frozen_bn", 3),
-                (75, "frozen_bn", 0),
-                (75, "group", 3),
+            (demos, steps, 0.0001, features, norm, distractors, image, "top+wrist")
+            for demos, steps, features, norm, distractors, image in (
+                (75, 3000, "layer4", "frozen_bn", 3, "96x128"),
+                (300, 3000, "layer4", "frozen_bn", 3, "96x128"),
+                (75, 3000, "layer4", "frozen_bn", 0, "96x128"),
+                (75, 3000, "layer4", "group", 3, "96x128"),
+                (300, 6000, "layer3", "frozen_bn", 3, "48x64"),
             )
         ),
         columns=(
@@ -80,6 +81,10 @@ TABLES: tuple[TableSpec, ...] = (
             "workdir=runs/ablations/act/tuning_d75_s3000_blr0.0001_l4_x0",
             ".venv/bin/python -m train -m +experiment=tuning fit.steps=3000 policy.vision.norm=group "
             "workdir=runs/ablations/act/tuning_d75_s3000_blr0.0001_l4_gn",
+            ".venv/bin/python -m train -m +experiment=tuning collect.episodes=300 fit.steps=6000 env.height=48 "
+            "env.width=64 policy.vision.feature_layer=3 triplets.captions.visible_min_px=1 segment.min_area_for_jump=5 "
+            "data_workdir=runs/ablations/data/pick_place_d300_aug0.0_s0_48x64 "
+            "workdir=runs/ablations/act/tuning_d300_s6000_blr0.0001_l3_48x64",
         ),
         notes="ACT (CPU size: dim 256, ResNet-18 from random weights, MiniLM text encoder with DoRA, TSA, BCA) trained "
         "on the triplets of `pick_place` demonstrations, evaluated on `clean` (the training distribution). "
@@ -87,7 +92,10 @@ TABLES: tuple[TableSpec, ...] = (
         "ACT's choice) or layer3 (stride 16: 6×8). `norm`: the trunk's normalisation, frozen BatchNorm (ACT's, which "
         "with random weights is no normalisation at all) or GroupNorm (diffusion_policy's for a trunk trained from "
         "scratch). `distractors`: clutter objects besides the target and the "
-        "receptacle, in training and evaluation alike (3 is the benchmark; 0 asks only where the two objects are).",
+        "receptacle, in training and evaluation alike (3 is the benchmark; 0 asks only where the two objects are). "
+        "`image`: the cameras' resolution in collection and evaluation alike; at 48×64 layer3 gives the same 3×4 "
+        "tokens per camera as layer4 at 96×128 for a quarter of the trunk's pixels (34.3 vs 18.2 samples/s), so "
+        "the 6000-step row costs the wall-clock time of a 3000-step row at 96×128.",
     ),
     TableSpec(
         name="views",

@@ -128,9 +128,9 @@ def cell_record(cfg: ResultsConfig, metrics: dict[str, Any], fit_record: dict[st
 # Labels added to a table after some of its cells were recorded: the value those older cells ran with, so they
 # keep their row (and a rerun of such a cell replaces it instead of sitting beside it).
 LABEL_DEFAULTS: dict[str, dict[str, Any]] = {
-    # policy.vision.feature_layer, env.n_distractors and policy.vision.norm arrived after table 0's first cells;
-    # they were 4, 3 and frozen BatchNorm.
-    "tuning": {"features": "layer4", "distractors": 3, "norm": "frozen_bn"},
+    # policy.vision.feature_layer, env.n_distractors, policy.vision.norm and the image size arrived after table 0's
+    # first cells; they were 4, 3, frozen BatchNorm and 96x128.
+    "tuning": {"features": "layer4", "distractors": 3, "norm": "frozen_bn", "image": "96x128"},
 }
 
 
