@@ -217,7 +217,9 @@ def _success(p: dict[str, Any]) -> str:
 def cell_text(cell: dict[str, Any], column: Column) -> str:
     p = cell["presets"].get(column.preset)
     if p is None:
-        return "not run"
+        # A measured cell whose evaluation left this preset out (table 3 evaluates clean and all only) is
+        # told apart from a planned cell that was never run.
+        return "not evaluated" if cell["presets"] else "not run"
     if column.metric == "success":
         return _success(p)
     if column.metric == "steps":

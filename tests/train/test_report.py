@@ -130,7 +130,8 @@ def test_tables_show_counts_rates_and_wilson_intervals_and_nothing_that_was_not_
     # Rows in the spec's order (demos as given, views: full before triplets), one cell per preset run.
     assert [r.split(" | ")[:2] for r in rows] == [["| 25", "full"], ["| 75", "full"], ["| 75", "triplets"]]
     assert f"4/5 = 0.80 [{lo:.2f}, {hi:.2f}]" in rows[2] and "0/5 = 0.00" in rows[2]
-    assert "not run" in rows[2]  # distractors, table, lighting, camera were not evaluated
+    # distractors, table, lighting, camera were left out of this cell's evaluation: not a cell that was not run.
+    assert rows[2].count("not evaluated") == 4 and "not run" not in rows[2]
     # Every other planned cell of the table is a row of "not run", in the table's row order.
     views = next(s for s in TABLES if s.name == "views")
     section = text.split("### 1.")[1].split("###")[0]
