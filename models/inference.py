@@ -71,15 +71,25 @@ class InferencePolicy:
 
     @classmethod
     def from_pretrained(
-        cls, path: Any, device: str | torch.device = "cpu", execution: str = "align", **opts: Any
+        cls,
+        path: Any,
+        device: str | torch.device = "cpu",
+        execution: str = "align",
+        merge_adapters: bool = True,
+        **opts: Any,
     ) -> InferencePolicy:
         """Load an export folder with `models.export.load_exported(path, device) -> (policy, meta)` and wrap it.
 
+        merge_adapters: fold the export's DoRA adapters into their base weights (the same function, without peft
+        recomputing every adapted weight's norm per call: `scripts/bench_inference.py --export` times both).
         opts: the keyword arguments of `__init__`. The export's config.json record is kept as `self.meta`.
         """
+        from models.common.adapters import merge_adapters as merge
         from models.export import load_exported  # imported here: export pulls in the checkpoint code
 
         policy, meta = load_exported(path, device=device)
+        if merge_adapters:
+            merge(policy)  # the policy was loaded for this wrapper alone and is never trained again
         wrapper = cls(policy, device=device, execution=execution, **opts)
         wrapper.meta = meta
         return wrapper

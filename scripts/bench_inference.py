@@ -10,6 +10,12 @@ switching). Columns: forward alone (median), forward inside the loop (median ove
 median call time, mean wrapper time per call, and overhead = total wrapper time / (predictions × median forward),
 i.e. the wrapper's share of the policy's forward time over the loop. naive predicts once per n_action_steps
 calls, align/shift somewhat more often (they start later in a chunk), ensemble every call.
+
+    .venv/bin/python scripts/bench_inference.py --export checkpoints/act [--reps 20] [--threads 1]
+
+instead times an export's `predict_action_chunk` as `InferencePolicy.from_pretrained` loads it, with its DoRA
+adapters merged into the base weights (the default) and with `merge_adapters=False`, in one process, and prints
+the ratio and the largest difference between the two's actions.
 """
 
 from __future__ import annotations
@@ -105,6 +111,33 @@ def bench_mode(policy, cfg: dict, execution: str, steps: int, device: torch.devi
     }
 
 
+def bench_export(path: str, reps: int, device: torch.device) -> None:
+    """Merged vs unmerged adapters on one export: median forward time of each, their ratio, the actions' gap."""
+    timed = {}
+    for merge in (False, True):
+        wrapper = InferencePolicy.from_pretrained(path, device=device, merge_adapters=merge)
+        policy, c = wrapper.policy, wrapper.policy.config
+        cfg = {"cameras": list(c.cameras), "image_size": list(c.image_size)}
+        o = fake_observations(cfg, 1)[0]
+        batch = {
+            image_key(k): torch.from_numpy(o[image_key(k)]).permute(2, 0, 1)[None].to(device) for k in cfg["cameras"]
+        }
+        batch[OBS_STATE] = torch.zeros(1, c.state_dim, device=device)
+        batch[TASK] = ["grasp the red cube"]
+        times = []
+        for i in range(reps + 3):
+            t0 = time.perf_counter()
+            out = policy.predict_action_chunk(batch)["action"].cpu()
+            if i >= 3:
+                times.append(time.perf_counter() - t0)
+        timed[merge] = (float(np.median(times)), out)
+    (slow, a), (fast, b) = timed[False], timed[True]
+    print(
+        f"{path}: forward {slow * 1e3:.1f} ms with adapters, {fast * 1e3:.1f} ms merged ({slow / fast:.2f}x); "
+        f"largest action difference {float((a - b).abs().max()):.2e}"
+    )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--steps", type=int, default=200)
@@ -114,11 +147,16 @@ def main() -> None:
     # One thread by default: on a shared 2-core machine, 2 OpenMP threads make a forward pass swing from 12 ms to
     # 600 ms whenever another process holds a core, which says nothing about the wrapper. 0 = torch's default.
     parser.add_argument("--threads", type=int, default=1)
+    parser.add_argument("--export", help="an export folder: time it with DoRA merged vs not (see the docstring)")
     args = parser.parse_args()
     device = torch.device(args.device)
     if args.threads > 0:
         torch.set_num_threads(args.threads)
     torch.manual_seed(0)
+    if args.export:
+        print(f"torch {torch.__version__}, device {device}, threads {torch.get_num_threads()}, reps {args.reps}")
+        bench_export(args.export, args.reps, device)
+        return
 
     print(f"torch {torch.__version__}, device {device}, threads {torch.get_num_threads()}, steps {args.steps}")
     header = (

@@ -70,9 +70,27 @@ def adapt(
     return model, []
 
 
+def merge_adapters(model: nn.Module) -> int:
+    """Fold every peft LoRA / DoRA layer inside `model` into its base weight; returns how many layers were merged.
+
+    For a model that is only run from here on (an export in an inference wrapper): the function stays the same
+    (eval mode: no adapter dropout), but peft no longer rebuilds each adapted weight and its norm on every call,
+    which in the CPU-demo ACT's MiniLM encoder cost more than the encoder's own matmuls. Merging is not undone:
+    unmerging subtracts in floating point, so a model that will train again must not be merged.
+    """
+    from peft.tuners.lora import LoraLayer
+
+    merged = 0
+    for module in model.modules():
+        if isinstance(module, LoraLayer) and not module.merged:
+            module.merge(safe_merge=True)  # safe: a NaN in the merged weight raises instead of being kept
+            merged += 1
+    return merged
+
+
 def base_model(model: nn.Module) -> nn.Module:
     """The transformers model underneath a peft wrapper (the same object when not wrapped)."""
     return model.get_base_model() if hasattr(model, "get_base_model") else model
 
 
-__all__ = ["ADAPTER_MODES", "adapt", "base_model", "default_target_modules", "is_unused_output"]
+__all__ = ["ADAPTER_MODES", "adapt", "base_model", "default_target_modules", "is_unused_output", "merge_adapters"]

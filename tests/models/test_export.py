@@ -63,6 +63,24 @@ def test_exported_predictions_equal_training_ones(trained, tmp_path):
     assert torch.equal(a["action"], b["action"]) and torch.equal(a["valid_prob"], b["valid_prob"])
 
 
+def test_the_inference_wrapper_runs_the_export_with_its_dora_merged_and_the_same_predictions(trained, tmp_path):
+    from peft.tuners.lora import LoraLayer
+
+    from models.inference import InferencePolicy
+
+    out = export_policy(trained, tmp_path / "merged", {})
+    merged = InferencePolicy.from_pretrained(out).policy
+    kept = InferencePolicy.from_pretrained(out, merge_adapters=False).policy
+    layers = [m for m in merged.modules() if isinstance(m, LoraLayer)]
+    assert layers and all(m.merged for m in layers)
+    assert not any(m.merged for m in kept.modules() if isinstance(m, LoraLayer))
+    batch = _batch(read_policy_config(trained)["config"])
+    with torch.no_grad():
+        a, b = merged.predict_action_chunk(batch), kept.predict_action_chunk(batch)
+    torch.testing.assert_close(a["action"], b["action"], rtol=1e-4, atol=1e-5)
+    torch.testing.assert_close(a["valid_prob"], b["valid_prob"], rtol=1e-4, atol=1e-5)
+
+
 def test_pretrained_weights_left_unchanged_are_stored_once(trained, tmp_path):
     from safetensors.torch import load_file, save_file
 
