@@ -1,6 +1,6 @@
 """Does a policy know where to go on a layout it never saw? Its first chunk against the expert's first steps.
 
-    first_chunk_check(checkpoint, collect_dir, fit_dir, env_cfg, ...) -> {split: stats}
+    first_chunk_check(checkpoint, collect_dir, fit_dir, ...) -> {split: stats}
 
 For every layout of three splits, the env is reset to that layout, the exported policy predicts its first chunk
 (k actions) from the first observation under the first sub-task's instruction, and the noiseless scripted expert
@@ -18,6 +18,7 @@ from different states.
 from __future__ import annotations
 
 import json
+from dataclasses import fields
 from pathlib import Path
 from typing import Any
 
@@ -59,6 +60,20 @@ def compare_first_chunk(env, policy, env_seed: int) -> tuple[np.ndarray, float]:
     return error, cosine
 
 
+def collected_env(collect_dir: Path) -> tuple[EnvConfig, str]:
+    """(env settings, task family) the demonstrations in `collect_dir` were made with (its meta/tabletop/info.json).
+
+    The layouts are replayed from their seeds, so the env must be the collection's: with another distractor count
+    or image size a seed gives another scene, or observations the policy was not trained on.
+    """
+    path = Path(collect_dir) / SIDECAR / "info.json"
+    if not path.is_file():
+        raise ValueError(f"{path} does not exist: {collect_dir} is not a tabletop collect folder")
+    info = json.loads(path.read_text())
+    env = info["env"]
+    return EnvConfig(**{f.name: env[f.name] for f in fields(EnvConfig) if f.name in env}), info["task_family"]
+
+
 def layout_seeds(collect_dir: Path, fit_dir: Path, layouts: int, seed: int, seed_offset: int) -> dict[str, list[int]]:
     """Env seeds per split (see the module docstring), at most `layouts` each."""
     sidecar = Path(collect_dir) / SIDECAR / "episodes.jsonl"
@@ -80,18 +95,24 @@ def first_chunk_check(
     checkpoint: Path,
     collect_dir: Path,
     fit_dir: Path,
-    env_cfg: EnvConfig,
-    task: str = "pick_place",
+    env_cfg: EnvConfig | None = None,
+    task: str | None = None,
     layouts: int = 20,
     seed: int = 0,
     seed_offset: int = EvalConfig.seed_offset,  # evaluate_policy's layouts unless told otherwise
 ) -> dict[str, dict[str, Any]]:
-    """{split: stats} for the exported policy at `checkpoint`; see the module docstring."""
+    """{split: stats} for the exported policy at `checkpoint`; see the module docstring.
+
+    env_cfg, task: None = those of the collection (what the policy was trained on; see `collected_env`).
+    """
     from data.collect import make_env
     from models.inference import InferencePolicy
 
     if layouts < 1:
         raise ValueError(f"layouts={layouts}: need at least 1")
+    if env_cfg is None or task is None:
+        collected, family = collected_env(collect_dir)
+        env_cfg, task = env_cfg or collected, task or family
     policy = InferencePolicy.from_pretrained(checkpoint, execution="naive")
     env = make_env(env_cfg, task, "clean")
     try:
@@ -104,4 +125,4 @@ def first_chunk_check(
         env.close()
 
 
-__all__ = ["compare_first_chunk", "first_chunk_check", "layout_seeds"]
+__all__ = ["collected_env", "compare_first_chunk", "first_chunk_check", "layout_seeds"]

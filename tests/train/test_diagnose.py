@@ -8,13 +8,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from data.collect import make_env
+from data.collect import collect_demonstrations, make_env
+from data.segment import SegmentConfig, segment_dataset
 from data.sim.expert import ScriptedExpert
+from data.triplets import TripletsConfig, build_triplets
 from models.act.configuration_act import FROM_DATASET, TINY_SIZE
 from models.export import export_policy
 from train.checkpoint import last_checkpoint
-from train.config import EnvConfig
-from train.diagnose import compare_first_chunk, layout_seeds
+from train.config import CollectConfig, EnvConfig
+from train.diagnose import collected_env, compare_first_chunk, first_chunk_check, layout_seeds
 from train.loop import FitConfig, fit
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -83,3 +85,24 @@ def test_script_reports_training_held_out_and_evaluation_layouts(triplets, tmp_p
     assert seeds["training"] == [sidecar[i]["seed"] for i in summary["train_episodes"][:2]]
     with pytest.raises(ValueError, match="summary.json does not exist"):
         layout_seeds(triplets.parent / "collect", tmp_path, 2, 0, 10_000)
+
+
+def test_layouts_are_replayed_in_the_env_the_demonstrations_were_collected_in(tmp_path):
+    # Not the default env: a policy trained at 48x64 on one camera among 1 distractor is diagnosed in that env.
+    env_cfg = EnvConfig(height=48, width=64, cameras=["top"], n_distractors=1)
+    collect_demonstrations(
+        tmp_path / "collect", CollectConfig(episodes=2, workers=0, contact_sheet=False), env_cfg, seed=3
+    )
+    assert collected_env(tmp_path / "collect") == (env_cfg, "pick_place")
+    segment_dataset(tmp_path / "segment", SegmentConfig(), tmp_path / "collect")
+    build_triplets(tmp_path / "triplets", TripletsConfig(views_as_episodes=False, preview=False), tmp_path / "segment")
+    cfg = FitConfig(repo_id="local/tabletop", steps=1, batch_size=2, val_every=10, warmup_steps=1, logger="none")
+    fit(cfg, "act", {**TINY_SIZE, **FROM_DATASET, "text": {"mode": "none"}}, tmp_path / "fit", tmp_path / "triplets")
+    export = export_policy(last_checkpoint(tmp_path / "fit"), tmp_path / "export", {"name": "small"})
+    result = first_chunk_check(export, tmp_path / "collect", tmp_path / "fit", layouts=1)
+    assert result["evaluation"]["layouts"] == 1 and result["training"]["layouts"] == 1
+    # The default env would render observations this policy cannot take (and other scenes for the same seeds).
+    with pytest.raises(ValueError, match=r"expected shape \(48, 64, 3\)"):
+        first_chunk_check(export, tmp_path / "collect", tmp_path / "fit", EnvConfig(), layouts=1)
+    with pytest.raises(ValueError, match="not a tabletop collect folder"):
+        collected_env(tmp_path / "fit")
