@@ -94,8 +94,8 @@ TABLES: tuple[TableSpec, ...] = (
         "scratch). `distractors`: clutter objects besides the target and the "
         "receptacle, in training and evaluation alike (3 is the benchmark; 0 asks only where the two objects are). "
         "`image`: the cameras' resolution in collection and evaluation alike; at 48×64 layer3 gives the same 3×4 "
-        "tokens per camera as layer4 at 96×128 for a quarter of the trunk's pixels (34.3 vs 18.2 samples/s), so "
-        "the 6000-step row costs the wall-clock time of a 3000-step row at 96×128.",
+        "tokens per camera as layer4 at 96×128 for a quarter of the trunk's pixels (36.0 against 18.5 samples/s in "
+        "the two 300-demonstration rows), so its 6000 steps took the time of the other's 3000.",
     ),
     TableSpec(
         name="views",
