@@ -156,6 +156,7 @@ def test_an_experiment_preset_runs_end_to_end_into_its_results_file(tmp_path, tr
         "features": "layer4",
         "norm": "frozen_bn",
         "distractors": 3,
+        "image": "96x128",
         "cameras": "top+wrist",
     }
     assert cell["debug"] is True
