@@ -68,12 +68,17 @@ def fake_observations(cfg: dict, n: int, seed: int = 0) -> list[dict[str, np.nda
     return out
 
 
-def time_forward(policy, cfg: dict, reps: int, device: torch.device) -> float:
-    """Median seconds of predict_action_chunk on a ready (1, ...) batch already on the device."""
+def ready_batch(cfg: dict, device: torch.device, task: str = "") -> dict:
+    """A (1, ...) policy batch already on the device: one fake observation, state zeros of cfg["state_dim"]."""
     o = fake_observations(cfg, 1)[0]
     batch = {image_key(c): torch.from_numpy(o[image_key(c)]).permute(2, 0, 1)[None].to(device) for c in cfg["cameras"]}
-    batch[OBS_STATE] = torch.from_numpy(o[OBS_STATE])[None].to(device)
-    batch[TASK] = [""]
+    batch[OBS_STATE] = torch.zeros(1, cfg["state_dim"], device=device)
+    batch[TASK] = [task]
+    return batch
+
+
+def time_forward(policy, batch: dict, reps: int) -> float:
+    """Median seconds of predict_action_chunk on a ready batch (see `ready_batch`)."""
     times = []
     for i in range(reps + 3):
         t0 = time.perf_counter()
@@ -115,22 +120,12 @@ def bench_export(path: str, reps: int, device: torch.device) -> None:
     """Merged vs unmerged adapters on one export: median forward time of each, their ratio, the actions' gap."""
     timed = {}
     for merge in (False, True):
-        wrapper = InferencePolicy.from_pretrained(path, device=device, merge_adapters=merge)
-        policy, c = wrapper.policy, wrapper.policy.config
-        cfg = {"cameras": list(c.cameras), "image_size": list(c.image_size)}
-        o = fake_observations(cfg, 1)[0]
-        batch = {
-            image_key(k): torch.from_numpy(o[image_key(k)]).permute(2, 0, 1)[None].to(device) for k in cfg["cameras"]
-        }
-        batch[OBS_STATE] = torch.zeros(1, c.state_dim, device=device)
-        batch[TASK] = ["grasp the red cube"]
-        times = []
-        for i in range(reps + 3):
-            t0 = time.perf_counter()
-            out = policy.predict_action_chunk(batch)["action"].cpu()
-            if i >= 3:
-                times.append(time.perf_counter() - t0)
-        timed[merge] = (float(np.median(times)), out)
+        policy = InferencePolicy.from_pretrained(path, device=device, merge_adapters=merge).policy
+        c = policy.config
+        cfg = {"cameras": list(c.cameras), "image_size": list(c.image_size), "state_dim": c.state_dim}
+        batch = ready_batch(cfg, device, "grasp the red cube")
+        seconds = time_forward(policy, batch, reps)
+        timed[merge] = (seconds, policy.predict_action_chunk(batch)["action"].cpu())
     (slow, a), (fast, b) = timed[False], timed[True]
     print(
         f"{path}: forward {slow * 1e3:.1f} ms with adapters, {fast * 1e3:.1f} ms merged ({slow / fast:.2f}x); "
@@ -168,7 +163,7 @@ def main() -> None:
     for size in args.sizes.split(","):
         cfg = {**SIZES[size], **NO_TEXT, "state_dim": 4, "action_dim": 4}
         policy = make_policy("act", cfg, STATS).to(device).eval()
-        fwd = time_forward(policy, cfg, args.reps, device)
+        fwd = time_forward(policy, ready_batch(cfg, device), args.reps)
         for execution in EXECUTIONS:
             r = bench_mode(policy, cfg, execution, args.steps, device)
             print(
