@@ -82,14 +82,19 @@ class InferencePolicy:
 
         merge_adapters: fold the export's DoRA adapters into their base weights (the same function, without peft
         recomputing every adapted weight's norm per call: `scripts/bench_inference.py --export` times both).
+        Text encoders also remember each instruction's features (`models.common.text.cache_text_outputs`), so a
+        sub-task's instruction is encoded once, not at every prediction.
         opts: the keyword arguments of `__init__`. The export's config.json record is kept as `self.meta`.
         """
         from models.common.adapters import merge_adapters as merge
+        from models.common.text import cache_text_outputs
         from models.export import load_exported  # imported here: export pulls in the checkpoint code
 
         policy, meta = load_exported(path, device=device)
+        # The policy was loaded for this wrapper alone and is never trained again: its weights are fixed.
         if merge_adapters:
-            merge(policy)  # the policy was loaded for this wrapper alone and is never trained again
+            merge(policy)
+        cache_text_outputs(policy)
         wrapper = cls(policy, device=device, execution=execution, **opts)
         wrapper.meta = meta
         return wrapper

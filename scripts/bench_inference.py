@@ -13,9 +13,10 @@ calls, align/shift somewhat more often (they start later in a chunk), ensemble e
 
     .venv/bin/python scripts/bench_inference.py --export checkpoints/act [--reps 20] [--threads 1]
 
-instead times an export's `predict_action_chunk` as `InferencePolicy.from_pretrained` loads it, with its DoRA
-adapters merged into the base weights (the default) and with `merge_adapters=False`, in one process, and prints
-the ratio and the largest difference between the two's actions.
+instead times an export's `predict_action_chunk` as `InferencePolicy.from_pretrained` loads it (DoRA adapters merged
+into the base weights, each instruction's text features cached), against the same export with the adapters kept
+(`merge_adapters=False`, no cache) and merged without the cache, in one process, and prints the speed-ups and the
+largest difference between the actions.
 """
 
 from __future__ import annotations
@@ -117,20 +118,25 @@ def bench_mode(policy, cfg: dict, execution: str, steps: int, device: torch.devi
 
 
 def bench_export(path: str, reps: int, device: torch.device) -> None:
-    """Merged vs unmerged adapters on one export: median forward time of each, their ratio, the actions' gap."""
+    """One export as `InferencePolicy.from_pretrained` loads it (DoRA merged, instruction features cached) against
+    the same export without those: median forward time of each, the speed-up, the largest action difference."""
+    from models.common.text import cache_text_outputs
+
+    variants = {"adapters": (False, False), "merged": (True, False), "merged + text cache": (True, True)}
     timed = {}
-    for merge in (False, True):
+    for name, (merge, cache) in variants.items():
         policy = InferencePolicy.from_pretrained(path, device=device, merge_adapters=merge).policy
+        cache_text_outputs(policy, enabled=cache)
         c = policy.config
         cfg = {"cameras": list(c.cameras), "image_size": list(c.image_size), "state_dim": c.state_dim}
         batch = ready_batch(cfg, device, "grasp the red cube")
         seconds = time_forward(policy, batch, reps)
-        timed[merge] = (seconds, policy.predict_action_chunk(batch)["action"].cpu())
-    (slow, a), (fast, b) = timed[False], timed[True]
-    print(
-        f"{path}: forward {slow * 1e3:.1f} ms with adapters, {fast * 1e3:.1f} ms merged ({slow / fast:.2f}x); "
-        f"largest action difference {float((a - b).abs().max()):.2e}"
-    )
+        timed[name] = (seconds, policy.predict_action_chunk(batch)["action"].cpu())
+    base_s, base_action = timed["adapters"]
+    print(f"{path}: forward pass (median of {reps}), largest action difference to the first row")
+    for name, (seconds, action) in timed.items():
+        gap = float((action - base_action).abs().max())
+        print(f"  {name:<20} {seconds * 1e3:7.1f} ms  {base_s / seconds:5.2f}x  {gap:.2e}")
 
 
 def main() -> None:
@@ -142,7 +148,7 @@ def main() -> None:
     # One thread by default: on a shared 2-core machine, 2 OpenMP threads make a forward pass swing from 12 ms to
     # 600 ms whenever another process holds a core, which says nothing about the wrapper. 0 = torch's default.
     parser.add_argument("--threads", type=int, default=1)
-    parser.add_argument("--export", help="an export folder: time it with DoRA merged vs not (see the docstring)")
+    parser.add_argument("--export", help="an export folder: time it as loaded vs not (see the docstring)")
     args = parser.parse_args()
     device = torch.device(args.device)
     if args.threads > 0:

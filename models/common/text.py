@@ -33,6 +33,8 @@ EXPORT_CONFIG = "text_encoder.json"
 ADAPTER_DIR = "adapter"
 FULL_ENCODER_DIR = "encoder"
 PROJECTION_FILE = "projection.safetensors"
+# Distinct instruction batches a caching encoder remembers (an evaluation sees a handful: one per sub-task).
+CACHE_SIZE = 256
 
 
 @dataclass
@@ -156,6 +158,8 @@ class TextEncoder(nn.Module):
         )
         self.encoder = model
         self.proj = nn.Linear(hidden_size, dim_model)
+        # None = off. `cache_outputs()` turns it on for a model whose weights no longer change.
+        self._cache: dict[tuple[str, ...], tuple[Tensor, Tensor]] | None = None
 
     @property
     def base_model(self) -> nn.Module:
@@ -170,7 +174,19 @@ class TextEncoder(nn.Module):
         super().train(mode)
         if self.cfg.mode == "frozen":
             self.encoder.eval()  # no dropout in a frozen encoder: its features are a fixed function of the text
+        if mode:
+            self._cache = None  # weights about to change: cached features would go stale
         return self
+
+    def cache_outputs(self, enabled: bool = True) -> None:
+        """Remember the projected features of each distinct instruction batch seen in eval mode without autograd.
+
+        For inference wrappers: a closed-loop controller sends the same instruction for hundreds of steps, and in
+        the CPU-demo ACT the text encoder is a large part of a forward pass (`scripts/bench_inference.py --export`).
+        Only valid while the weights stay as they are: `train()` turns the cache off again. Outputs equal the
+        uncached ones exactly (the same batch of strings, so the same padding). enabled=False turns it off.
+        """
+        self._cache = {} if enabled else None
 
     def tokenize(self, texts: list[str]) -> tuple[Tensor, Tensor]:
         """texts: U strings -> input_ids (U, L) long, attention_mask (U, L) long (1 = real token)."""
@@ -201,10 +217,23 @@ class TextEncoder(nn.Module):
         # Instructions repeat a lot within a batch: run the encoder once per distinct string, then index back.
         unique = list(dict.fromkeys(texts))
         row = {text: i for i, text in enumerate(unique)}
-        hidden, attention_mask = self.encode_unique(unique)
-        index = torch.tensor([row[t] for t in texts], device=hidden.device)
-        tokens = self.proj(hidden)  # project the U unique rows, not the B repeated ones
+        tokens, attention_mask = self._encode_and_project(unique)
+        index = torch.tensor([row[t] for t in texts], device=tokens.device)
         return tokens.index_select(0, index), attention_mask.index_select(0, index) == 0
+
+    def _encode_and_project(self, unique: list[str]) -> tuple[Tensor, Tensor]:
+        """unique: U distinct strings -> projected tokens (U, L, dim_model), attention_mask (U, L); cached if on."""
+        use_cache = self._cache is not None and not self.training and not torch.is_grad_enabled()
+        key = tuple(unique)
+        if use_cache and key in self._cache:
+            return self._cache[key]
+        hidden, attention_mask = self.encode_unique(unique)
+        out = self.proj(hidden), attention_mask  # project the U unique rows, not the B repeated ones
+        if use_cache:
+            if len(self._cache) >= CACHE_SIZE:
+                self._cache.clear()
+            self._cache[key] = out
+        return out
 
     # ---- export: plain files only (json, safetensors, tokenizer files), no pickles ----
 
@@ -265,4 +294,20 @@ class TextEncoder(nn.Module):
         return encoder
 
 
-__all__ = ["TEXT_MODES", "TextEncoder", "TextEncoderConfig", "default_target_modules", "load_tokenizer"]
+def cache_text_outputs(model: nn.Module, enabled: bool = True) -> int:
+    """`TextEncoder.cache_outputs(enabled)` in every text encoder of model (on: its weights are fixed from now on);
+    returns how many. A model without text (or π's, whose instruction runs through the LM with the images) has none."""
+    encoders = [m for m in model.modules() if isinstance(m, TextEncoder)]
+    for encoder in encoders:
+        encoder.cache_outputs(enabled)
+    return len(encoders)
+
+
+__all__ = [
+    "TEXT_MODES",
+    "TextEncoder",
+    "TextEncoderConfig",
+    "cache_text_outputs",
+    "default_target_modules",
+    "load_tokenizer",
+]

@@ -64,6 +64,7 @@ def test_exported_predictions_equal_training_ones(trained, tmp_path):
 
 
 def test_the_inference_wrapper_runs_the_export_with_its_dora_merged_and_the_same_predictions(trained, tmp_path):
+    """...and with each instruction's text features computed once."""
     from peft.tuners.lora import LoraLayer
 
     from models.inference import InferencePolicy
@@ -75,10 +76,15 @@ def test_the_inference_wrapper_runs_the_export_with_its_dora_merged_and_the_same
     assert layers and all(m.merged for m in layers)
     assert not any(m.merged for m in kept.modules() if isinstance(m, LoraLayer))
     batch = _batch(read_policy_config(trained)["config"])
+    runs = []
+    merged.model.text.base_model.register_forward_pre_hook(lambda *_: runs.append(1))
     with torch.no_grad():
         a, b = merged.predict_action_chunk(batch), kept.predict_action_chunk(batch)
+        again = merged.predict_action_chunk(batch)
     torch.testing.assert_close(a["action"], b["action"], rtol=1e-4, atol=1e-5)
     torch.testing.assert_close(a["valid_prob"], b["valid_prob"], rtol=1e-4, atol=1e-5)
+    # The wrapper's text encoder encodes an instruction once: the second prediction reuses it, to the bit.
+    assert len(runs) == 1 and torch.equal(again["action"], a["action"])
 
 
 def test_pretrained_weights_left_unchanged_are_stored_once(trained, tmp_path):

@@ -115,6 +115,32 @@ def test_dedupe_runs_encoder_on_unique_strings(siglip_folder):
     assert torch.equal(tokens[0], tokens[2]) and torch.equal(tokens[1], tokens[4]) and torch.equal(pad[0], pad[2])
 
 
+def test_cached_outputs_equal_fresh_ones_and_skip_the_encoder_until_training_resumes(siglip_folder):
+    te = _encoder(siglip_folder)
+    _steps(te, 1)  # adapters away from their init, so a stale cache would show
+    te.eval()
+    runs = []
+    te.base_model.register_forward_pre_hook(lambda m, a, kw: runs.append(kw["input_ids"].shape[0]), with_kwargs=True)
+    with torch.no_grad():
+        fresh, fresh_pad = te(TEXTS)
+        te.cache_outputs()
+        first, _ = te(TEXTS)
+        again, again_pad = te(TEXTS)
+        assert runs == [3, 3]  # the cached call ran no encoder
+        assert torch.equal(again, fresh) and torch.equal(again_pad, fresh_pad) and torch.equal(first, fresh)
+        te(["open"])  # another batch of instructions is encoded (and remembered) on its own
+        te(["open"])
+        assert runs == [3, 3, 1]
+    te(TEXTS)  # with autograd on, features are computed afresh (they may be trained through)
+    assert runs == [3, 3, 1, 3]
+    te.train()
+    _steps(te, 1)
+    te.eval()
+    with torch.no_grad():
+        moved, _ = te(TEXTS)
+    assert runs[-1] == 3 and not torch.equal(moved, fresh)  # training turned the cache off: nothing stale
+
+
 def test_pad_mask_and_padding_invariance(siglip_folder):
     te = _encoder(siglip_folder).eval()
     tokens, pad = te(["pick the red cube", "open"])
