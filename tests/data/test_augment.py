@@ -139,11 +139,12 @@ def test_random_background_exemplar_crop_is_a_window_of_the_exemplar():
     ex = np.random.default_rng(0).integers(0, 256, (150, 200, 3), dtype=np.uint8)
     for seed in range(5):
         out = random_background(np.random.default_rng(seed), (H, W), [ex], exemplar_prob=1.0)
-        found = False
-        for cand in (out, out[:, ::-1]):
-            res = cv2.matchTemplate(ex, np.ascontiguousarray(cand), cv2.TM_SQDIFF)
-            found |= bool(res.min() == 0)
+        # An exact search over every window, not cv2.matchTemplate: its float sum of squared differences
+        # is not exactly 0 at the match on every CPU (it failed on an AMD EPYC).
+        windows = np.lib.stride_tricks.sliding_window_view(ex, out.shape)[..., 0, :, :, :]
+        found = any(bool((windows == cand).all(axis=(-3, -2, -1)).any()) for cand in (out, out[:, ::-1]))
         assert found
+        assert not (windows == (out ^ 1)).all(axis=(-3, -2, -1)).any()  # the search can fail
 
 
 def test_recolour_changes_only_feathered_mask_pixels_and_keeps_shading():
