@@ -72,7 +72,8 @@ def test_overfits_tiny_dataset_and_learns_termination(make_config, helpers, make
 def test_each_part_can_be_switched_off(make_config, helpers, make_episodes, text, overrides):
     episodes = make_episodes(size=48)
     # 120 steps, not fewer: at 80 the no-VAE variant reached 1.92x on an AMD EPYC (2.0x needed) where it
-    # passed on an Intel Xeon, the CPU's kernels alone moving the trajectory; at 120 every variant is ~4x.
+    # passed on an Intel Xeon, the CPU's kernels alone moving the trajectory; at 120 no-VAE reached 4.4x and
+    # the default variant 4.0x there.
     policy, before, after = _fit(make_config, helpers, episodes, steps=120, text=text, **overrides)
     model, config = policy.model, policy.config
     assert (model.vision.tsa is None) == (not config.vision.use_tsa)
