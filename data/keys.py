@@ -31,3 +31,16 @@ def image_key(camera: str) -> str:
 def mask_key(camera: str) -> str:
     """``ground_truth.masks.<camera>``: (H, W) uint8 instance ids, 0 = no object (table, gripper, sky)."""
     return f"{GT_PREFIX}.masks.{camera}"
+
+# Localisation targets a training set adds where it knows the sub-task's objects (issue 17; never a policy input):
+# per camera the relevant-object masks of the two focus slots (target, related object), and their 3-D positions.
+FOCUS_PREFIX = "focus"
+# (K, 3) float32: world position of each slot's object (zeros where the slot is empty); K = 2 (target, related).
+FOCUS_POSITIONS = "focus.positions"
+# (K,) bool: the slot has an object in this sub-task (a grasp has no related object).
+FOCUS_PRESENT = "focus.present"
+
+
+def focus_mask_key(camera: str) -> str:
+    """``focus.masks.<camera>``: (K, H, W) uint8 {0, 1}, pixels of slot k's object in that camera's frame."""
+    return f"{FOCUS_PREFIX}.masks.{camera}"

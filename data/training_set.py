@@ -32,10 +32,13 @@ import numpy as np
 import torch
 
 from data import keys
+from data.sample_views import check_shift_pad, focus_masks, random_shift, view_of_frame
+from data.segment.layout import EpisodeSegments, masks_path, read_episode_masks, read_segments
 from data.segment.source import SourceDataset, camera_name
 
 VIEWS = ("full", "masked", "crop")
 VIEW_MODES = ("full", "sample", "all")
+PAD_AT = ("subtask", "episode")
 VIEW_INDEX = "view_index"
 ACTION_IS_PAD = "action_is_pad"
 EPISODE_INDEX = "episode_index"
@@ -60,6 +63,19 @@ class TrainingSetConfig:
     # Decode every episode's frames once into RAM (uint8). False decodes one frame per sample and camera
     # (for datasets larger than RAM; far slower).
     cache: bool = True
+    # Where an action chunk ends, i.e. what the mask head's "invalid" steps mean. "subtask": past the end of the
+    # frame's sub-task (paper 003 samples windows from each sub-task's demonstration, so "invalid" = "this sub-task
+    # is done" and the completion checker can switch to the next instruction); "episode": past the episode end (a
+    # multi-sub-task episode then never teaches the head when a grasp is over). Data without sub-task labels (no
+    # segment output, no `subtask_index`) has one sub-task per episode, so both agree there.
+    pad_at: str = "subtask"
+    # Random shift (DrQ): every camera image of a training sample, and its focus masks, moved by up to `shift_pad`
+    # pixels along each axis (edges replicated), drawn per camera and sample; 0 = off. Never on validation samples,
+    # never at inference.
+    shift_pad: int = 4
+    # With segment output: localisation targets per sample (focus masks per camera, object positions when the
+    # dataset has ground_truth.object_positions) for policies that learn where the sub-task's objects are.
+    focus: bool = True
 
 
 def validate_training_set(cfg: TrainingSetConfig) -> None:
@@ -78,6 +94,9 @@ def validate_training_set(cfg: TrainingSetConfig) -> None:
         raise ValueError(f"{KEY}.chunk_size={cfg.chunk_size} must be an integer >= 1")
     if not 0 <= cfg.val_fraction < 1:
         raise ValueError(f"{KEY}.val_fraction={cfg.val_fraction} must be in [0, 1)")
+    if cfg.pad_at not in PAD_AT:
+        raise ValueError(f"{KEY}.pad_at='{cfg.pad_at}' is not valid; allowed: {', '.join(PAD_AT)}")
+    check_shift_pad(cfg.shift_pad, name=f"{KEY}.shift_pad")
 
 
 def split_episodes(
@@ -193,12 +212,19 @@ class ChunkDataset(torch.utils.data.Dataset):
         train: bool = True,
         *,
         source: SourceDataset | None = None,
+        segments: Path | None = None,
     ):
         validate_training_set(cfg)
         self.cfg = cfg
         self.seed = int(seed)
         self.train = train
         self.source = source if source is not None else SourceDataset.open(Path(root), repo_id)
+        # stage=segment's output for this dataset: sub-tasks (instructions, frame ranges, objects) and instance
+        # masks, from which masked / crop views and focus targets are derived per sample.
+        self.segment_root = Path(segments) if segments is not None else None
+        self._segments: dict[int, EpisodeSegments] = (
+            {s.episode_index: s for s in read_segments(self.segment_root)} if self.segment_root else {}
+        )
         src = self.source
         for key in (keys.OBS_STATE, keys.ACTION):
             src.require(key, "the training set")
@@ -226,9 +252,19 @@ class ChunkDataset(torch.utils.data.Dataset):
             )
         self._cameras = self._resolve_cameras(cfg.cameras)
         self._view_keys = self._resolve_view_keys()
+        missing = [e for e in episodes if self.segment_root is not None and e not in self._segments]
+        if missing:
+            raise ValueError(f"{self.segment_root} has no sub-tasks for episode {missing[0]} of {src.root}")
+        # Cameras whose masked / crop views (and focus masks) come from the segment masks, in memory.
+        self._mask_cameras: list[str] = []
 
         # Views this set draws from: full always, masked / crop where some camera has them.
         have = [v == 0 or any(self._view_keys[c][v] is not None for c in self._cameras) for v in range(3)]
+        if self.segment_root is not None:
+            with np.load(masks_path(self.segment_root, episodes[0])) as first:
+                self._mask_cameras = [c for c in self._cameras if c in first.files]
+            if self._mask_cameras:
+                have = [True, True, True]
         mode = cfg.views if train else "full"
         self._views = [0] if mode == "full" else [v for v in range(3) if have[v]]
         probs = np.asarray([cfg.view_probs[v] for v in self._views], dtype=np.float64)
@@ -244,6 +280,8 @@ class ChunkDataset(torch.utils.data.Dataset):
         self._cache: dict[str, np.ndarray] | None = None
         if cfg.cache:
             self._build_cache()
+        # camera -> (N, H, W) uint8 instance ids of every frame, from the segment masks (small: no colour).
+        self._instances: dict[str, np.ndarray] = self._load_instances() if self._mask_cameras else {}
 
     # ------------------------------------------------------------------ construction
     def _resolve_cameras(self, wanted: list[str]) -> list[str]:
@@ -263,11 +301,15 @@ class ChunkDataset(torch.utils.data.Dataset):
         return cams
 
     def _resolve_view_keys(self) -> dict[str, list[str | None]]:
-        """camera -> [full key, masked key or None, crop key or None]."""
+        """camera -> [full key, masked key or None, crop key or None]. With segment output the views come from its
+        masks instead (a views dataset's own _masked / _crop keys are not read then)."""
         out = {}
         for cam in self._cameras:
             full = keys.image_key(cam)
             row: list[str | None] = [full]
+            if self.segment_root is not None:
+                out[cam] = [full, None, None]
+                continue
             for view in VIEWS[1:]:
                 key = keys.image_key(f"{cam}_{view}")
                 if self.source.has(key):
@@ -284,12 +326,21 @@ class ChunkDataset(torch.utils.data.Dataset):
 
     def _load_columns(self, lengths: np.ndarray) -> None:
         src, k = self.source, self.cfg.chunk_size
-        names = [keys.OBS_STATE, keys.ACTION, FRAME_INDEX, "task_index", "timestamp"]
+        names = [keys.OBS_STATE, keys.ACTION, FRAME_INDEX, "task_index", "timestamp", keys.SUBTASK_INDEX]
+        with_positions = self.cfg.focus and bool(self._segments) and src.has(keys.GT_OBJECT_POSITIONS)
+        if with_positions:
+            names.append(keys.GT_OBJECT_POSITIONS)
         states, actions, pads, frame_idx, tasks, times = [], [], [], [], [], []
-        ep_of, start_of, chunk_at = [], [], []
+        ep_of, start_of, chunk_at, sub_of, positions = [], [], [], [], []
+        # Per segment sub-task (numbered across the set): (target id, related id) and its relevant ids.
+        self._subtask_objects: list[tuple[int, int]] = []
+        self._subtask_relevant: list[list[int]] = []
+        task_names: dict[str, int] = {}
         offset = padded = 0
+        table = src.all_columns(names)
         for ep in self.episodes:
-            cols = src.columns(ep, names)
+            start, stop = src.episode_range(ep)
+            cols = {name: values[start:stop] for name, values in table.items()}
             n = int(lengths[ep])
             for key in (keys.OBS_STATE, keys.ACTION):
                 values = cols[key].reshape(n, -1)
@@ -301,33 +352,74 @@ class ChunkDataset(torch.utils.data.Dataset):
                     )
             state = cols[keys.OBS_STATE].reshape(n, -1).astype(np.float32)
             action = cols[keys.ACTION].reshape(n, -1).astype(np.float32)
-            # k-1 copies of the last action after each episode: a chunk is then one contiguous slice.
-            actions.append(np.concatenate([action, np.repeat(action[-1:], k - 1, axis=0)]))
-            pads.append(np.concatenate([np.zeros(n, bool), np.ones(k - 1, bool)]))
+            spans, frame_sub = self._spans(ep, n, cols)
+            # Each span (a sub-task, or the episode) gets k-1 copies of its last action after it, flagged as
+            # padding: the chunk of any frame is then one contiguous slice that never crosses into the next span.
+            for lo, hi in spans:
+                chunk_at.append(padded + np.arange(hi - lo))
+                actions.append(np.concatenate([action[lo:hi], np.repeat(action[hi - 1 : hi], k - 1, axis=0)]))
+                pads.append(np.concatenate([np.zeros(hi - lo, bool), np.ones(k - 1, bool)]))
+                padded += hi - lo + k - 1
             states.append(state)
             frame_idx.append(cols[FRAME_INDEX].reshape(n) if FRAME_INDEX in cols else np.arange(n))
-            tasks.append(cols["task_index"].reshape(n) if "task_index" in cols else np.full(n, -1))
+            if self._segments:
+                # The frame's task is its sub-task's object-aware instruction (what the inference plan sends).
+                seg = self._segments[ep]
+                ids = [task_names.setdefault(seg.subtasks[j].instruction, len(task_names)) for j in frame_sub]
+                tasks.append(np.asarray(ids, dtype=np.int64))
+                base = len(self._subtask_objects)
+                for sub in seg.subtasks:
+                    self._subtask_objects.append((int(sub.target_id), int(sub.related_id)))
+                    self._subtask_relevant.append([int(i) for i in sub.relevant_ids] or [int(sub.target_id)])
+                sub_of.append(base + frame_sub)
+                if with_positions:
+                    rows = cols[keys.GT_OBJECT_POSITIONS].reshape(n, -1, 3)
+                    ids_k = np.asarray([self._subtask_objects[base + j] for j in frame_sub]).reshape(n, 2)
+                    positions.append(rows[np.arange(n)[:, None], np.maximum(ids_k - 1, 0)].astype(np.float32))
+            else:
+                tasks.append(cols["task_index"].reshape(n) if "task_index" in cols else np.full(n, -1))
             times.append(cols["timestamp"].reshape(n) if "timestamp" in cols else np.zeros(n))
             ep_of.append(np.full(n, ep, np.int64))
             start_of.append(np.full(n, offset, np.int64))
-            chunk_at.append(padded + np.arange(n))
             offset += n
-            padded += n + k - 1
         self._state = np.concatenate(states)  # (N, S)
-        self._action = np.concatenate(actions)  # (N + E*(k-1), D)
-        self._pad = np.concatenate(pads)  # (N + E*(k-1),)
+        self._action = np.concatenate(actions)  # (N + spans*(k-1), D)
+        self._pad = np.concatenate(pads)  # (N + spans*(k-1),)
         self._chunk_at = np.concatenate(chunk_at)  # (N,): row of frame g's chunk in _action / _pad
         self._frame_index = np.concatenate(frame_idx).astype(np.int64)
         self._episode_of = np.concatenate(ep_of)
         self._episode_start = np.concatenate(start_of)  # (N,): first row of frame g's episode
         self._timestamp = np.concatenate(times).astype(np.float64)
         self._task_index = np.concatenate(tasks).astype(np.int64)
-        meta_tasks = src.dataset.meta.tasks
-        table = {} if meta_tasks is None else {int(r.task_index): str(t) for t, r in meta_tasks.iterrows()}
-        self._task_names = [table.get(int(i), "") for i in range(max(table, default=-1) + 1)]
+        # (N,): segment sub-task of each frame (index into _subtask_objects), or None without segment output.
+        self._sub_of = np.concatenate(sub_of).astype(np.int64) if sub_of else None
+        self._positions = np.concatenate(positions) if positions else None  # (N, 2, 3) of the focus slots
+        if self._segments:
+            self._task_names = list(task_names)
+        else:
+            meta_tasks = src.dataset.meta.tasks
+            table = {} if meta_tasks is None else {int(r.task_index): str(t) for t, r in meta_tasks.iterrows()}
+            self._task_names = [table.get(int(i), "") for i in range(max(table, default=-1) + 1)]
         self._n_frames = offset
         # Real (unpadded) rows, for the stats.
         self._action_rows = np.flatnonzero(~self._pad)
+
+    def _spans(self, ep: int, n: int, cols: dict[str, np.ndarray]) -> tuple[list[tuple[int, int]], np.ndarray]:
+        """[(first, end)) frame ranges an action chunk may not cross, and per frame its sub-task's index in the
+        episode's segments (zeros without segment output). See `TrainingSetConfig.pad_at`."""
+        frame_sub = np.zeros(n, dtype=np.int64)
+        if self._segments:
+            for j, sub in enumerate(self._segments[ep].subtasks):
+                frame_sub[max(sub.start, 0) : min(sub.end, n - 1) + 1] = j
+            labels = frame_sub
+        elif keys.SUBTASK_INDEX in cols:
+            labels = cols[keys.SUBTASK_INDEX].reshape(n)
+        else:
+            labels = np.zeros(n, dtype=np.int64)
+        if self.cfg.pad_at == "episode":
+            return [(0, n)], frame_sub
+        cuts = [0, *(np.flatnonzero(labels[1:] != labels[:-1]) + 1).tolist(), n]
+        return list(zip(cuts[:-1], cuts[1:], strict=True)), frame_sub
 
     def _cache_keys(self) -> list[str]:
         return [self._view_keys[c][v] for c in self._cameras for v in self._views if self._view_keys[c][v]]
@@ -346,8 +438,9 @@ class ChunkDataset(torch.utils.data.Dataset):
         for key, (h, w) in shapes.items():
             # Stored channel-first, transposed once here, so a sample is one contiguous (3, H, W) copy.
             out = np.empty((n, 3, h, w), dtype=np.uint8)
-            for ep, start in zip(self.episodes, self._episode_starts(), strict=True):
-                frames = src.frames(ep, key)  # (T, H, W, C)
+            starts = dict(zip(self.episodes, self._episode_starts(), strict=True))
+            for ep, frames in src.frames_of_episodes(key, self.episodes):  # (T, H, W, C) each
+                start = starts[ep]
                 length = int((self._episode_of == ep).sum())
                 if frames.shape[0] != length or frames.shape[1:3] != (h, w):
                     raise ValueError(
@@ -357,6 +450,21 @@ class ChunkDataset(torch.utils.data.Dataset):
                     frames = np.repeat(frames, 3, axis=-1)
                 out[start : start + length] = frames[..., :3].transpose(0, 3, 1, 2)
             self._cache[key] = out
+
+    def _load_instances(self) -> dict[str, np.ndarray]:
+        out = {}
+        for ep, start in zip(self.episodes, self._episode_starts(), strict=True):
+            masks = read_episode_masks(self.segment_root, ep)
+            length = int((self._episode_of == ep).sum())
+            for cam in self._mask_cameras:
+                m = masks[cam]
+                if m.shape[0] != length:
+                    raise ValueError(f"{masks_path(self.segment_root, ep)}: '{cam}' has {m.shape[0]} masks for "
+                                     f"{length} frames of episode {ep}")
+                if cam not in out:
+                    out[cam] = np.empty((self._n_frames, *m.shape[1:]), dtype=np.uint8)
+                out[cam][start : start + length] = m
+        return out
 
     def _episode_starts(self) -> list[int]:
         firsts = np.flatnonzero(np.r_[True, self._episode_of[1:] != self._episode_of[:-1]])
@@ -462,13 +570,30 @@ class ChunkDataset(torch.utils.data.Dataset):
         n = len(self)
         if not -n <= i < n:
             raise IndexError(f"sample {i} out of range for {n} samples")
-        g, view = self.view_of(int(i) % n)
+        i = int(i) % n
+        g, view = self.view_of(i)
         sample: dict[str, Any] = {}
+        # Shifts depend on (seed, epoch, sample) alone, like the view draw: resumable and the same in every worker.
+        shift = self.cfg.shift_pad if self.train else 0
+        rng = np.random.default_rng([self.seed, int(self._epoch), i]) if shift else None
+        sub = int(self._sub_of[g]) if self._sub_of is not None else -1
         for cam in self._cameras:
             key = self._view_keys[cam][view] or self._view_keys[cam][0]
             # Copies: a caller normalising in place must not write into the cache.
             pixels = self._cache[key][g].copy() if self._cache is not None else self._decode(key, g)
-            sample[keys.image_key(cam)] = torch.from_numpy(pixels)
+            focus = None
+            if cam in self._instances:
+                instances = self._instances[cam][g]
+                focus = focus_masks(instances, self._subtask_objects[sub]) if self.cfg.focus else None
+                pixels, focus = view_of_frame(pixels, instances, self._subtask_relevant[sub], VIEWS[view], focus)
+            arrays = random_shift([pixels] if focus is None else [pixels, focus], shift, rng)
+            sample[keys.image_key(cam)] = torch.from_numpy(arrays[0])
+            if focus is not None:
+                sample[keys.focus_mask_key(cam)] = torch.from_numpy(arrays[1])
+        if self._positions is not None:
+            sample[keys.FOCUS_POSITIONS] = torch.from_numpy(self._positions[g].copy())
+        if self._sub_of is not None and self.cfg.focus:
+            sample[keys.FOCUS_PRESENT] = torch.tensor([oid > 0 for oid in self._subtask_objects[sub]])
         c, k = int(self._chunk_at[g]), self.cfg.chunk_size
         task = int(self._task_index[g])
         sample[VIEW_INDEX] = torch.tensor(view, dtype=torch.int64)
@@ -495,13 +620,21 @@ def collate(samples: list[dict[str, Any]]) -> dict[str, Any]:
 
 
 def train_val_datasets(
-    root: Path, repo_id: str, cfg: TrainingSetConfig, seed: int = 0
+    root: Path, repo_id: str, cfg: TrainingSetConfig, seed: int = 0, segments: Path | None = None
 ) -> tuple[ChunkDataset, ChunkDataset | None]:
     """Split `root` episode-wise (augmented copies stay with their original) and build both sets over one
-    opened dataset. Val is None where the split leaves it empty (1 episode, or val_fraction=0)."""
+    opened dataset. Val is None where the split leaves it empty (1 episode, or val_fraction=0).
+    segments: stage=segment's output for `root` (its sub-tasks, views and focus targets; see ChunkDataset)."""
     validate_training_set(cfg)
     source = SourceDataset.open(Path(root), repo_id)
-    train_eps, val_eps = split_episodes(source.num_episodes, cfg.val_fraction, seed, episode_groups(source))
-    train = ChunkDataset(root, repo_id, cfg, train_eps, seed=seed, train=True, source=source)
-    val = ChunkDataset(root, repo_id, cfg, val_eps, seed=seed, train=False, source=source) if val_eps else None
+    if segments is None:
+        train_eps, val_eps = split_episodes(source.num_episodes, cfg.val_fraction, seed, episode_groups(source))
+    else:
+        # The episodes segment wrote (all of them, unless it ran with debug=true).
+        have = sorted({s.episode_index for s in read_segments(Path(segments))})
+        train_i, val_i = split_episodes(len(have), cfg.val_fraction, seed)
+        train_eps, val_eps = [have[i] for i in train_i], [have[i] for i in val_i]
+    opts = {"source": source, "segments": segments}
+    train = ChunkDataset(root, repo_id, cfg, train_eps, seed=seed, train=True, **opts)
+    val = ChunkDataset(root, repo_id, cfg, val_eps, seed=seed, train=False, **opts) if val_eps else None
     return train, val

@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import re
 from dataclasses import dataclass
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -102,6 +103,15 @@ class SourceDataset:
         rows = table[start:stop]
         return {n: np.asarray(rows[n]) for n in names}
 
+    def all_columns(self, names: list[str]) -> dict[str, np.ndarray]:
+        """Tabular columns of every row at once: name -> (N, ...) array (slice with `episode_range`). One read
+        instead of one per episode, which costs a copy of the table's index each time."""
+        names = [n for n in names if self.has(n)]
+        if not names:
+            return {}
+        rows = self.dataset.hf_dataset.select_columns(names).with_format("numpy")[:]
+        return {n: np.asarray(rows[n]) for n in names}
+
     def frames(self, episode: int, key: str) -> np.ndarray:
         """(T, H, W, C) uint8 frames of an image or video key."""
         feature = self.features[key]
@@ -127,6 +137,54 @@ class SourceDataset:
         if out.shape[-1] not in (1, 3, 4) and out.shape[1] in (1, 3, 4):  # channel-first storage
             out = out.transpose(0, 2, 3, 1)
         return out
+
+
+    def frames_of_episodes(self, key: str, episodes: list[int]) -> Iterator[tuple[int, np.ndarray]]:
+        """(episode, (T, H, W, C) uint8 frames) for each of `episodes`, in that order; for many episodes at once.
+
+        Video keys: every video file is decoded once, front to back, and each episode's frames are picked from it by
+        timestamp. `frames()` per episode seeks to a keyframe and re-reads the timestamp column each time: on 400
+        episodes that took minutes where this takes seconds."""
+        if self.features[key]["dtype"] != "video":
+            for ep in episodes:
+                yield ep, self.frames(ep, key)
+            return
+        import av
+
+        meta = self.dataset.meta
+        timestamps = np.asarray(
+            self.dataset.hf_dataset.select_columns(["timestamp"]).with_format("numpy")[:]["timestamp"], np.float64
+        ).reshape(-1)
+        by_file: dict[Path, list[int]] = {}
+        for ep in episodes:
+            by_file.setdefault(self.root / meta.get_video_file_path(ep, key), []).append(ep)
+        decoded: dict[int, np.ndarray] = {}
+        for path, file_episodes in by_file.items():
+            with av.open(str(path)) as container:
+                stream = container.streams.video[0]
+                pts, images = [], []
+                for frame in container.decode(stream):
+                    if frame.pts is None:
+                        continue
+                    pts.append(float(frame.pts * stream.time_base))
+                    images.append(frame.to_ndarray(format="rgb24"))
+            pts_arr = np.asarray(pts)
+            for ep in file_episodes:
+                start, stop = self.episode_range(ep)
+                wanted = float(meta.episodes[ep][f"videos/{key}/from_timestamp"]) + timestamps[start:stop]
+                index = np.clip(np.searchsorted(pts_arr, wanted - 1e-6), 0, len(pts_arr) - 1)
+                # The nearer of the two neighbours, and no further off than lerobot's own tolerance.
+                before = np.clip(index - 1, 0, len(pts_arr) - 1)
+                index = np.where(np.abs(pts_arr[before] - wanted) < np.abs(pts_arr[index] - wanted), before, index)
+                worst = float(np.abs(pts_arr[index] - wanted).max()) if len(index) else 0.0
+                if worst > self.dataset.tolerance_s:
+                    raise ValueError(
+                        f"{path}: episode {ep} of '{key}' has a frame {worst:.3f} s from its timestamp "
+                        f"(tolerance {self.dataset.tolerance_s} s); the video does not match the dataset's timestamps"
+                    )
+                decoded[ep] = np.stack([images[i] for i in index]) if len(index) else np.zeros((0, 1, 1, 3), np.uint8)
+        for ep in episodes:
+            yield ep, decoded.pop(ep)
 
 
 def camera_name(image_key: str) -> str:

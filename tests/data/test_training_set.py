@@ -39,7 +39,7 @@ def roots(tmp_path_factory) -> dict[str, Path]:
     collect_demonstrations(base / "collect", CollectConfig(task="pick_place", episodes=3, workers=0), env, seed=1)
     segment_dataset(base / "segment", SegmentConfig(), base / "collect")
     build_triplets(base / "triplets", TripletsConfig(views_as_episodes=False, preview=False), base / "segment")
-    return {"collect": base / "collect", "triplets": base / "triplets"}
+    return {"collect": base / "collect", "triplets": base / "triplets", "segment": base / "segment"}
 
 
 @pytest.fixture(scope="module")
@@ -48,7 +48,8 @@ def source(roots) -> SourceDataset:
 
 
 def _ds(source, episodes=None, train=True, seed=0, **overrides) -> ChunkDataset:
-    cfg = TrainingSetConfig(**{"chunk_size": K, **overrides})
+    # No random shift unless a test asks for it: these tests compare pixels with the decoded frames.
+    cfg = TrainingSetConfig(**{"chunk_size": K, "shift_pad": 0, **overrides})
     eps = list(range(source.num_episodes)) if episodes is None else episodes
     return ChunkDataset(source.root, TRIPLETS_ID, cfg, eps, seed=seed, train=train, source=source)
 
@@ -63,7 +64,7 @@ def _samples_of(ds: ChunkDataset, episode: int) -> list[dict]:
 
 
 def test_actions_are_the_datasets_next_k_and_the_tail_is_padded(source):
-    ds = _ds(source, views="full", cache=False)  # labels need no pixels
+    ds = _ds(source, views="full", cache=False, pad_at="episode")  # labels need no pixels
     for ep in range(source.num_episodes):
         cols = source.columns(ep, [keys.OBS_STATE, keys.ACTION])
         actions, n = cols[keys.ACTION], len(cols[keys.ACTION])
@@ -79,6 +80,23 @@ def test_actions_are_the_datasets_next_k_and_the_tail_is_padded(source):
             assert s[ACTION_IS_PAD].tolist() == [False] * real + [True] * (K - real)
         assert samples[-1][ACTION_IS_PAD].tolist() == [False] + [True] * (K - 1)
         assert not samples[n - K][ACTION_IS_PAD].any() and samples[n - K + 1][ACTION_IS_PAD].sum() == 1
+
+
+def test_chunks_end_at_the_sub_task_end_by_default(source):
+    ds = _ds(source, views="full", cache=False)  # pad_at="subtask"
+    for ep in range(source.num_episodes):
+        cols = source.columns(ep, [keys.ACTION, keys.SUBTASK_INDEX])
+        actions, labels = cols[keys.ACTION], cols[keys.SUBTASK_INDEX].reshape(-1)
+        samples = _samples_of(ds, ep)
+        for t, s in enumerate(samples):
+            end = t + int(np.argmax(labels[t:] != labels[t])) if (labels[t:] != labels[t]).any() else len(labels)
+            real = min(K, end - t)
+            # Never an action of the next sub-task: its last action repeats, flagged invalid.
+            np.testing.assert_array_equal(s[keys.ACTION][:real].numpy(), actions[t : t + real])
+            np.testing.assert_array_equal(s[keys.ACTION][real:].numpy(), np.repeat(actions[end - 1 : end], K - real, 0))
+            assert s[ACTION_IS_PAD].tolist() == [False] * real + [True] * (K - real)
+        grasp_end = int(np.flatnonzero(labels == 0).max())
+        assert samples[grasp_end][ACTION_IS_PAD].tolist() == [False] + [True] * (K - 1)
 
 
 def test_the_three_views_of_a_frame_share_every_label(all_views, source):
@@ -198,7 +216,7 @@ def test_split_is_episode_level_deterministic_and_disjoint(roots):
 
 
 def test_plain_collect_dataset_falls_back_to_full_views(roots):
-    cfg = TrainingSetConfig(chunk_size=K, views="all")
+    cfg = TrainingSetConfig(chunk_size=K, views="all", shift_pad=0)
     ds = ChunkDataset(roots["collect"], COLLECT_ID, cfg, [0, 1])
     assert ds.views == [0] and len(ds) == ds.num_frames and ds.camera_names == ["top", "wrist"]
     source = ds.source
@@ -243,3 +261,71 @@ def test_nan_in_action_is_named(roots, tmp_path):
     ChunkDataset(root, COLLECT_ID, cfg, [0])  # episode 0 is clean
     with pytest.raises(ValueError, match=r"episode 1, frame 5: non-finite value in 'action' \(dimension 2\)"):
         ChunkDataset(root, COLLECT_ID, cfg, [0, 1])
+
+
+# ---------------------------------------------------------------------------------------- from segment output
+
+
+@pytest.fixture(scope="module")
+def from_segment(roots) -> ChunkDataset:
+    """The collect dataset read with its segment output: in-memory views and focus targets."""
+    cfg = TrainingSetConfig(chunk_size=K, views="all", shift_pad=0)
+    return ChunkDataset(roots["collect"], COLLECT_ID, cfg, [0, 1], segments=roots["segment"])
+
+
+def test_segment_output_gives_views_sub_task_instructions_and_focus_targets(from_segment, roots):
+    from data.segment.layout import read_episode_masks, read_segments
+
+    ds = from_segment
+    assert ds.views == [0, 1, 2] and len(ds) == 3 * ds.num_frames
+    seg = {s.episode_index: s for s in read_segments(roots["segment"])}[1]
+    masks = read_episode_masks(roots["segment"], 1)
+    source = ds.source
+    positions = source.columns(1, [keys.GT_OBJECT_POSITIONS])[keys.GT_OBJECT_POSITIONS]
+    for sub in seg.subtasks:
+        t = (sub.start + sub.end) // 2
+        g = int(np.flatnonzero((ds._episode_of == 1) & (ds._frame_index == t))[0])
+        full, masked, crop = (ds[3 * g + v] for v in range(3))
+        assert full[keys.TASK] == masked[keys.TASK] == sub.instruction  # the sub-task's, not the episode's
+        frame = source.frames(1, keys.image_key("top"))[t]
+        np.testing.assert_array_equal(full[keys.image_key("top")].permute(1, 2, 0).numpy(), frame)
+        # Focus masks: the sub-task's target and related object in this frame's instance ids.
+        focus = full[keys.focus_mask_key("top")].numpy()
+        assert focus.shape == (2, 48, 64) and focus.dtype == np.uint8
+        np.testing.assert_array_equal(focus[0], masks["top"][t] == sub.target_id)
+        np.testing.assert_array_equal(focus[1], (masks["top"][t] == sub.related_id) & (sub.related_id > 0))
+        assert full[keys.FOCUS_PRESENT].tolist() == [True, sub.related_id > 0]
+        expected = positions[t].reshape(-1, 3)[[sub.target_id - 1, max(sub.related_id, 1) - 1]]
+        np.testing.assert_allclose(full[keys.FOCUS_POSITIONS][0].numpy(), expected[0])
+        if sub.related_id:
+            np.testing.assert_allclose(full[keys.FOCUS_POSITIONS][1].numpy(), expected[1])
+        # The masked view keeps exactly the relevant pixels; its focus masks are the full view's.
+        keep = np.isin(masks["top"][t], sub.relevant_ids)
+        got = masked[keys.image_key("top")].permute(1, 2, 0).numpy()
+        np.testing.assert_array_equal(got[keep], frame[keep])
+        assert got[~keep].max() == 0
+        assert torch.equal(masked[keys.focus_mask_key("top")], full[keys.focus_mask_key("top")])
+        for s in (masked, crop):
+            for key in (keys.OBS_STATE, keys.ACTION, ACTION_IS_PAD):
+                assert torch.equal(s[key], full[key]), key
+
+
+def test_random_shift_runs_on_training_samples_only(roots):
+    cfg = TrainingSetConfig(chunk_size=K, views="full", shift_pad=4)
+    train = ChunkDataset(roots["collect"], COLLECT_ID, cfg, [0], segments=roots["segment"])
+    val = ChunkDataset(roots["collect"], COLLECT_ID, cfg, [0], train=False, segments=roots["segment"])
+    frames = train.source.frames(0, keys.image_key("top"))
+    moved = 0
+    for g in range(0, train.num_frames, 7):
+        t = int(train[g][FRAME_INDEX])
+        shifted, plain = train[g][keys.image_key("top")].numpy(), val[g][keys.image_key("top")].numpy()
+        np.testing.assert_array_equal(plain.transpose(1, 2, 0), frames[t])  # validation: never shifted
+        moved += not np.array_equal(shifted, plain)
+        # The focus masks move with the pixels: the target's pixels keep their colour.
+        focus = train[g][keys.focus_mask_key("top")].numpy()[0].astype(bool)
+        if focus.any():
+            unshifted = val[g][keys.focus_mask_key("top")].numpy()[0].astype(bool)
+            assert abs(int(focus.sum()) - int(unshifted.sum())) <= 4 * 8 + 16  # only edge rows / columns change
+    assert moved >= 0.8 * len(range(0, train.num_frames, 7))
+    # Reproducible: the same sample of the same epoch is shifted the same way.
+    assert torch.equal(train[3][keys.image_key("wrist")], train[3][keys.image_key("wrist")])
