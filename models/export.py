@@ -112,6 +112,8 @@ def _pretrained_sections(config: dict[str, Any]) -> list[tuple[dict[str, Any], s
     out = []
     for key, folder in PRETRAINED_DIRS.items():
         section = config.get(key)
+        if section.get("backbone") == "focus" if isinstance(section, dict) else False:
+            continue  # π's focus image encoder is trained from scratch: its weights are in model.safetensors
         if isinstance(section, dict) and section.get("name_or_path") and section.get("mode", "none") != "none":
             out.append((section, folder))
     return out

@@ -87,7 +87,8 @@ def check_batch(config: Any, batch: Mapping[str, Any], training: bool) -> int:
         raise ValueError(f"'{OBS_STATE}': expected (B, state_dim={c.state_dim}), got {tuple(state.shape)}")
     b = state.shape[0]
     h, w = c.image_size
-    for cam in c.cameras:
+    # A privileged (oracle) policy reads no pixels: its inputs are checked by the policy itself.
+    for cam in [] if getattr(c, "privileged", False) else c.cameras:
         key = image_key(cam)
         if key not in batch:
             raise ValueError(f"batch is missing key '{key}' (config.cameras={c.cameras}); batch has keys {keys}")

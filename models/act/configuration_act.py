@@ -9,15 +9,28 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
+from models.common.focus import LocalizationConfig
 from models.common.mask_head import MaskHeadConfig
 from models.common.nested import from_mapping
 from models.common.text import TEXT_MODES, TextEncoderConfig
 from models.common.vision import NORMS
 
+# `vision.backbone`: "resnet18" (ACT's / paper 003's trunk) or "focus" (models/common/focus.py: a small GroupNorm
+# conv net with instruction-conditioned object heat maps, keypoints and a visibility bit per object slot).
+# "oracle" is the first rung of issue 17's ladder, not a vision backbone: it reads the true 3-D positions of the
+# sub-task's objects (`focus.positions`, privileged simulator state) instead of pixels, so a policy that fails with it
+# fails for reasons in the data, the actions, the chunking or the evaluation, never in perception.
+BACKBONES = ("resnet18", "focus", "oracle")
+
 
 @dataclass
 class VisionConfig:
-    """The shared ResNet-18 trunk and its Temperature-Scaled Spatial Attention (paper 003 §4.2.2).
+    """The shared image trunk (`backbone`) and its Temperature-Scaled Spatial Attention (paper 003 §4.2.2).
+
+    backbone: "resnet18" or "focus" (see BACKBONES). Checkpoints written before the field existed read as "resnet18".
+    channels, map_pool: the focus trunk's width and the average pooling of its coarse map tokens (stride 4 cells
+    pooled by 8: a 3 x 4 map per camera at 96 x 128); unused by resnet18. Checkpoints written before
+    position_tokens existed read as True only where they are focus checkpoints, which were never written without it.
 
     weights: passed to `VisionBackbone` as is: None = random init, "imagenet" = torchvision's cached ImageNet file,
     or a path to a resnet18 state dict (.pth / .safetensors). Nothing is downloaded.
@@ -33,6 +46,13 @@ class VisionConfig:
     tsa_kernel_size: int = 7
     feature_layer: int = 4
     norm: str = "frozen_bn"
+    backbone: str = "resnet18"
+    channels: int = 32
+    map_pool: int = 8
+    # Focus only: one more token per object slot, made like the oracle's (an MLP of a 3-D position and a presence
+    # bit) from the position head's estimate and the slots' visibility, so the policy reads where the objects are
+    # in the world frame the actions live in (the heads that make it are trained by `localization`).
+    position_tokens: bool = True
 
 
 def _default_text() -> TextEncoderConfig:
@@ -78,6 +98,7 @@ class ActConfig:
     text: TextEncoderConfig = field(default_factory=_default_text)
     use_bca: bool = False  # bidirectional cross-attention between visual and text tokens; needs text
     mask: MaskHeadConfig = field(default_factory=MaskHeadConfig)
+    localization: LocalizationConfig = field(default_factory=LocalizationConfig)
 
     def __post_init__(self) -> None:
         # Rebuild nested dataclasses from the plain dicts of a checkpoint's JSON / a Hydra DictConfig.
@@ -87,6 +108,8 @@ class ActConfig:
             self.text = _from_dict(TextEncoderConfig, self.text, "text")
         if not isinstance(self.mask, MaskHeadConfig):
             self.mask = _from_dict(MaskHeadConfig, self.mask, "mask")
+        if not isinstance(self.localization, LocalizationConfig):
+            self.localization = _from_dict(LocalizationConfig, self.localization, "localization")
         self.cameras = list(self.cameras)
         self.image_size = [int(s) for s in self.image_size]
         self.validate()
@@ -137,6 +160,21 @@ class ActConfig:
         layer = self.vision.feature_layer
         need(layer in (3, 4), f"vision.feature_layer must be 3 or 4, got {layer}")
         need(self.vision.norm in NORMS, f"vision.norm must be one of {list(NORMS)}, got {self.vision.norm!r}")
+        need(
+            self.vision.backbone in BACKBONES,
+            f"vision.backbone must be one of {list(BACKBONES)}, got {self.vision.backbone!r}",
+        )
+        need(
+            self.vision.channels >= 8 and self.vision.channels % 8 == 0,
+            f"vision.channels must be a positive multiple of 8, got {self.vision.channels}",
+        )
+        need(self.vision.map_pool >= 1, f"vision.map_pool must be >= 1, got {self.vision.map_pool}")
+        need(
+            not (self.localization.enabled and self.vision.backbone == "resnet18"),
+            f"localization.enabled needs vision.backbone='focus' or 'oracle' (the heads it trains), got "
+            f"{self.vision.backbone!r}",
+        )
+        errors.extend(self.localization.errors())
         need(self.text.mode in TEXT_MODES, f"text.mode must be one of {TEXT_MODES}, got {self.text.mode!r}")
         need(
             self.text.mode == "none" or bool(self.text.name_or_path),
@@ -165,6 +203,11 @@ class ActConfig:
     @property
     def use_text(self) -> bool:
         return self.text.mode != "none"
+
+    @property
+    def privileged(self) -> bool:
+        """The policy reads simulator state (`focus.positions`, `focus.present`) at inference: the oracle rung."""
+        return self.vision.backbone == "oracle"
 
 
 def _from_dict(cls: type, value: Any, name: str) -> Any:

@@ -19,9 +19,10 @@ from typing import Any
 import torch
 from torch import Tensor, nn
 
-from data.keys import ACTION, OBS_STATE, TASK, image_key
+from data.keys import ACTION, FOCUS_POSITIONS, FOCUS_PRESENT, OBS_STATE, TASK, image_key
 from models.act.configuration_act import ActConfig
 from models.act.processor import ActProcessor
+from models.common.focus import FocusEncoder, PositionTokens, localization_terms, masked_mean
 from models.common.fusion import BidirectionalCrossAttention
 from models.common.mask_head import mask_loss
 from models.common.text import TextEncoder
@@ -106,16 +107,37 @@ class ActModel(nn.Module):
 
         # One trunk and one TSA for all cameras (paper 003 §4.2.2: "a single TSA module is shared across
         # multi-camera views"); a learned per-camera embedding tells the encoder which view a token is from.
-        self.vision = VisionBackbone(
-            d,
-            weights=c.vision.weights,
-            use_tsa=c.vision.use_tsa,
-            tsa_temperature=c.vision.tsa_temperature,
-            tsa_kernel_size=c.vision.tsa_kernel_size,
-            feature_layer=c.vision.feature_layer,
-            norm=c.vision.norm,
-        )
-        self.camera_embed = nn.Embedding(len(c.cameras), d)
+        self.focus = c.vision.backbone == "focus"
+        self.oracle = c.vision.backbone == "oracle"
+        if self.oracle:
+            # The oracle rung: one token per object slot from its true position, no pixels.
+            self.vision = None
+            self.position_tokens = PositionTokens(d)
+        elif self.focus:
+            # Conditioned on the pooled instruction; its own camera embeddings (the FiLM needs them too).
+            self.vision = FocusEncoder(
+                d,
+                cond_dim=d,
+                n_cameras=len(c.cameras),
+                channels=c.vision.channels,
+                map_pool=c.vision.map_pool,
+                use_tsa=c.vision.use_tsa,
+                tsa_temperature=c.vision.tsa_temperature,
+                tsa_kernel_size=c.vision.tsa_kernel_size,
+                position_tokens=c.vision.position_tokens,
+            )
+        else:
+            self.vision = VisionBackbone(
+                d,
+                weights=c.vision.weights,
+                use_tsa=c.vision.use_tsa,
+                tsa_temperature=c.vision.tsa_temperature,
+                tsa_kernel_size=c.vision.tsa_kernel_size,
+                feature_layer=c.vision.feature_layer,
+                norm=c.vision.norm,
+            )
+        # Which camera a ResNet token comes from (the focus encoder has its own embeddings).
+        self.camera_embed = nn.Embedding(len(c.cameras), d) if self.vision.__class__ is VisionBackbone else None
 
         self.text = TextEncoder(c.text, d) if c.use_text else None
         # Text tokens come out of the text transformer already position-aware; in the ACT encoder they get
@@ -174,12 +196,17 @@ class ActModel(nn.Module):
         texts: list[str] | None = None,
         action: Tensor | None = None,
         action_is_pad: Tensor | None = None,
+        aux: dict | None = None,
+        privileged: Tensor | None = None,
     ) -> tuple[Tensor, Tensor | None, tuple[Tensor, Tensor] | None]:
         """Predict a normalised action chunk and its validity logits.
 
         images: one (B, 3, H, W) ImageNet-normalised tensor per camera, in `config.cameras` order;
         state: (B, S) normalised; texts: B strings (when text is on);
-        action: (B, k, D) normalised and action_is_pad: (B, k), only to sample z from the CVAE posterior.
+        action: (B, k, D) normalised and action_is_pad: (B, k), only to sample z from the CVAE posterior;
+        aux: a dict to receive the focus backbone's outputs ("focus": its dict over the n_cam*B images, camera-major;
+        "positions": (B, K, 3) in metres), for the localisation losses;
+        privileged: (B, K, 4) true slot positions (m) and presence, for the oracle (`vision.backbone="oracle"`).
         Returns actions (B, k, D), mask_logits (B, k) or None, (mu, logvar) each (B, latent) or None.
         """
         c = self.config
@@ -193,19 +220,32 @@ class ActModel(nn.Module):
             z = state.new_zeros(b, c.latent_dim)
             posterior = None
 
+        txt = txt_pad = None
+        if self.text is not None:
+            txt, txt_pad = self.text(texts)  # (B, L, D), (B, L); encodes each distinct instruction once
+
         # All cameras through the shared trunk in one call: one larger batch is faster than n small ones.
-        n_cam = len(images)
-        vis, vis_pos = self.vision(torch.cat(images, dim=0))  # (n_cam*B, N, D), (1, N, D)
-        n = vis.shape[1]
-        vis = vis.view(n_cam, b, n, -1) + self.camera_embed.weight[:, None, None, :]
-        vis = vis.permute(1, 0, 2, 3).reshape(b, n_cam * n, -1)  # (B, n_cam*N, D), camera-major
-        vis_pos = vis_pos.repeat(1, n_cam, 1)
+        if self.oracle:
+            if privileged is None:
+                raise ValueError("the oracle policy needs the true object positions (focus.positions, focus.present)")
+            vis, vis_pos = self.position_tokens(privileged)  # (B, K, D) each
+        elif self.focus:
+            cond = masked_mean(txt, txt_pad) if txt is not None else None
+            vis, vis_pos, focus_aux = self.vision(images, cond)
+            if aux is not None:
+                aux.update(focus_aux)
+        else:
+            n_cam = len(images)
+            vis, vis_pos = self.vision(torch.cat(images, dim=0))  # (n_cam*B, N, D), (1, N, D)
+            n = vis.shape[1]
+            vis = vis.view(n_cam, b, n, -1) + self.camera_embed.weight[:, None, None, :]
+            vis = vis.permute(1, 0, 2, 3).reshape(b, n_cam * n, -1)  # (B, n_cam*N, D), camera-major
+            vis_pos = vis_pos.repeat(1, n_cam, 1)
 
         tokens = [self.latent_proj(z)[:, None], self.state_proj(state)[:, None]]
         pos = [self.pos_1d.expand(b, -1, -1)]
         pad = None
-        if self.text is not None:
-            txt, txt_pad = self.text(texts)  # (B, L, D), (B, L); encodes each distinct instruction once
+        if txt is not None:
             if self.bca is not None:
                 # Both fused streams replace their inputs in the encoder sequence (paper 003 Fig. 3/4c); visual
                 # queries carry their 2-D positions, as in the encoder.
@@ -251,12 +291,23 @@ class ActPolicy(Policy):
     def _check_batch(self, batch: Mapping[str, Any], training: bool) -> int:
         return check_batch(self.config, batch, training)
 
-    def _inputs(self, batch: Mapping[str, Any]) -> tuple[list[Tensor], Tensor, list[str] | None]:
+    def _inputs(self, batch: Mapping[str, Any]) -> tuple[list[Tensor], Tensor, list[str] | None, Tensor | None]:
         device = self.processor.state_mean.device
-        images = [self.processor.normalize_image(batch[image_key(cam)].to(device)) for cam in self.config.cameras]
         state = self.processor.normalize_state(batch[OBS_STATE].to(device))
         texts = list(batch[TASK]) if self.config.use_text else None
-        return images, state, texts
+        if self.config.privileged:
+            for key in (FOCUS_POSITIONS, FOCUS_PRESENT):
+                if key not in batch:
+                    raise ValueError(
+                        f"batch is missing key '{key}' (vision.backbone='oracle' reads the true object positions; "
+                        f"train it on segment output of a dataset with ground_truth.object_positions); "
+                        f"batch has keys {sorted(batch)}"
+                    )
+            positions = batch[FOCUS_POSITIONS].to(device=device, dtype=torch.float32)
+            present = batch[FOCUS_PRESENT].to(device=device, dtype=torch.float32)[..., None]
+            return [], state, texts, torch.cat([positions * present, present], dim=-1)
+        images = [self.processor.normalize_image(batch[image_key(cam)].to(device)) for cam in self.config.cameras]
+        return images, state, texts, None
 
     # ---- Policy contract ------------------------------------------------------------------------------------
 
@@ -267,11 +318,12 @@ class ActPolicy(Policy):
         """
         c = self.config
         self._check_batch(batch, training=True)
-        images, state, texts = self._inputs(batch)
+        images, state, texts, privileged = self._inputs(batch)
         device = state.device
         is_pad = batch[ACTION_IS_PAD].to(device=device, dtype=torch.bool)
         target = self.processor.normalize_action(batch[ACTION].to(device))
-        pred, mask_logits, posterior = self.model(images, state, texts, target, is_pad)
+        aux: dict = {}
+        pred, mask_logits, posterior = self.model(images, state, texts, target, is_pad, aux=aux, privileged=privileged)
 
         # L1 averaged over the valid (non-padded) elements of the whole batch (paper 003 A.4 "averaged over
         # the available steps"), not diluted by the padded tail as a plain mean over k would be.
@@ -296,6 +348,10 @@ class ActPolicy(Policy):
             metrics["kl"] = kl.item()
         else:
             metrics["kl"] = 0.0
+        if c.localization.enabled and "focus" in aux:
+            loc, loc_metrics = localization_terms(c.localization, batch, aux, c.cameras, device)
+            loss = loss + loc
+            metrics.update(loc_metrics)
         metrics["lambda"] = float(lam)
         metrics["loss"] = loss.item()
         return loss, metrics
@@ -307,15 +363,16 @@ class ActPolicy(Policy):
         Without a mask head every step is reported valid (valid_prob = 1), so callers need no special case.
         """
         self._check_batch(batch, training=False)
-        images, state, texts = self._inputs(batch)
-        pred, mask_logits, _ = self.model(images, state, texts)
+        images, state, texts, privileged = self._inputs(batch)
+        pred, mask_logits, _ = self.model(images, state, texts, privileged=privileged)
         action = self.processor.unnormalize_action(pred)
         valid_prob = torch.sigmoid(mask_logits) if mask_logits is not None else torch.ones_like(pred[..., 0])
         return {"action": action, "valid_prob": valid_prob}
 
     def parameter_groups(self) -> dict[str, list[nn.Parameter]]:
         """{"backbone": trainable ResNet trunk parameters, "other": every other trainable parameter}."""
-        backbone = [p for p in self.model.vision.backbone_parameters() if p.requires_grad]
+        trunk = self.model.vision.backbone_parameters() if self.model.vision is not None else []
+        backbone = [p for p in trunk if p.requires_grad]
         ids = {id(p) for p in backbone}
         other = [p for p in self.parameters() if p.requires_grad and id(p) not in ids]
         return {"backbone": backbone, "other": other}

@@ -160,6 +160,10 @@ class TextEncoder(nn.Module):
         self.proj = nn.Linear(hidden_size, dim_model)
         # None = off. `cache_outputs()` turns it on for a model whose weights no longer change.
         self._cache: dict[tuple[str, ...], tuple[Tensor, Tensor]] | None = None
+        # Frozen mode: the encoder is a fixed function of the string, so its hidden states are remembered per string
+        # for the whole run, training included (only the projection after it learns). On the CPU demo this is the
+        # difference between ~120 and ~170 samples/s (scripts/bench_train.py).
+        self._frozen_hidden: dict[str, Tensor] = {}
 
     @property
     def base_model(self) -> nn.Module:
@@ -197,6 +201,30 @@ class TextEncoder(nn.Module):
 
     def encode_unique(self, texts: list[str]) -> tuple[Tensor, Tensor]:
         """texts: U distinct strings -> hidden (U, L, hidden_size), attention_mask (U, L) on the module's device."""
+        if self.cfg.mode == "frozen":
+            return self._encode_frozen(texts)
+        return self._encode(texts)
+
+    def _encode_frozen(self, texts: list[str]) -> tuple[Tensor, Tensor]:
+        """encode_unique for a frozen encoder: each string's real-token hidden states are computed once and kept;
+        a batch pads them (zeros, masked) to its longest. Real tokens do not depend on the padding: the attention
+        mask keeps every real token from attending to pads."""
+        device = self.proj.weight.device
+        missing = [t for t in texts if t not in self._frozen_hidden or self._frozen_hidden[t].device != device]
+        if missing:
+            hidden, attention_mask = self._encode(missing)
+            for text, h, m in zip(missing, hidden, attention_mask, strict=True):
+                self._frozen_hidden[text] = h[m.bool()].detach()
+        rows = [self._frozen_hidden[t] for t in texts]
+        length = max(r.shape[0] for r in rows)
+        hidden = rows[0].new_zeros(len(rows), length, rows[0].shape[-1])
+        attention_mask = torch.zeros(len(rows), length, dtype=torch.long, device=device)
+        for i, r in enumerate(rows):
+            hidden[i, : r.shape[0]] = r
+            attention_mask[i, : r.shape[0]] = 1
+        return hidden, attention_mask
+
+    def _encode(self, texts: list[str]) -> tuple[Tensor, Tensor]:
         device = self.proj.weight.device
         input_ids, attention_mask = self.tokenize(texts)
         input_ids, attention_mask = input_ids.to(device), attention_mask.to(device)

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from models.common.adapters import ADAPTER_MODES
+from models.common.focus import LocalizationConfig
 from models.common.mask_head import MaskHeadConfig
 from models.common.nested import from_mapping
 
@@ -36,16 +37,31 @@ class PretrainedPartConfig:
     target_modules: list[str] | None = None
 
 
+# `vision.backbone`: "siglip" (a transformers vision tower, π0's) or "focus" (models/common/focus.py, issue 17: the
+# small instruction-conditioned conv net with object heat maps that the CPU ACT uses, its tokens projected to the
+# language model's width and conditioned on the instruction's input embeddings).
+PI_BACKBONES = ("siglip", "focus")
+
+
 @dataclass
 class VisionTowerConfig(PretrainedPartConfig):
-    """A SigLIP-like vision tower (SiglipVisionModel, or the vision half of a SigLIP / CLIP checkpoint).
-
-    Each camera image is resized with padding (aspect kept, as π0 does) to the tower's own `image_size` and
-    normalised with `image_mean` / `image_std` (SigLIP's 0.5 / 0.5 by default: its inputs live in [-1, 1]).
+    """The prefix's image encoder. backbone="siglip": a SigLIP-like vision tower (SiglipVisionModel, or the vision
+    half of a SigLIP / CLIP checkpoint); each camera image is resized with padding (aspect kept, as π0 does) to the
+    tower's own `image_size`. backbone="focus": models.common.focus.FocusEncoder at the camera's own resolution
+    (`channels`, `map_pool`, TSA, `position_tokens` as in ActConfig.vision; name_or_path and mode unused). Both
+    normalise with `image_mean` / `image_std` (SigLIP's 0.5 / 0.5 by default: inputs in [-1, 1]). Checkpoints written
+    before `backbone` existed read as "siglip".
     """
 
     image_mean: list[float] = field(default_factory=lambda: [0.5, 0.5, 0.5])
     image_std: list[float] = field(default_factory=lambda: [0.5, 0.5, 0.5])
+    backbone: str = "siglip"
+    channels: int = 32
+    map_pool: int = 8
+    use_tsa: bool = True
+    tsa_temperature: float = 1.0
+    tsa_kernel_size: int = 7
+    position_tokens: bool = True
 
 
 @dataclass
@@ -122,6 +138,8 @@ class PiConfig:
     expert: ExpertConfig = field(default_factory=ExpertConfig)
     flow: FlowConfig = field(default_factory=FlowConfig)
     mask: MaskHeadConfig = field(default_factory=MaskHeadConfig)
+    # Object-localisation supervision of the focus backbone (as ActConfig.localization; off by default).
+    localization: LocalizationConfig = field(default_factory=LocalizationConfig)
 
     def __post_init__(self) -> None:
         for name, cls in (
@@ -130,6 +148,7 @@ class PiConfig:
             ("expert", ExpertConfig),
             ("flow", FlowConfig),
             ("mask", MaskHeadConfig),
+            ("localization", LocalizationConfig),
         ):
             value = getattr(self, name)
             if not isinstance(value, cls):
@@ -170,7 +189,18 @@ class PiConfig:
             1 <= self.n_action_steps <= self.chunk_size,
             f"n_action_steps must be in [1, chunk_size={self.chunk_size}], got {self.n_action_steps}",
         )
+        v = self.vision
+        need(v.backbone in PI_BACKBONES, f"vision.backbone must be one of {list(PI_BACKBONES)}, got {v.backbone!r}")
+        need(v.channels >= 8 and v.channels % 8 == 0, f"vision.channels must be a positive multiple of 8, got {v.channels}")
+        need(v.map_pool >= 1, f"vision.map_pool must be >= 1, got {v.map_pool}")
+        need(
+            not (self.localization.enabled and v.backbone != "focus"),
+            f"localization.enabled needs vision.backbone='focus' (the heat maps it trains), got {v.backbone!r}",
+        )
+        errors.extend(self.localization.errors())
         for name, part in (("vision", self.vision), ("language", self.language)):
+            if name == "vision" and v.backbone == "focus":
+                continue  # trained from scratch: no checkpoint, no adapter mode
             need(bool(part.name_or_path), f"{name}.name_or_path must name a model or a local folder, got None")
             need(part.mode in ADAPTER_MODES, f"{name}.mode must be one of {ADAPTER_MODES}, got {part.mode!r}")
             need(part.lora_r >= 1, f"{name}.lora_r must be >= 1, got {part.lora_r}")

@@ -21,6 +21,7 @@ from torch import Tensor, nn
 
 from data.keys import ACTION, OBS_STATE, TASK, image_key
 from models.act.processor import ActProcessor
+from models.common.focus import localization_terms
 from models.common.mask_head import mask_loss
 from models.pi.configuration_pi import PiConfig
 from models.pi.expert import ActionExpert
@@ -90,7 +91,8 @@ class PiPolicy(Policy):
         t = sample_time(b, c.flow.time_beta_alpha, c.flow.time_beta_beta, c.flow.time_min, device)
         x_t, u = interpolate(target, noise, t)
         m = self.model
-        velocity, logits = m.expert(x_t, t, m.expert.cache(*m.prefix(images, state, texts)))
+        aux: dict = {}
+        velocity, logits = m.expert(x_t, t, m.expert.cache(*m.prefix(images, state, texts, aux=aux)))
 
         valid = (~is_pad).to(velocity.dtype)
         err = (velocity - u)[..., : c.action_dim].pow(2) * valid[..., None]
@@ -104,6 +106,10 @@ class PiPolicy(Policy):
             metrics.update(bce=bce.item(), mask_acc=acc.item())
         else:
             metrics["bce"] = 0.0
+        if c.localization.enabled and "focus" in aux:
+            loc, loc_metrics = localization_terms(c.localization, batch, aux, c.cameras, device)
+            loss = loss + loc
+            metrics.update(loc_metrics)
         metrics.update(loss=loss.item(), **{"lambda": float(lam)})
         return loss, metrics
 

@@ -23,6 +23,7 @@ import transformers
 from torch import Tensor, nn
 
 from models.common.adapters import adapt, base_model
+from models.common.focus import FocusEncoder, masked_mean
 from models.common.text import load_tokenizer
 from models.pi.configuration_pi import PiConfig
 
@@ -99,19 +100,31 @@ class PrefixEncoder(nn.Module):
         self.tokenizer = load_tokenizer(c.language.tokenizer_name_or_path or c.language.name_or_path)
         self.tokenizer.padding_side = "right"  # padding at the end of the prefix; see the module docstring
 
-        vision = load_vision_tower(c.vision.name_or_path)
-        self.vision_image_size = int(getattr(vision.config, "image_size", 0) or 0)
-        if self.vision_image_size < 1:
-            raise ValueError(f"vision tower at {c.vision.name_or_path!r} has no config.image_size")
-        with torch.no_grad():  # one dry run: the token count of any tower (CLS token or not), and that it works
-            out = vision(pixel_values=torch.zeros(1, 3, self.vision_image_size, self.vision_image_size))
-        hidden = getattr(out, "last_hidden_state", None)
-        if hidden is None or hidden.ndim != 3:
-            raise ValueError(f"vision tower at {c.vision.name_or_path!r} returns no per-patch last_hidden_state")
-        self.image_tokens, vision_width = int(hidden.shape[1]), int(hidden.shape[2])
-
         language = load_language_model(c.language.name_or_path)
         self.width = int(language.config.hidden_size)
+        self.focus = c.vision.backbone == "focus"
+        if self.focus:
+            v = c.vision
+            vision = FocusEncoder(
+                self.width, self.width, len(c.cameras), v.channels, v.map_pool, v.use_tsa, v.tsa_temperature,
+                v.tsa_kernel_size, v.position_tokens,
+            )  # fmt: skip
+            with torch.no_grad():  # the token count at the camera resolution
+                tokens, _, _ = vision([torch.zeros(1, 3, *c.image_size)] * len(c.cameras), None)
+            # Per camera, for the prefix budget below (the K position tokens counted with the cameras').
+            self.image_tokens = -(-int(tokens.shape[1]) // len(c.cameras))
+            self.vision_image_size = 0
+        else:
+            vision = load_vision_tower(c.vision.name_or_path)
+            self.vision_image_size = int(getattr(vision.config, "image_size", 0) or 0)
+            if self.vision_image_size < 1:
+                raise ValueError(f"vision tower at {c.vision.name_or_path!r} has no config.image_size")
+            with torch.no_grad():  # one dry run: the token count of any tower (CLS token or not), and that it works
+                out = vision(pixel_values=torch.zeros(1, 3, self.vision_image_size, self.vision_image_size))
+            hidden = getattr(out, "last_hidden_state", None)
+            if hidden is None or hidden.ndim != 3:
+                raise ValueError(f"vision tower at {c.vision.name_or_path!r} returns no per-patch last_hidden_state")
+            self.image_tokens, vision_width = int(hidden.shape[1]), int(hidden.shape[2])
         n_layers = getattr(language.config, "num_hidden_layers", None)
         if isinstance(n_layers, int) and not -(n_layers + 1) <= c.language.hidden_layer <= n_layers:
             raise ValueError(
@@ -132,20 +145,23 @@ class PrefixEncoder(nn.Module):
             lora_r=part.lora_r, lora_alpha=part.lora_alpha, lora_dropout=part.lora_dropout,
             target_modules=part.target_modules,
         )  # fmt: skip
-        self.vision, self.vision_targets = adapt(vision, c.vision.mode, **lora(c.vision))
+        if self.focus:
+            self.vision, self.vision_targets = vision, None
+        else:
+            self.vision, self.vision_targets = adapt(vision, c.vision.mode, **lora(c.vision))
         self.language, self.language_targets = adapt(language, c.language.mode, **lora(c.language))
 
-        self.image_proj = nn.Linear(vision_width, self.width)  # the "multi-modal projector"
-        self.camera_embed = nn.Parameter(torch.zeros(len(c.cameras), self.width))
+        # The "multi-modal projector" and camera embeddings of the SigLIP path (the focus encoder has its own).
+        self.image_proj = None if self.focus else nn.Linear(vision_width, self.width)
+        self.camera_embed = None if self.focus else nn.Parameter(torch.randn(len(c.cameras), self.width) * 0.02)
         self.state_proj = nn.Linear(c.max_state_dim, self.width)
-        nn.init.normal_(self.camera_embed, std=0.02)
         self.register_buffer("image_mean", torch.tensor(c.vision.image_mean).view(1, 3, 1, 1), persistent=False)
         self.register_buffer("image_std", torch.tensor(c.vision.image_std).view(1, 3, 1, 1), persistent=False)
 
     def train(self, mode: bool = True):
         super().train(mode)
         for part, module in ((self.config.vision, self.vision), (self.config.language, self.language)):
-            if part.mode == "frozen":
+            if part.mode == "frozen" and not (module is self.vision and self.focus):
                 module.eval()  # a frozen model's features are a fixed function of its input: no dropout
         return self
 
@@ -153,15 +169,27 @@ class PrefixEncoder(nn.Module):
         """Trainable parameters of the vision tower and language model that are in `mode`."""
         out = []
         for part, module in ((self.config.vision, self.vision), (self.config.language, self.language)):
+            if module is self.vision and self.focus:
+                continue  # trained from scratch with the rest ("other")
             if part.mode == mode:
                 out.extend(p for p in module.parameters() if p.requires_grad)
         return out
 
+    def encode_focus(self, images: list[Tensor], cond: Tensor) -> tuple[Tensor, dict]:
+        """The focus path: one (B, 3, H, W) uint8 tensor per camera, cond (B, width) -> tokens (B, T, width) with their
+        2-D / slot positions added (the language model numbers its inputs itself), and the encoder's aux dict."""
+        pixels = [(self._unit(i) - self.image_mean) / self.image_std for i in images]
+        tokens, pos, aux = self.vision(pixels, cond)
+        return tokens + pos, aux
+
+    def _unit(self, images: Tensor) -> Tensor:
+        pixels = images.to(self.image_mean.device)
+        return pixels.float() / 255.0 if pixels.dtype == torch.uint8 else pixels.float()
+
     def encode_images(self, images: list[Tensor]) -> Tensor:
         """One (B, 3, H, W) uint8 tensor per camera -> (B, n_cam * image_tokens, width); all cameras in one call."""
         b = images[0].shape[0]
-        pixels = torch.cat(images, 0).to(self.image_mean.device)
-        pixels = pixels.float() / 255.0 if pixels.dtype == torch.uint8 else pixels.float()
+        pixels = self._unit(torch.cat(images, 0))
         pixels = (resize_with_pad(pixels, self.vision_image_size) - self.image_mean) / self.image_std
         with torch.set_grad_enabled(torch.is_grad_enabled() and self.config.vision.mode != "frozen"):
             hidden = self.vision(pixel_values=pixels).last_hidden_state  # (n_cam * B, N, Hv)
@@ -175,17 +203,27 @@ class PrefixEncoder(nn.Module):
             list(texts), padding="longest", truncation=True, max_length=self.config.language.max_length,
             return_tensors="pt",
         )  # fmt: skip
-        device = self.image_proj.weight.device
+        device = self.state_proj.weight.device
         return batch["input_ids"].to(device), batch["attention_mask"].to(device)
 
-    def forward(self, images: list[Tensor], state: Tensor, texts: list[str]) -> tuple[Tensor, Tensor]:
+    def forward(
+        self, images: list[Tensor], state: Tensor, texts: list[str], aux: dict | None = None
+    ) -> tuple[Tensor, Tensor]:
+        """aux: a dict to receive the focus encoder's outputs (for the localisation losses)."""
         c = self.config
         b = state.shape[0]
-        visual = self.encode_images(images)
+        input_ids, text_mask = self.tokenize(texts)
+        text = base_model(self.language).get_input_embeddings()(input_ids)
+        if self.focus:
+            # FiLM from the instruction's input embeddings (mean over its real tokens), before the language model.
+            visual, focus_aux = self.encode_focus(images, masked_mean(text, text_mask == 0))
+            if aux is not None:
+                aux.update(focus_aux)
+        else:
+            visual = self.encode_images(images)
+        text = text.to(visual.dtype)
         padded_state = F.pad(state, (0, c.max_state_dim - state.shape[1]))
         state_token = self.state_proj(padded_state.to(visual.dtype))[:, None]
-        input_ids, text_mask = self.tokenize(texts)
-        text = base_model(self.language).get_input_embeddings()(input_ids).to(visual.dtype)
         embeds = torch.cat([visual, state_token, text], dim=1)
         real = torch.ones(b, visual.shape[1] + 1, dtype=text_mask.dtype, device=text_mask.device)
         attention_mask = torch.cat([real, text_mask], dim=1)

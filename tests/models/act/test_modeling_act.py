@@ -29,7 +29,7 @@ def test_predict_action_chunk_contract_two_cameras_with_text(make_config, make_e
     assert out["action"].shape == (4, 8, 3) and out["valid_prob"].shape == (4, 8)
     assert ((out["valid_prob"] > 0) & (out["valid_prob"] < 1)).all()
     # Actions come back in the dataset's units: the network's normalised output, unnormalised.
-    images, state, texts = policy._inputs(batch)
+    images, state, texts, _ = policy._inputs(batch)
     raw, _, _ = policy.model(images, state, texts)
     torch.testing.assert_close(out["action"], raw * policy.processor.action_std + policy.processor.action_mean)
     assert isinstance(policy, Policy) and POLICIES["act"] is ActPolicy and policy.name == "act"
@@ -54,7 +54,7 @@ def test_loss_ignores_padded_action_values_and_labels_tail_invalid(make_config, 
 def test_bce_target_is_one_for_real_steps_zero_for_padding(make_config, episodes):
     policy = _policy(make_config, episodes).eval()
     batch = episodes.batch(FRAMES, seed=0)
-    images, state, _ = policy._inputs(batch)
+    images, state, _, _ = policy._inputs(batch)
     _, logits, _ = policy.model(images, state)
     target = (~batch["action_is_pad"]).float()
     bce = torch.nn.functional.binary_cross_entropy_with_logits(logits, target).item()

@@ -1,0 +1,375 @@
+"""The `focus` vision backbone: a small GroupNorm conv net that finds the instruction's objects and says where they are.
+
+Beyond both papers (issue 17): on 2 CPU cores a ResNet-18 from random weights never learned to find "the red cylinder"
+among distractors, while a policy given only the relevant objects' pixels did. This backbone makes that focus a
+learned, supervised part of the network that runs on full views:
+
+    image (B, 3, H, W) ─ stem: 2x2/2 conv 16 ─ 3x3/2 conv C ─┬─ 3x3 conv C + FiLM(instruction) ─ 3x3 conv C + FiLM ─ F
+                                                               (stride 4: 24 x 32 cells at 96 x 128)
+    F ─ 1x1 conv ─ K heat-map logits (K = 2 object slots: the sub-task's target, its related object)
+      ├─ spatial softmax per slot ─ keypoint (x, y) in [-1, 1] (soft-argmax) + the slot's pooled features
+      ├─ max logit ─ affine ─ visibility logit per slot
+      └─ TSA (optional) ─ average pool ─ 1x1 conv ─ coarse map tokens (with 2-D sine positions)
+
+Tokens per image: K keypoint tokens (Linear of [x, y, visibility, pooled features]) and the coarse map tokens.
+The heat maps are trained with the relevant-object masks when the batch has them (`localization_loss`), so "where is
+the target" is learned from every pixel of every frame instead of from the action loss alone; at inference they cost
+one 1x1 convolution.
+
+Choices: GroupNorm (per-sample statistics; diffusion_policy's choice for trunks trained from scratch); FiLM from the
+pooled instruction features on the last two convolutions (Perez et al. 2018), zero-initialised so it starts as the
+identity; the stem's 2x2 stride-2 "patchify" costs a tenth of a 3x3 conv at full resolution (scripts/bench_train.py).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import torch
+import torch.nn.functional as F
+from torch import Tensor, nn
+
+from data.keys import FOCUS_POSITIONS, FOCUS_PRESENT, focus_mask_key
+from models.common.vision import TemperatureScaledSpatialAttention, sinusoidal_positions_2d
+
+# The two object slots every sub-task fills: the object it acts on and the one it relates it to (receptacle or base of
+# a place; empty during a grasp).
+FOCUS_SLOTS = ("target", "related")
+GROUP_CHANNELS = 8  # channels per GroupNorm group
+STRIDE = 4  # input pixels per heat-map cell
+
+
+def _group_norm(channels: int) -> nn.GroupNorm:
+    return nn.GroupNorm(max(1, channels // GROUP_CHANNELS), channels)
+
+
+class FiLM(nn.Module):
+    """Feature-wise affine from a conditioning vector: `x * (1 + gamma(c)) + beta(c)`, the identity at init."""
+
+    def __init__(self, cond_dim: int, channels: int):
+        super().__init__()
+        self.proj = nn.Linear(cond_dim, 2 * channels)
+        nn.init.zeros_(self.proj.weight)
+        nn.init.zeros_(self.proj.bias)
+
+    def forward(self, x: Tensor, cond: Tensor) -> Tensor:
+        """x: (N, C, h, w); cond: (N, cond_dim)."""
+        gamma, beta = self.proj(cond)[:, :, None, None].chunk(2, dim=1)
+        return x * (1 + gamma) + beta
+
+
+def soft_argmax(logits: Tensor) -> tuple[Tensor, Tensor]:
+    """logits: (N, K, h, w) -> probabilities (N, K, h, w) (softmax over each map), keypoints (N, K, 2) as (x, y).
+
+    Coordinates are cell centres mapped to [-1, 1] (x: -1 = left edge of the image, y: -1 = top edge), so a keypoint
+    reads the same at any feature resolution; `pixel_coordinates` turns them into pixels.
+    """
+    n, k, h, w = logits.shape
+    probs = logits.flatten(2).float().softmax(-1).view(n, k, h, w)
+    xs = (torch.arange(w, device=logits.device, dtype=probs.dtype) + 0.5) / w * 2 - 1
+    ys = (torch.arange(h, device=logits.device, dtype=probs.dtype) + 0.5) / h * 2 - 1
+    x = (probs.sum(2) * xs).sum(-1)
+    y = (probs.sum(3) * ys).sum(-1)
+    return probs, torch.stack([x, y], dim=-1)
+
+
+def pixel_coordinates(keypoints: Tensor, height: int, width: int) -> Tensor:
+    """(..., 2) keypoints in [-1, 1] -> (..., 2) pixel coordinates (x, y), 0 = centre of the first pixel."""
+    scale = keypoints.new_tensor([width / 2, height / 2])
+    return (keypoints + 1) * scale - 0.5
+
+
+class FocusBackbone(nn.Module):
+    """See the module docstring. forward(images (N, 3, H, W) normalised, cond (N, cond_dim)) -> dict:
+
+    tokens (N, T, dim_model), pos (1, T, dim_model) with T = K + map cells, heat_logits (N, K, h, w) (h = ceil(H/4)),
+    keypoints (N, K, 2) in [-1, 1], visibility_logits (N, K), slot_features (N, K, dim_model) (the keypoint tokens).
+    """
+
+    def __init__(
+        self,
+        dim_model: int,
+        cond_dim: int,
+        channels: int = 32,
+        map_pool: int = 8,
+        use_tsa: bool = True,
+        tsa_temperature: float = 1.0,
+        tsa_kernel_size: int = 7,
+        *,
+        tsa: TemperatureScaledSpatialAttention | None = None,
+    ):
+        super().__init__()
+        if channels < GROUP_CHANNELS or channels % GROUP_CHANNELS:
+            raise ValueError(f"vision.channels={channels} must be a positive multiple of {GROUP_CHANNELS}")
+        if map_pool < 1:
+            raise ValueError(f"vision.map_pool={map_pool} must be >= 1")
+        self.dim_model = dim_model
+        self.map_pool = map_pool
+        k = len(FOCUS_SLOTS)
+        self.stem = nn.Sequential(
+            nn.Conv2d(3, 16, 2, stride=2), _group_norm(16), nn.ReLU(inplace=True),
+            nn.Conv2d(16, channels, 3, stride=2, padding=1), _group_norm(channels), nn.ReLU(inplace=True),
+        )
+        self.conv1 = nn.Conv2d(channels, channels, 3, padding=1)
+        self.norm1 = _group_norm(channels)
+        self.film1 = FiLM(cond_dim, channels)
+        self.conv2 = nn.Conv2d(channels, channels, 3, padding=1)
+        self.norm2 = _group_norm(channels)
+        self.film2 = FiLM(cond_dim, channels)
+        self.heat = nn.Conv2d(channels, k, 1)
+        # Visibility from the peak logit of each slot's map: a present object makes a confident peak.
+        self.visibility_scale = nn.Parameter(torch.ones(k))
+        self.visibility_bias = nn.Parameter(torch.zeros(k))
+        self.slot_proj = nn.Linear(3 + channels, dim_model)
+        self.slot_pos = nn.Parameter(torch.randn(1, k, dim_model) * 0.02)
+        if tsa is not None:
+            self.tsa = tsa
+        elif use_tsa:
+            self.tsa = TemperatureScaledSpatialAttention(tsa_kernel_size, tsa_temperature)
+        else:
+            self.tsa = None
+        self.map_proj = nn.Conv2d(channels + k, dim_model, 1)
+        self._pos_cache: dict[tuple, Tensor] = {}
+
+    def backbone_parameters(self) -> list[nn.Parameter]:
+        """The conv trunk (the loop's `backbone` learning-rate group)."""
+        return [p for m in (self.stem, self.conv1, self.norm1, self.conv2, self.norm2) for p in m.parameters()]
+
+    def _map_positions(self, h: int, w: int, device, dtype) -> Tensor:
+        key = (h, w, device, dtype)
+        if key not in self._pos_cache:
+            self._pos_cache[key] = sinusoidal_positions_2d(h, w, self.dim_model, device=device, dtype=dtype)
+        return self._pos_cache[key]
+
+    def forward(self, images: Tensor, cond: Tensor) -> dict[str, Tensor]:
+        if images.ndim != 4 or images.shape[1] != 3:
+            raise ValueError(f"FocusBackbone expects images (N, 3, H, W), got {tuple(images.shape)}")
+        x = self.stem(images)
+        x = F.relu(self.film1(self.norm1(self.conv1(x)), cond))
+        x = F.relu(self.film2(self.norm2(self.conv2(x)), cond))  # (N, C, h, w)
+        heat = self.heat(x)  # (N, K, h, w)
+        probs, keypoints = soft_argmax(heat)
+        visibility = heat.flatten(2).amax(-1).float() * self.visibility_scale + self.visibility_bias  # (N, K)
+        pooled = torch.einsum("nkhw,nchw->nkc", probs.to(x.dtype), x)
+        slot_in = torch.cat([keypoints.to(x.dtype), torch.sigmoid(visibility).to(x.dtype)[..., None], pooled], -1)
+        slots = self.slot_proj(slot_in)  # (N, K, D)
+
+        fmap = self.tsa(x) if self.tsa is not None else x
+        fmap = torch.cat([fmap, heat.to(fmap.dtype)], dim=1)
+        if self.map_pool > 1:
+            fmap = F.avg_pool2d(fmap, self.map_pool, ceil_mode=True)
+        fmap = self.map_proj(fmap)  # (N, D, h', w')
+        _, _, mh, mw = fmap.shape
+        map_tokens = fmap.flatten(2).transpose(1, 2)
+        pos = torch.cat([self.slot_pos.to(map_tokens.dtype), self._map_positions(mh, mw, fmap.device, fmap.dtype)], 1)
+        return {
+            "tokens": torch.cat([slots, map_tokens], dim=1),
+            "pos": pos,
+            "heat_logits": heat,
+            "keypoints": keypoints,
+            "visibility_logits": visibility,
+            "slot_features": slots,
+        }
+
+
+@dataclass
+class LocalizationConfig:
+    """Object-localisation supervision (issue 17, beyond both papers; focus backbone only): from the visual features,
+    where the current sub-task's objects are. Per camera the heat maps learn the relevant-object masks (cross-entropy),
+    their soft-argmax the mask centroid (L1) and a visibility bit (BCE); with `position_weight > 0` a linear head on
+    every camera's object-slot tokens regresses the objects' 3-D positions (L1 in units of `POSITION_SCALE` m) where
+    the batch has them. Training only: inference skips nothing and computes nothing extra (the heat maps are part
+    of the forward pass anyway). Batches without the targets (no masks in the dataset) train without these terms.
+
+    enabled=False, or weight 0, turns the mask terms off; checkpoints written before the field existed read as off.
+    """
+
+    enabled: bool = False
+    weight: float = 1.0
+    position_weight: float = 1.0
+
+    def errors(self) -> list[str]:
+        out = []
+        if not (self.weight >= 0 and self.position_weight >= 0):
+            out.append(
+                f"localization.weight and position_weight must be >= 0, got {self.weight}, {self.position_weight}"
+            )
+        return out
+
+
+# Object positions enter and leave the networks in units of this many metres (a tabletop spans a few of them).
+POSITION_SCALE = 0.1
+
+
+class PositionTokens(nn.Module):
+    """One token per object slot from its 3-D position (m) and presence (0..1): an MLP of [xyz / POSITION_SCALE,
+    presence] plus a learned slot position. The oracle rung feeds it the true positions, the focus encoder its
+    position head's estimate."""
+
+    def __init__(self, dim_model: int):
+        super().__init__()
+        self.proj = nn.Sequential(nn.Linear(4, dim_model), nn.ReLU(), nn.Linear(dim_model, dim_model))
+        self.pos = nn.Parameter(torch.randn(1, len(FOCUS_SLOTS), dim_model) * 0.02)
+
+    def forward(self, slots: Tensor) -> tuple[Tensor, Tensor]:
+        """slots: (B, K, 4) position (m) + presence -> tokens (B, K, D), pos (B, K, D)."""
+        scaled = torch.cat([slots[..., :3] / POSITION_SCALE, slots[..., 3:]], dim=-1)
+        tokens = self.proj(scaled.to(self.pos.dtype))
+        return tokens, self.pos.expand(slots.shape[0], -1, -1)
+
+
+class FocusEncoder(nn.Module):
+    """Every camera through one shared FocusBackbone, conditioned on the instruction, to encoder tokens.
+
+    forward(images: one (B, 3, H, W) normalised tensor per camera, cond: (B, cond_dim) or None)
+      -> tokens (B, T, D), pos (B, T, D), aux {"focus": the backbone's dict over the n_cam*B images (camera-major),
+         "positions": (B, K, 3) m, the position head's estimate}.
+    T = n_cam * (K + map cells) (+ K position tokens). The FiLM condition of camera c is cond projected to
+    dim_model plus c's embedding (one trunk serves views as different as a top and a wrist camera).
+    """
+
+    def __init__(
+        self,
+        dim_model: int,
+        cond_dim: int,
+        n_cameras: int,
+        channels: int = 32,
+        map_pool: int = 8,
+        use_tsa: bool = True,
+        tsa_temperature: float = 1.0,
+        tsa_kernel_size: int = 7,
+        position_tokens: bool = True,
+    ):
+        super().__init__()
+        k = len(FOCUS_SLOTS)
+        self.backbone = FocusBackbone(
+            dim_model, dim_model, channels, map_pool, use_tsa, tsa_temperature, tsa_kernel_size
+        )
+        self.cond_proj = nn.Linear(cond_dim, dim_model)
+        self.camera_embed = nn.Embedding(n_cameras, dim_model)
+        # Every slot's 3-D position from all cameras' slot tokens (trained by localization.position_weight).
+        self.position_head = nn.Sequential(
+            nn.Linear(n_cameras * k * dim_model, dim_model), nn.ReLU(), nn.Linear(dim_model, k * 3)
+        )
+        self.position_tokens = PositionTokens(dim_model) if position_tokens else None
+
+    def backbone_parameters(self) -> list[nn.Parameter]:
+        """None: `fit.backbone_lr` is for pretrained trunks; this one starts from random weights and trains at
+        `fit.lr` with the rest of the policy."""
+        return []
+
+    def forward(self, images: list[Tensor], cond: Tensor | None) -> tuple[Tensor, Tensor, dict]:
+        n_cam, b, k = len(images), images[0].shape[0], len(FOCUS_SLOTS)
+        camera = self.camera_embed.weight[:, None, :].expand(n_cam, b, -1)
+        film = camera + self.cond_proj(cond.to(camera.dtype))[None] if cond is not None else camera
+        out = self.backbone(torch.cat(images, dim=0), film.reshape(n_cam * b, -1))
+        n = out["tokens"].shape[1]
+        tokens = out["tokens"].view(n_cam, b, n, -1) + self.camera_embed.weight[:, None, None, :]
+        tokens = tokens.permute(1, 0, 2, 3).reshape(b, n_cam * n, -1)  # camera-major
+        pos = out["pos"].repeat(1, n_cam, 1).expand(b, -1, -1)
+        slots = out["slot_features"].view(n_cam, b, -1).permute(1, 0, 2).reshape(b, -1)
+        positions = self.position_head(slots).view(b, k, 3).float() * POSITION_SCALE
+        aux = {"focus": out, "positions": positions}
+        if self.position_tokens is not None:
+            # Present where any camera sees the slot's object (a grasp's empty related slot: nowhere).
+            seen = torch.sigmoid(out["visibility_logits"].float()).view(n_cam, b, k).amax(0)
+            extra, extra_pos = self.position_tokens(torch.cat([positions, seen[..., None]], dim=-1))
+            tokens, pos = torch.cat([tokens, extra.to(tokens.dtype)], 1), torch.cat([pos, extra_pos.to(pos.dtype)], 1)
+        return tokens, pos, aux
+
+
+def position_loss(predicted: Tensor, target: Tensor, present: Tensor) -> Tensor:
+    """L1 over xyz in POSITION_SCALE units, mean over present slots. predicted / target (B, K, 3) m, present (B, K)."""
+    err = (predicted.float() - target.float()).abs().sum(-1) / POSITION_SCALE
+    weight = present.float()
+    return (err * weight).sum() / weight.sum().clamp_min(1.0)
+
+
+def masked_mean(tokens: Tensor, pad: Tensor) -> Tensor:
+    """tokens (B, L, D), pad (B, L) True = padding -> (B, D) mean over the real tokens."""
+    keep = (~pad).to(tokens.dtype)[..., None]
+    return (tokens * keep).sum(1) / keep.sum(1).clamp_min(1.0)
+
+
+def mask_targets(masks: Tensor, cells: tuple[int, int]) -> tuple[Tensor, Tensor, Tensor]:
+    """Relevant-object masks (N, K, H, W) {0, 1} -> per slot the target distribution over the (h, w) heat-map cells
+    (the fraction of each cell the object covers, normalised), its centroid (N, K, 2) in [-1, 1] keypoint coordinates
+    and visibility (N, K) bool (at least one pixel)."""
+    n, k, height, width = masks.shape
+    m = masks.float()
+    area = m.flatten(2).sum(-1)  # (N, K) pixels
+    visible = area >= 1
+    xs = (torch.arange(width, device=m.device, dtype=m.dtype) + 0.5) / width * 2 - 1
+    ys = (torch.arange(height, device=m.device, dtype=m.dtype) + 0.5) / height * 2 - 1
+    safe = area.clamp_min(1.0)
+    centroid = torch.stack([(m.sum(2) * xs).sum(-1) / safe, (m.sum(3) * ys).sum(-1) / safe], dim=-1)
+    h, w = cells
+    cover = F.adaptive_avg_pool2d(m, (h, w)) if (height, width) != (h, w) else m
+    dist = cover / cover.flatten(2).sum(-1).clamp_min(1e-8)[..., None, None]
+    return dist, centroid, visible
+
+
+def localization_loss(out: dict[str, Tensor], masks: Tensor) -> tuple[Tensor, dict[str, float]]:
+    """Heat-map cross-entropy + keypoint L1 to the mask centroid (visible slots) + visibility BCE (all slots).
+
+    out: a FocusBackbone output over N images; masks: (N, K, H, W) {0, 1} relevant-object masks of those images.
+    Returns the loss and metrics: the three parts and the mean keypoint error in pixels of the visible slots.
+    """
+    heat = out["heat_logits"].float()
+    n, k, h, w = heat.shape
+    height, width = masks.shape[-2:]
+    dist, centroid, visible = mask_targets(masks, (h, w))
+    log_p = heat.flatten(2).log_softmax(-1).view(n, k, h, w)
+    weight = visible.float()
+    n_visible = weight.sum().clamp_min(1.0)
+    ce = (-(dist * log_p).flatten(2).sum(-1) * weight).sum() / n_visible
+    err = (out["keypoints"].float() - centroid).abs().sum(-1)  # (N, K) in keypoint units
+    l1 = (err * weight).sum() / n_visible
+    vis = F.binary_cross_entropy_with_logits(out["visibility_logits"].float(), weight)
+    pixels = (pixel_coordinates(out["keypoints"].float(), height, width) - pixel_coordinates(centroid, height, width))
+    px_err = (pixels.norm(dim=-1) * weight).sum() / n_visible
+    loss = ce + l1 + vis
+    metrics = {"loc_ce": ce.item(), "loc_l1": l1.item(), "loc_vis": vis.item(), "loc_px": px_err.item()}
+    if not math.isfinite(metrics["loc_px"]):
+        metrics["loc_px"] = float("nan")
+    return loss, metrics
+
+
+def localization_terms(
+    cfg: LocalizationConfig, batch: Mapping[str, Any], aux: dict, cameras: list[str], device
+) -> tuple[Tensor, dict[str, float]]:
+    """The localisation loss of a policy with a FocusEncoder on whatever targets the batch carries: the mask terms
+    where every camera has `focus.masks.<cam>`, the position term where it has `focus.positions` / `focus.present`."""
+    loss = aux["positions"].new_zeros(())
+    metrics: dict[str, float] = {}
+    mask_keys = [focus_mask_key(cam) for cam in cameras]
+    if cfg.weight > 0 and all(k in batch for k in mask_keys):
+        masks = torch.cat([batch[k].to(device) for k in mask_keys], dim=0)  # camera-major, like the images
+        loc, metrics = localization_loss(aux["focus"], masks)
+        loss = loss + cfg.weight * loc
+    if cfg.position_weight > 0 and FOCUS_POSITIONS in batch and FOCUS_PRESENT in batch:
+        pos_l1 = position_loss(aux["positions"], batch[FOCUS_POSITIONS].to(device), batch[FOCUS_PRESENT].to(device))
+        loss = loss + cfg.position_weight * pos_l1
+        metrics["loc_pos"] = pos_l1.item()
+    return loss, metrics
+
+
+__all__ = [
+    "FOCUS_SLOTS",
+    "LocalizationConfig",
+    "localization_terms",
+    "POSITION_SCALE",
+    "FiLM",
+    "FocusBackbone",
+    "FocusEncoder",
+    "PositionTokens",
+    "localization_loss",
+    "masked_mean",
+    "position_loss",
+    "mask_targets",
+    "pixel_coordinates",
+    "soft_argmax",
+]

@@ -1,0 +1,91 @@
+"""The focus backbone: shapes, keypoint range and coordinates, FiLM start, and a localisation head that learns."""
+
+import numpy as np
+import pytest
+import torch
+
+from models.common.focus import (
+    FOCUS_SLOTS,
+    FocusBackbone,
+    localization_loss,
+    mask_targets,
+    pixel_coordinates,
+    soft_argmax,
+)
+
+K = len(FOCUS_SLOTS)
+
+
+def test_shapes_and_keypoint_range():
+    torch.manual_seed(0)
+    net = FocusBackbone(dim_model=32, cond_dim=16, channels=16, map_pool=4)
+    out = net(torch.randn(3, 3, 48, 64) * 3, torch.randn(3, 16))
+    # Stride 4: 12 x 16 heat-map cells; pooled by 4: a 3 x 4 map -> 12 map tokens after the K slot tokens.
+    assert out["heat_logits"].shape == (3, K, 12, 16)
+    assert out["tokens"].shape == (3, K + 12, 32) and out["pos"].shape == (1, K + 12, 32)
+    assert out["keypoints"].shape == (3, K, 2) and out["visibility_logits"].shape == (3, K)
+    assert out["keypoints"].abs().max() <= 1.0
+    # Odd sizes: ceil division everywhere, and the tokens still line up with their positions.
+    odd = net(torch.randn(2, 3, 50, 70), torch.randn(2, 16))
+    assert odd["tokens"].shape[1] == odd["pos"].shape[1]
+
+
+def test_soft_argmax_of_a_peak_is_its_cell_centre_and_maps_to_pixels():
+    logits = torch.full((1, 1, 6, 8), -1e4)
+    logits[0, 0, 2, 5] = 0.0
+    probs, kp = soft_argmax(logits)
+    assert probs.sum().item() == pytest.approx(1.0)
+    # Cell (row 2, col 5) of 6 x 8: centre at x = (5.5 / 8) * 2 - 1, y = (2.5 / 6) * 2 - 1.
+    assert kp[0, 0].tolist() == pytest.approx([5.5 / 8 * 2 - 1, 2.5 / 6 * 2 - 1], abs=1e-6)
+    # In a 24 x 32 image each cell is 4 x 4 pixels: the centre of cell (2, 5) is pixel (x 21.5, y 9.5).
+    assert pixel_coordinates(kp, 24, 32)[0, 0].tolist() == pytest.approx([21.5, 9.5], abs=1e-4)
+
+
+def test_mask_targets_centroid_visibility_and_cell_distribution():
+    masks = torch.zeros(1, K, 8, 8, dtype=torch.uint8)
+    masks[0, 0, 2:4, 4:6] = 1  # a 2 x 2 square, pixels (x 4..5, y 2..3)
+    dist, centroid, visible = mask_targets(masks, (4, 4))
+    assert visible.tolist() == [[True, False]]
+    assert pixel_coordinates(centroid, 8, 8)[0, 0].tolist() == pytest.approx([4.5, 2.5])
+    assert dist[0, 0].sum().item() == pytest.approx(1.0) and dist[0, 0, 1, 2].item() == pytest.approx(1.0)
+
+
+def test_film_starts_as_the_identity():
+    torch.manual_seed(0)
+    net = FocusBackbone(dim_model=32, cond_dim=16, channels=16).eval()
+    images = torch.randn(2, 3, 32, 32)
+    a, b = net(images, torch.zeros(2, 16)), net(images, torch.randn(2, 16) * 10)
+    torch.testing.assert_close(a["heat_logits"], b["heat_logits"])
+
+
+def _square_batch(rng: np.random.Generator, n: int, h: int = 48, w: int = 64, side: int = 6):
+    """Noisy grey images with one red square at a random place, and its mask as slot 0 (slot 1 empty)."""
+    images = rng.normal(0.0, 0.3, (n, 3, h, w)).astype(np.float32)
+    masks = np.zeros((n, K, h, w), dtype=np.uint8)
+    for i in range(n):
+        y, x = rng.integers(0, h - side), rng.integers(0, w - side)
+        images[i, :, y : y + side, x : x + side] = np.array([2.0, -1.0, -1.0])[:, None, None]
+        masks[i, 0, y : y + side, x : x + side] = 1
+    return torch.from_numpy(images), torch.from_numpy(masks)
+
+
+def test_localization_head_learns_a_moving_squares_centroid_within_2_pixels():
+    torch.manual_seed(0)
+    rng = np.random.default_rng(0)
+    net = FocusBackbone(dim_model=32, cond_dim=8, channels=16, map_pool=4)
+    opt = torch.optim.Adam(net.parameters(), lr=3e-3)
+    cond = torch.zeros(16, 8)
+    for _ in range(300):
+        images, masks = _square_batch(rng, 16)
+        loss, _ = localization_loss(net(images, cond), masks)
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    images, masks = _square_batch(np.random.default_rng(1), 64)
+    with torch.no_grad():
+        out = net(images, torch.zeros(64, 8))
+    _, metrics = localization_loss(out, masks)
+    assert metrics["loc_px"] < 2.0, metrics
+    # The empty slot is reported invisible, the square's slot visible.
+    visible = torch.sigmoid(out["visibility_logits"])
+    assert (visible[:, 0] > 0.5).float().mean() > 0.95 and (visible[:, 1] < 0.5).float().mean() > 0.95
