@@ -34,12 +34,16 @@ def _pose_dims(dims: Sequence[int] | None, size: int, what: str) -> list[int]:
     return dims
 
 
-def align_index(current_pose: np.ndarray, chunk_poses: np.ndarray, dims: Sequence[int] | None = None) -> int:
-    """i* = argmin_i ‖p − p⁽ⁱ⁾‖ (Euclidean) over the pose dimensions `dims` (default: all).
+def align_index(
+    current_pose: np.ndarray, chunk_poses: np.ndarray, dims: Sequence[int] | None = None, window: int | None = None
+) -> int:
+    """i* = argmin_i ‖p − p⁽ⁱ⁾‖ (Euclidean) over the pose dimensions `dims` (default: all), i < `window`.
 
     current_pose: (P,); chunk_poses: (k, P) — `dims` index the last axis of both (for our absolute end-effector
     actions and ee-position states, dims (0, 1, 2) are x, y, z in both). On a tie the earliest index wins: it
-    skips the fewest predicted steps.
+    skips the fewest predicted steps. window: search only the first `window` steps (None = the whole chunk, paper
+    002's rule). A chunk whose path comes back near where it starts (descend, close, lift: the lift ends where the
+    descent began) has its nearest point at the end, and a whole-chunk search then skips the grasp itself.
     """
     p = np.asarray(current_pose, dtype=np.float64)
     c = np.asarray(chunk_poses, dtype=np.float64)
@@ -47,6 +51,10 @@ def align_index(current_pose: np.ndarray, chunk_poses: np.ndarray, dims: Sequenc
         raise ValueError(f"current_pose: expected shape (P,), got {p.shape}")
     if c.ndim != 2 or c.shape[0] < 1:
         raise ValueError(f"chunk_poses: expected shape (k >= 1, P), got {c.shape}")
+    if window is not None:
+        if window < 1:
+            raise ValueError(f"window must be None or >= 1, got {window}")
+        c = c[:window]
     dims = _pose_dims(dims, min(p.shape[0], c.shape[1]), f"current_pose {p.shape} / chunk_poses {c.shape}")
     p, c = p[dims], c[:, dims]
     # np.argmin would silently pick a NaN row; a non-finite pose means something upstream is broken.

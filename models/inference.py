@@ -49,7 +49,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from data.keys import OBS_STATE, TASK, image_key
+from data.keys import FOCUS_POSITIONS, FOCUS_PRESENT, GT_OBJECT_POSITIONS, OBS_STATE, TASK, image_key
 from models.chunking import CompletionChecker, TemporalEnsembler, align_index, aligned_start, shift_chunk
 from models.policy import Policy
 
@@ -107,6 +107,7 @@ class InferencePolicy:
         n_action_steps: int | None = None,
         offset: int = 2,
         align_dims: Sequence[int] = (0, 1, 2),
+        align_window: int | None = None,
         ensemble_m: float = 0.01,
         completion_n: int = 3,
         completion_threshold: float = 0.75,
@@ -119,9 +120,10 @@ class InferencePolicy:
 
         n_action_steps: actions executed per chunk in naive/align/shift (default: the policy config's);
         offset: align/shift resume at i* + offset (paper 002 Table 3: 2 is best); align_dims: pose dims of both
-        observation.state and action; ensemble_m: temporal-ensembling coefficient; completion_n /
-        completion_threshold: the checker; steps_per_subtask: for switching="fixed"; max_steps_per_subtask:
-        the fallback budget (None = none); on_nan: "raise" | "hold".
+        observation.state and action; align_window: search i* in the chunk's first `align_window` steps only
+        (None = the whole chunk; see `models.chunking.align_index`); ensemble_m: temporal-ensembling coefficient;
+        completion_n / completion_threshold: the checker; steps_per_subtask: for switching="fixed";
+        max_steps_per_subtask: the fallback budget (None = none); on_nan: "raise" | "hold".
         """
         cfg = policy.config
         errors: list[str] = []
@@ -147,6 +149,10 @@ class InferencePolicy:
             and all(_is_int(d) and 0 <= d < pose_dims for d in align_dims)
             and len(set(align_dims)) == len(align_dims),
             f"align_dims must be distinct indices in [0, min(state_dim, action_dim)={pose_dims}), got {align_dims}",
+        )
+        need(
+            align_window is None or _is_pos_int(align_window),
+            f"align_window must be None or an integer >= 1, got {align_window!r}",
         )
         need(math.isfinite(ensemble_m), f"ensemble_m must be finite, got {ensemble_m!r}")
         need(_is_pos_int(completion_n), f"completion_n must be an integer >= 1, got {completion_n!r}")
@@ -182,8 +188,12 @@ class InferencePolicy:
         self.image_size = tuple(int(s) for s in cfg.image_size)  # (H, W)
         self.state_dim, self.action_dim = int(cfg.state_dim), int(cfg.action_dim)
         self.uses_text = bool(getattr(cfg, "use_text", True))
+        # The oracle rung (vision.backbone="oracle") reads the true positions of the sub-task's objects: the
+        # observation carries ground_truth.object_positions and reset() the plan's object ids.
+        self.privileged = bool(getattr(cfg, "privileged", False))
         self.execution, self.switching, self.on_nan = execution, switching, on_nan
         self.n_action_steps, self.offset, self.align_dims = int(n_action_steps), int(offset), align_dims
+        self.align_window = align_window
         self.steps_per_subtask = (
             list(steps_per_subtask) if isinstance(steps_per_subtask, Sequence) else steps_per_subtask
         )
@@ -194,15 +204,23 @@ class InferencePolicy:
         self.plan: list[str] | None = None
         # Ready to run as one instruction-free sub-task where that makes sense; otherwise __call__ waits for
         # reset(plan) (a text policy needs instructions, a per-sub-task step list needs its sub-tasks).
-        if not self.uses_text and not (isinstance(self.steps_per_subtask, list) and len(self.steps_per_subtask) > 1):
+        per_subtask = isinstance(self.steps_per_subtask, list) and len(self.steps_per_subtask) > 1
+        if not self.uses_text and not self.privileged and not per_subtask:
             self.reset()
 
     # ---- episode / plan ---------------------------------------------------------------------------------------
 
-    def reset(self, plan: Sequence[str] | None = None, instruction: str | None = None) -> None:
+    def reset(
+        self,
+        plan: Sequence[str] | None = None,
+        instruction: str | None = None,
+        plan_objects: Sequence[Sequence[int]] | None = None,
+    ) -> None:
         """Start an episode. plan: the per-sub-task instructions, in order; instruction: a single-task shorthand.
 
         With neither, the episode is one sub-task without an instruction, which only a text-free policy accepts.
+        plan_objects: per sub-task its (target id, related id) instance ids (0 = none); only a privileged (oracle)
+        policy reads them, to pick its sub-task's rows of the observation's ground_truth.object_positions.
         """
         if plan is not None and instruction is not None:
             raise ValueError("reset() takes plan or instruction, not both")
@@ -225,6 +243,13 @@ class InferencePolicy:
                 f"steps_per_subtask has {len(self.steps_per_subtask)} entries but the plan has {len(plan)} "
                 f"sub-tasks: {plan!r:.200}"
             )
+        if self.privileged:
+            if plan_objects is None or len(plan_objects) != len(plan):
+                raise ValueError(
+                    f"this policy reads the true object positions (vision.backbone='oracle'): reset() needs "
+                    f"plan_objects, one (target id, related id) per sub-task of the {len(plan)}, got {plan_objects!r}"
+                )
+            self.plan_objects = [tuple(int(i) for i in ids) for ids in plan_objects]
         self.plan = plan
         self.subtask_index = 0
         self.done = False
@@ -331,7 +356,7 @@ class InferencePolicy:
             raise ValueError(f"n_action_steps={self.n_action_steps} is longer than the predicted chunk (k={k})")
         start = 0
         if self.execution in ("align", "shift") and not self._first_chunk:
-            i_star = align_index(state, actions, self.align_dims)
+            i_star = align_index(state, actions, self.align_dims, self.align_window)
             if self.execution == "shift":
                 actions = shift_chunk(actions, state, self.align_dims, anchor=i_star)
             start = aligned_start(i_star, self.offset, k)
@@ -393,6 +418,19 @@ class InferencePolicy:
             )
         return state.astype(np.float32)
 
+    def _privileged_inputs(self, obs: Mapping[str, np.ndarray]) -> dict[str, torch.Tensor]:
+        if GT_OBJECT_POSITIONS not in obs:
+            raise ValueError(
+                f"observation is missing key '{GT_OBJECT_POSITIONS}' (the oracle policy reads the true object "
+                f"positions); observation has keys {sorted(obs)}"
+            )
+        positions = np.asarray(obs[GT_OBJECT_POSITIONS], dtype=np.float32).reshape(-1, 3)
+        rows, present = _privileged_rows(positions, self.plan_objects[self.subtask_index])
+        return {
+            FOCUS_POSITIONS: torch.from_numpy(rows).unsqueeze(0).to(self.device),
+            FOCUS_PRESENT: torch.from_numpy(present).unsqueeze(0).to(self.device),
+        }
+
     @torch.inference_mode()
     def _predict(self, obs: Mapping[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray, float]:
         """One policy call on a batch of 1. Returns actions (k, D) float32, valid_prob (k,) float32, seconds."""
@@ -406,6 +444,8 @@ class InferencePolicy:
         state = np.asarray(obs[OBS_STATE], dtype=np.float32)
         batch[OBS_STATE] = torch.from_numpy(state.copy()).unsqueeze(0).to(self.device)
         batch[TASK] = [self.plan[self.subtask_index]]
+        if self.privileged:
+            batch.update(self._privileged_inputs(obs))
         t0 = time.perf_counter()
         out = self.policy.predict_action_chunk(batch)
         actions = out["action"].detach().float().cpu().numpy()
@@ -420,6 +460,14 @@ class InferencePolicy:
             # A broken model, not bad input: holding would hide it.
             raise RuntimeError(f"policy returned non-finite actions or valid_prob for task {batch[TASK][0]!r}")
         return actions[0], valid[0], seconds
+
+
+def _privileged_rows(positions: np.ndarray, ids: Sequence[int]) -> tuple[np.ndarray, np.ndarray]:
+    """Rows of (N, 3) instance positions for slot ids (1-based, 0 = empty) -> positions (K, 3), present (K,)."""
+    ids = np.asarray(ids, dtype=np.int64)
+    present = (ids > 0) & (ids <= len(positions))
+    rows = np.where(present[:, None], positions[np.clip(ids - 1, 0, len(positions) - 1)], 0.0)
+    return rows.astype(np.float32), present
 
 
 def _is_int(x: Any) -> bool:

@@ -67,6 +67,11 @@ class EvalConfig:
     task: str = "pick_place"
     execution: str = "align"  # naive | ensemble | align | shift (InferencePolicy)
     offset: int = 2  # align / shift: resume at i* + offset (paper 002 Table 3)
+    # align / shift: look for i* in the chunk's first `align_window` steps only (None = the whole chunk, paper 002's
+    # rule). A grasp chunk descends, closes and lifts back to where it began; searched whole, its nearest point is
+    # the end and execution skips the grasp (measured on one checkpoint, 30 clean episodes: whole chunk 16/30,
+    # window 5 22/30, window 3 21/30, naive 22/30).
+    align_window: int | None = 5
     switching: str = "mask"  # mask | fixed
     # Any other InferencePolicy keyword (completion_n, completion_threshold, steps_per_subtask,
     # max_steps_per_subtask, n_action_steps, ensemble_m, ...).
@@ -107,7 +112,9 @@ def validate_eval(cfg: EvalConfig) -> None:
             raise ConfigError(f"eval.{name}={getattr(cfg, name)} must be >= 0")
     if cfg.max_steps is not None and cfg.max_steps < 1:
         raise ConfigError(f"eval.max_steps={cfg.max_steps} must be None or >= 1")
-    clash = {"execution", "offset", "switching", "device"} & set(cfg.policy_opts)
+    if cfg.align_window is not None and cfg.align_window < 1:
+        raise ConfigError(f"eval.align_window={cfg.align_window} must be None or >= 1")
+    clash = {"execution", "offset", "align_window", "switching", "device"} & set(cfg.policy_opts)
     if clash:
         raise ConfigError(f"eval.policy_opts sets {sorted(clash)}; use eval.<name> instead")
 
@@ -245,6 +252,23 @@ def _plan(env, info: dict) -> tuple[list[str], list[str]]:
     return list(plan), ["subtask"] * len(plan)
 
 
+def _plan_objects(env) -> list[tuple[int, int]]:
+    """(target id, related id) of every sub-task of the tabletop's episode, for a privileged (oracle) policy."""
+    spec = getattr(env.unwrapped, "task_spec", None)
+    if spec is None:
+        raise ValueError(f"the oracle policy needs the tabletop's task spec; env {env} has none")
+    return [tuple(int(i) for i in s.objects) for s in spec.subtasks]
+
+
+def _with_object_positions(obs: dict, info: dict) -> dict:
+    """obs + ground_truth.object_positions (the env's info: row i = instance id i + 1)."""
+    from data.keys import GT_OBJECT_POSITIONS
+
+    if "object_positions" not in info:
+        raise ValueError("the oracle policy needs info['object_positions'] (the tabletop's privileged state)")
+    return {**obs, GT_OBJECT_POSITIONS: np.asarray(info["object_positions"], dtype=np.float32)}
+
+
 def _fps(env, default: float) -> float:
     """Control rate (Hz): the tabletop's `fps`, else the env's metadata["render_fps"], else `default`."""
     unwrapped = env.unwrapped
@@ -348,7 +372,12 @@ def rollout(
     plan, or the env truncates, or `budget` steps (`stop_when_done=False`: only the last two)."""
     obs, info = env.reset(seed=seed)
     plan, kinds = _plan(env, info)
-    policy.reset(plan=plan)
+    # The oracle rung reads the true positions of the sub-task's objects (simulator state, tabletop only).
+    privileged = bool(getattr(policy, "privileged", False))
+    if privileged:
+        policy.reset(plan=plan, plan_objects=_plan_objects(env))
+    else:
+        policy.reset(plan=plan)
     fps = _fps(env, default_fps)
     ee = [np.asarray(obs[OBS_STATE], dtype=np.float64)[:3]]
     actions, replanned, subtask, success, latency, forward = [], [], [], [], [], []
@@ -358,7 +387,7 @@ def rollout(
     subtask_success = [False] * len(plan)
     for t in range(budget):
         started = time.perf_counter()
-        action = policy(obs)
+        action = policy(_with_object_positions(obs, info) if privileged else obs)
         latency.append(time.perf_counter() - started)
         last = policy.last_info
         index = int(last.get("subtask_index", policy.subtask_index))
@@ -430,7 +459,13 @@ def _load_policy(checkpoint: str, cfg: EvalConfig, execution: str):
     from models.inference import InferencePolicy
 
     return InferencePolicy.from_pretrained(
-        checkpoint, device="cpu", execution=execution, offset=cfg.offset, switching=cfg.switching, **cfg.policy_opts
+        checkpoint,
+        device="cpu",
+        execution=execution,
+        offset=cfg.offset,
+        align_window=cfg.align_window,
+        switching=cfg.switching,
+        **cfg.policy_opts,
     )
 
 

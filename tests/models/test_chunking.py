@@ -52,6 +52,20 @@ def test_align_index_tie_takes_the_earliest_step():
     assert align_index(np.array([0.5]), chunk) == 0
 
 
+def test_align_index_window_keeps_a_returning_path_from_skipping_ahead():
+    # Descend, close and lift back: z of a grasp chunk, gripper closing half way. At the top the whole-chunk argmin
+    # is the lift's end (the grasp would be skipped); within the first steps it is the start.
+    z = np.array([0.10, 0.08, 0.06, 0.04, 0.03, 0.03, 0.03, 0.05, 0.07, 0.09, 0.101])
+    chunk = np.stack([np.zeros_like(z), np.zeros_like(z), z], axis=1)
+    top = np.array([0.0, 0.0, 0.1009])
+    assert align_index(top, chunk) == 10
+    assert align_index(top, chunk, window=5) == 0
+    assert align_index(np.array([0.0, 0.0, 0.05]), chunk, window=5) == 2
+    assert align_index(top, chunk, window=100) == 10  # a window longer than the chunk is the whole chunk
+    with pytest.raises(ValueError, match="window"):
+        align_index(top, chunk, window=0)
+
+
 def test_align_index_bad_input():
     chunk = _line_chunk()
     with pytest.raises(ValueError, match="dims"):

@@ -167,6 +167,17 @@ def test_align_starts_the_next_chunk_at_i_star_plus_offset(act, monkeypatch):
     assert len(calls) == 3 and wrapper.last_info["i_star"] == 0 and wrapper.last_info["start"] == 2
 
 
+def test_align_window_limits_where_i_star_is_looked_for(act, monkeypatch):
+    stub(monkeypatch, act)
+    wrapper = InferencePolicy(act, execution="align", offset=1, align_window=3)
+    for _ in range(N_STEPS):
+        wrapper(obs())
+    wrapper(obs(state=(0.61, 1.0, 0.0, 0.0)))  # nearest step 6, but only steps 0..2 are searched
+    assert wrapper.last_info["i_star"] == 2 and wrapper.last_info["start"] == 3
+    with pytest.raises(ValueError, match="align_window"):
+        InferencePolicy(act, execution="align", align_window=0)
+
+
 def test_align_past_the_end_executes_the_last_action_then_replans(act, monkeypatch):
     calls = stub(monkeypatch, act)
     wrapper = InferencePolicy(act, execution="align", offset=2)
@@ -422,3 +433,35 @@ def test_tabletop_rollout_plumbing(act, execution):
         assert wrapper.steps == 30 and wrapper.done and wrapper.subtask_index == len(plan) == 2
     finally:
         env.close()
+
+
+# ---- the oracle rung ------------------------------------------------------------------------------------------
+
+
+def test_oracle_policy_reads_its_sub_tasks_true_object_positions():
+    from data.keys import FOCUS_POSITIONS, FOCUS_PRESENT, GT_OBJECT_POSITIONS
+
+    torch.manual_seed(0)
+    oracle = make_policy("act", {**TINY, "vision": {"backbone": "oracle"}}, STATS)
+    assert oracle.config.privileged
+    wrapper = InferencePolicy(oracle, execution="naive")
+    with pytest.raises(ValueError, match="plan_objects"):
+        wrapper.reset(plan=[""])
+    wrapper.reset(plan=["", ""], plan_objects=[(2, 0), (2, 1)])
+    with pytest.raises(ValueError, match=GT_OBJECT_POSITIONS):
+        wrapper(obs())
+    seen = []
+    real = oracle.predict_action_chunk
+    oracle.predict_action_chunk = lambda batch: seen.append(batch) or real(batch)
+    positions = np.array([[0.1, 0.2, 0.0], [0.3, -0.1, 0.02], [0.0, 0.0, 0.0]], np.float32)
+    wrapper({**obs(), GT_OBJECT_POSITIONS: positions})
+    # Sub-task 0 is about instance 2 (row 1) with no related object.
+    np.testing.assert_array_equal(seen[0][FOCUS_POSITIONS][0].numpy(), [positions[1], [0.0, 0.0, 0.0]])
+    assert seen[0][FOCUS_PRESENT][0].tolist() == [True, False]
+    # Other positions, other actions: the policy reads them.
+    batch = {k: v.clone() if torch.is_tensor(v) else v for k, v in seen[0].items()}
+    with torch.no_grad():
+        a = oracle.predict_action_chunk(batch)["action"]
+        batch[FOCUS_POSITIONS][0, 0] += 0.2
+        b = oracle.predict_action_chunk(batch)["action"]
+    assert not torch.allclose(a, b)
