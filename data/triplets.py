@@ -55,6 +55,10 @@ class TripletsConfig:
     crop_min_side: int = 16  # pixels; a tiny or distant object still gets some context
     views_as_episodes: bool = True
     preview: bool = True
+    # Whether `stage=all` writes this views dataset. Off by default: `stage=fit` derives the same masked / crop
+    # views in memory from DIR/segment (data/sample_views.py), and writing them cost minutes of the main job's
+    # budget; turn it on to train a stock LeRobot trainer on the triplets (`stage=triplets` always writes).
+    write: bool = False
     repo_id: str = "local/tabletop_triplets"
     captions: CaptionConfig = field(default_factory=CaptionConfig)
     augment: AugmentConfig = field(default_factory=AugmentConfig)

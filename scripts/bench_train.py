@@ -1,20 +1,19 @@
-"""Training speed: our ACT (fit loop, frame cache) against LeRobot's ACT (its dataset, DataLoader and
-processor pipeline), at the same size on the same LeRobotDataset, in one command.
+"""Training speed in `stage=fit`: the CPU demo's ACT (configs/policy/act.yaml: the focus backbone with localisation,
+frozen MiniLM text, TSA, BCA, mask head) against the same ACT with ResNet-18, and LeRobot's ACT (its dataset,
+DataLoader and processor pipeline) at the same transformer size, on the same LeRobotDataset, in one command.
 
-    .venv/bin/python scripts/bench_train.py [--dataset DIR/collect] [--steps 30] [--batch 8] [--amp]
+    .venv/bin/python scripts/bench_train.py [--dataset DIR/collect --segments DIR/segment] [--steps 30] [--batch 32]
 
-Same size = dim_model, heads, feed-forward width, encoder/decoder/VAE layers, chunk, image size, batch;
-no text, no BCA, no pretrained backbone (random ResNet-18 in both). Both are timed end to end (data
-loading + forward + backward + AdamW step) after `--warmup` untimed steps; prints samples/s of each,
-the ratio, and our data-wait share of the step. Without --dataset it collects 6 pick_place episodes.
---amp also times ours under bf16 autocast (what `fit.amp=bf16` does; on a CPU, channels-last convolutions)
-and prints its ratio to ours in fp32.
+Ours run through `train.loop.fit` (the stage's own loop, data from the segment output: in-memory views, random
+shift, focus targets) and report the loop's samples/s over the timed steps (the first `--warmup` steps excluded);
+LeRobot's is timed end to end (data loading + forward + backward + AdamW step), no text, no pretrained backbone.
+Prints samples/s of each and the ratios. Without --dataset it collects and segments 6 pick_place episodes.
+--amp also times ours under bf16 autocast (`fit.amp=bf16`) and prints its ratio to fp32.
 """
 
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 import tempfile
 import time
@@ -24,52 +23,52 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from data.sim.gl import ensure_gl  # noqa: E402
 
 ensure_gl()
+ROOT = Path(__file__).resolve().parents[1]
 
 import torch  # noqa: E402
 from torch.utils.data import DataLoader  # noqa: E402
 
-SIZE = {
-    "dim_model": 256,
-    "n_heads": 8,
-    "dim_feedforward": 1024,
-    "n_encoder_layers": 2,
-    "n_decoder_layers": 1,
-    "n_vae_encoder_layers": 2,
-    "chunk_size": 20,
-}
+from train.results import machine_description  # noqa: E402
 
 
-def bench_ours(root: Path, repo_id: str, steps: int, warmup: int, batch: int, device: str, bf16: bool = False) -> dict:
-    from data.training_set import TrainingSetConfig, collate, train_val_datasets
-    from models.policy import make_policy
+def demo_policy() -> dict:
+    """configs/policy/act.yaml, resolved (the CPU demo's ACT), without its `name`."""
+    from omegaconf import OmegaConf
 
-    data_cfg = TrainingSetConfig(chunk_size=SIZE["chunk_size"], views="full", val_fraction=0.0)
-    train_set, _ = train_val_datasets(root, repo_id, data_cfg, seed=0)
-    policy_cfg = {
-        **SIZE,
-        "n_action_steps": SIZE["chunk_size"],
-        "cameras": list(train_set.camera_names),
-        "state_dim": train_set.state_dim,
-        "action_dim": train_set.action_dim,
-        "image_size": list(train_set.image_shape[1:]),
-        "text": {"mode": "none"},
-        "use_bca": False,
-    }
-    policy = make_policy("act", policy_cfg, train_set.stats).to(device)
-    groups = policy.parameter_groups()
-    optimizer = torch.optim.AdamW(
-        [{"params": groups["backbone"], "lr": 1e-5}, {"params": groups["other"]}], lr=1e-4, fused=device == "cuda"
-    )
-    loader = DataLoader(train_set, batch_size=batch, shuffle=True, drop_last=True, collate_fn=collate)
+    from train.config import register_configs
 
-    def loss_of(b: dict) -> torch.Tensor:
-        with torch.autocast(device_type=torch.device(device).type, dtype=torch.bfloat16, enabled=bf16):
-            return policy(b, 0)[0]
-
-    return _timed(policy, optimizer, loader, steps, warmup, device, loss_of)
+    register_configs()
+    cfg = OmegaConf.to_container(OmegaConf.load(ROOT / "configs" / "policy" / "act.yaml"), resolve=True)
+    cfg.pop("name")
+    return cfg
 
 
-def bench_lerobot(root: Path, repo_id: str, steps: int, warmup: int, batch: int, device: str, workers: int) -> dict:
+def transformer_size(policy: dict) -> dict:
+    keys = ("dim_model", "n_heads", "dim_feedforward", "n_encoder_layers", "n_decoder_layers", "n_vae_encoder_layers")
+    return {**{k: policy[k] for k in keys}, "chunk_size": policy["chunk_size"], "use_vae": policy["use_vae"]}
+
+
+def bench_fit(root: Path, repo_id: str, segments: Path | None, policy: dict, steps: int, warmup: int, batch: int,
+              device: str, bf16: bool = False) -> dict:
+    """samples/s of `train.loop.fit` over `steps` steps after `warmup` (two runs: warmup, warmup + steps)."""
+    from train.loop import FitConfig, fit
+
+    def run(n: int) -> dict:
+        with tempfile.TemporaryDirectory() as out:
+            cfg = FitConfig(repo_id=repo_id, steps=n, batch_size=batch, warmup_steps=1, save_every=10**9,
+                            val_every=10**9, logger="none", device=device, amp="bf16" if bf16 else "none")
+            cfg.data.val_fraction = 0.0
+            torch.manual_seed(0)
+            return fit(cfg, "act", policy, Path(out), root, seed=0, segments=segments)
+
+    short, long = run(warmup), run(warmup + steps)
+    seconds = long["step_time_s"] - short["step_time_s"]
+    return {"samples_per_s": steps * batch / seconds, "seconds": seconds}
+
+
+def bench_lerobot(
+    root: Path, repo_id: str, size: dict, steps: int, warmup: int, batch: int, device: str, workers: int
+) -> dict:
     from lerobot.configs.types import FeatureType
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
     from lerobot.policies.act.configuration_act import ACTConfig
@@ -88,15 +87,15 @@ def bench_lerobot(root: Path, repo_id: str, steps: int, warmup: int, batch: int,
     cfg = ACTConfig(
         input_features=inputs,
         output_features=outputs,
-        n_action_steps=SIZE["chunk_size"],
+        n_action_steps=size["chunk_size"],
         pretrained_backbone_weights=None,
         device=device,
-        **SIZE,
+        **size,
     )
     policy = ACTPolicy(cfg).to(device)
     preprocess, _ = make_act_pre_post_processors(cfg, dataset_stats=probe.meta.stats)
     dataset = LeRobotDataset(
-        repo_id, root=root, delta_timestamps={keys.ACTION: [i / probe.fps for i in range(SIZE["chunk_size"])]}
+        repo_id, root=root, delta_timestamps={keys.ACTION: [i / probe.fps for i in range(size["chunk_size"])]}
     )
     optimizer = torch.optim.AdamW(policy.get_optim_params(), lr=1e-4)
     # As lerobot-train does: its language-aware collate where the dataset has language columns.
@@ -144,52 +143,49 @@ def _timed(policy, optimizer, loader, steps: int, warmup: int, device: str, loss
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--dataset", type=Path, default=None)
+    parser.add_argument("--segments", type=Path, default=None, help="stage=segment's output for --dataset")
     parser.add_argument("--repo-id", default="local/tabletop")
     parser.add_argument("--steps", type=int, default=30)
     parser.add_argument("--warmup", type=int, default=3)
-    parser.add_argument("--batch", type=int, default=8)
+    parser.add_argument("--batch", type=int, default=32)
     parser.add_argument("--device", default="cuda" if torch.cuda.is_available() else "cpu")
     # LeRobot decodes video per sample; DataLoader workers are how its users hide that (lerobot-train: 4).
     parser.add_argument("--lerobot-workers", type=int, default=2)
     parser.add_argument("--amp", action="store_true", help="also time ours under bf16 autocast")
     args = parser.parse_args()
+    policy = demo_policy()
+    resnet = {**policy, "vision": {**policy["vision"], "backbone": "resnet18"}, "localization": {"enabled": False}}
+    size = transformer_size(policy)
     with tempfile.TemporaryDirectory() as tmp:
-        root = args.dataset
+        root, segments = args.dataset, args.segments
         if root is None:
             from data.collect import collect_demonstrations
+            from data.segment import SegmentConfig, segment_dataset
             from train.config import CollectConfig, EnvConfig
 
-            root = Path(tmp) / "collect"
+            root, segments = Path(tmp) / "collect", Path(tmp) / "segment"
             collect_demonstrations(root, CollectConfig(episodes=6, contact_sheet=False), EnvConfig(), seed=0)
+            segment_dataset(segments, SegmentConfig(), root, repo_id=args.repo_id)
+        timing = (args.steps, args.warmup, args.batch, args.device)
         torch.manual_seed(0)
-        theirs = bench_lerobot(
-            root, args.repo_id, args.steps, args.warmup, args.batch, args.device, args.lerobot_workers
-        )
-        torch.manual_seed(0)
-        ours = bench_ours(root, args.repo_id, args.steps, args.warmup, args.batch, args.device)
+        theirs = bench_lerobot(root, args.repo_id, size, *timing, args.lerobot_workers)
+        focus = bench_fit(root, args.repo_id, segments, policy, *timing)
+        r18 = bench_fit(root, args.repo_id, segments, resnet, *timing)
         if args.amp:
-            torch.manual_seed(0)
-            ours_bf16 = bench_ours(root, args.repo_id, args.steps, args.warmup, args.batch, args.device, bf16=True)
-    name = torch.cuda.get_device_name() if args.device == "cuda" else f"{os.cpu_count()} CPUs"
+            focus_bf16 = bench_fit(root, args.repo_id, segments, policy, *timing, bf16=True)
+    cpu = machine_description()
+    name = torch.cuda.get_device_name() if args.device == "cuda" else cpu
     print()
-    print(
-        f"machine: {name}, torch threads {torch.get_num_threads()}; batch {args.batch}, {args.steps} timed steps, "
-        f"size {SIZE}"
-    )
-    print(
-        f"LeRobot ACT ({args.lerobot_workers} loader workers): {theirs['samples_per_s']:8.1f} samples/s "
-        f"({theirs['params'] / 1e6:.1f}M params), "
-        f"data wait {100 * theirs['data_wait']:.1f}% of the step"
-    )
-    print(
-        f"our ACT (frame cache, no workers): {ours['samples_per_s']:8.1f} samples/s "
-        f"({ours['params'] / 1e6:.1f}M params), "
-        f"data wait {100 * ours['data_wait']:.1f}% of the step"
-    )
-    print(f"ratio ours / LeRobot: {ours['samples_per_s'] / theirs['samples_per_s']:.2f}x")
+    print(f"machine: {name}, torch threads {torch.get_num_threads()}; batch {args.batch}, {args.steps} timed steps")
+    print(f"transformer size (all three): {size}")
+    print(f"LeRobot ACT, ResNet-18 ({args.lerobot_workers} loader workers): {theirs['samples_per_s']:8.1f} samples/s")
+    print(f"our ACT, ResNet-18 (stage=fit):                  {r18['samples_per_s']:8.1f} samples/s")
+    print(f"our CPU-demo ACT, focus backbone (stage=fit):    {focus['samples_per_s']:8.1f} samples/s")
+    print(f"ratio focus / ResNet-18 (ours): {focus['samples_per_s'] / r18['samples_per_s']:.2f}x")
+    print(f"ratio focus (ours) / LeRobot ACT: {focus['samples_per_s'] / theirs['samples_per_s']:.2f}x")
     if args.amp:
-        print(f"our ACT, bf16 autocast:           {ours_bf16['samples_per_s']:8.1f} samples/s")
-        print(f"ratio ours bf16 / ours fp32: {ours_bf16['samples_per_s'] / ours['samples_per_s']:.2f}x")
+        print(f"our CPU-demo ACT, bf16 autocast:                 {focus_bf16['samples_per_s']:8.1f} samples/s")
+        print(f"ratio bf16 / fp32: {focus_bf16['samples_per_s'] / focus['samples_per_s']:.2f}x")
 
 
 if __name__ == "__main__":

@@ -244,8 +244,12 @@ def fit(
     run_dir: Path,
     dataset_root: Path,
     seed: int = 0,
+    segments: Path | None = None,
 ) -> dict[str, Any]:
-    """Train `policy_name` on the LeRobotDataset at `dataset_root`; checkpoints go to `run_dir/checkpoints`."""
+    """Train `policy_name` on the LeRobotDataset at `dataset_root`; checkpoints go to `run_dir/checkpoints`.
+
+    segments: stage=segment's output for that dataset (sub-task boundaries and instructions, in-memory masked /
+    crop views, localisation targets; see data.training_set.ChunkDataset)."""
     from models.policy import make_policy
 
     validate_fit(cfg)
@@ -262,7 +266,7 @@ def fit(
 
     # Data: chunk windows follow the policy's chunk size; one place says how long a chunk is.
     data_cfg = dataclasses.replace(cfg.data, chunk_size=int(policy_cfg.get("chunk_size", cfg.data.chunk_size)))
-    train_set, val_set = train_val_datasets(dataset_root, cfg.repo_id, data_cfg, seed=seed)
+    train_set, val_set = train_val_datasets(dataset_root, cfg.repo_id, data_cfg, seed=seed, segments=segments)
     train_eps, val_eps = list(train_set.episodes), list(val_set.episodes) if val_set is not None else []
 
     policy_cfg = _fill_policy_config(policy_cfg, train_set)

@@ -102,7 +102,8 @@ def run_triplets(cfg: Config) -> StageOutput:
         "seed": cfg.seed,
         "debug": cfg.debug,
         "segment_marker": _marker_time(segment_root),
-        "triplets": dataclasses.asdict(cfg.triplets),
+        # `write` only says whether stage=all builds this; it does not change what is built.
+        "triplets": {k: v for k, v in dataclasses.asdict(cfg.triplets).items() if k != "write"},
     }
 
     def build(tmp: Path) -> dict:
@@ -141,20 +142,29 @@ def _merged(base: dict, change: dict) -> dict:
     return out
 
 
-def _fit_dataset(cfg: Config) -> tuple[Path, str]:
-    """fit.dataset if given, else DIR/triplets when complete, else DIR/collect."""
+def _fit_dataset(cfg: Config) -> tuple[Path, str, Path | None]:
+    """(dataset root, repo id, segment output or None) of the fit: fit.dataset if given; else DIR/triplets when
+    complete (a views dataset on disk); else DIR/segment when complete (its source dataset, with the views and
+    localisation targets derived in memory from its sub-tasks and masks); else DIR/collect."""
+    from data.segment.layout import read_source
     from train.atomic import is_complete
 
     if cfg.fit.dataset:
         root = Path(cfg.fit.dataset).expanduser().resolve()
         if not (root / "meta" / "info.json").is_file():
             raise ConfigError(f"fit.dataset={cfg.fit.dataset} is not a LeRobotDataset (no meta/info.json)")
-        return root, cfg.fit.repo_id
-    for stage, repo_id in (("triplets", cfg.triplets.repo_id), ("collect", cfg.collect.repo_id)):
-        root = data_root(cfg) / stage
-        if is_complete(root):
-            return root.resolve(), repo_id
-    raise ConfigError(f"stage=fit needs fit.dataset=PATH or a completed {data_root(cfg) / 'triplets'} or collect")
+        return root, cfg.fit.repo_id, None
+    triplets, segment, collect = (data_root(cfg) / name for name in ("triplets", "segment", "collect"))
+    if is_complete(triplets):
+        return triplets.resolve(), cfg.triplets.repo_id, None
+    if is_complete(segment):
+        source = read_source(segment)
+        return Path(source["root"]).resolve(), source.get("repo_id", cfg.collect.repo_id), segment.resolve()
+    if is_complete(collect):
+        return collect.resolve(), cfg.collect.repo_id, None
+    raise ConfigError(
+        f"stage=fit needs fit.dataset=PATH or a completed {data_root(cfg) / 'segment'}, triplets or collect"
+    )
 
 
 def fit_settings(cfg: Config) -> tuple[FitConfig, dict]:
@@ -189,13 +199,14 @@ def run_fit(cfg: Config) -> StageOutput:
 
     if name not in available_policies():
         raise ConfigError(f"policy.name={name!r} is not a policy; allowed: {', '.join(available_policies())}")
-    dataset_root, repo_id = _fit_dataset(cfg)
+    dataset_root, repo_id, segments = _fit_dataset(cfg)
     fit_cfg = dataclasses.replace(fit_cfg, repo_id=repo_id)
     run_dir = Path(cfg.workdir) / "fit"
     settings = {
         "seed": cfg.seed,
         "debug": cfg.debug,
         "dataset": str(dataset_root),
+        "segments": str(segments) if segments else None,
         "policy": {"name": name, **policy},
         "fit": {k: v for k, v in dataclasses.asdict(fit_cfg).items() if k not in ("resume", "num_workers")},
     }
@@ -222,7 +233,7 @@ def run_fit(cfg: Config) -> StageOutput:
     run_dir.mkdir(parents=True, exist_ok=True)
     if rank == 0:
         (run_dir / "settings.json").write_text(json.dumps(settings, indent=2))
-    summary = fit(fit_cfg, name, policy, run_dir, dataset_root, seed=cfg.seed)
+    summary = fit(fit_cfg, name, policy, run_dir, dataset_root, seed=cfg.seed, segments=segments)
     if rank == 0:
         (run_dir / MARKER).write_text(
             json.dumps({"stage": "fit", "settings": settings, "summary": summary}, indent=2, default=str)
@@ -320,7 +331,9 @@ def run(cfg: Config) -> list[StageOutput]:
     stage = cfg.stage.value if isinstance(cfg.stage, Stage) else str(cfg.stage)
     if stage != "all":
         return [run_stage(stage, cfg)]
-    outputs = [run_stage(name, cfg) for name in PIPELINE]
+    # The views dataset only where asked for: fit derives the views from DIR/segment in memory (TripletsConfig.write).
+    names = [n for n in PIPELINE if n != "triplets" or cfg.triplets.write]
+    outputs = [run_stage(name, cfg) for name in names]
     _print_where_things_are(cfg)
     return outputs
 

@@ -16,6 +16,7 @@ collect:
   task: pick_place
   episodes: 75
 triplets:
+  write: true  # these tables were measured on the views dataset written by stage=triplets
   views_as_episodes: false  # the fit reads the views layout; the second copy only serves lerobot-train
 fit:
   steps: 1500
