@@ -39,6 +39,13 @@ FOCUS_PREFIX = "focus"
 FOCUS_POSITIONS = "focus.positions"
 # (K,) bool: the slot has an object in this sub-task (a grasp has no related object).
 FOCUS_PRESENT = "focus.present"
+# (3, S, S) uint8: a square crop of the sub-task's target object alone (the first camera that shows it), and () bool
+# whether one exists: the object embedding's input (paper 002 §3.2; training only).
+FOCUS_OBJECT_CROP = "focus.object_crop"
+FOCUS_OBJECT_CROP_VALID = "focus.object_crop_valid"
+# () int64: which object the target is, by name (index into the training set's names; -1 unknown): crops of the same
+# object are not one another's negatives in the embedding's contrastive loss.
+FOCUS_OBJECT_NAME = "focus.object_name"
 
 
 def focus_mask_key(camera: str) -> str:

@@ -74,6 +74,18 @@ def _crop_mask(mask: np.ndarray, box: tuple[int, int, int], out_hw: tuple[int, i
     return cv2.resize(window, (out_hw[1], out_hw[0]), interpolation=cv2.INTER_NEAREST)
 
 
+OBJECT_CROP_SIDE = 32  # pixels of the object crop the object embedding sees
+OBJECT_CROP_MIN_SIDE = 8
+
+
+def object_crop(frame: np.ndarray, mask: np.ndarray, side: int = OBJECT_CROP_SIDE) -> np.ndarray | None:
+    """(3, H, W) frame, (H, W) mask of one object -> (3, side, side) uint8 crop around it, or None if not in view."""
+    box = crop_box(mask.astype(bool), CROP_MARGIN, OBJECT_CROP_MIN_SIDE)
+    if box is None:
+        return None
+    return np.ascontiguousarray(crop_view(frame.transpose(1, 2, 0), box, (side, side)).transpose(2, 0, 1))
+
+
 def random_shift(arrays: list[np.ndarray], pad: int, rng: np.random.Generator) -> list[np.ndarray]:
     """Shift every (C, H, W) array by one random offset in [-pad, pad]^2 (edge pixels replicated into the gap).
 
@@ -90,4 +102,4 @@ def random_shift(arrays: list[np.ndarray], pad: int, rng: np.random.Generator) -
     return out
 
 
-__all__ = ["check_shift_pad", "focus_masks", "random_shift", "view_of_frame"]
+__all__ = ["check_shift_pad", "focus_masks", "object_crop", "random_shift", "view_of_frame"]

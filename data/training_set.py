@@ -32,9 +32,9 @@ import numpy as np
 import torch
 
 from data import keys
-from data.sample_views import check_shift_pad, focus_masks, random_shift, view_of_frame
+from data.sample_views import OBJECT_CROP_SIDE, check_shift_pad, focus_masks, object_crop, random_shift, view_of_frame
 from data.segment.layout import EpisodeSegments, masks_path, read_episode_masks, read_segments
-from data.segment.source import SourceDataset, camera_name
+from data.segment.source import SourceDataset, camera_name, is_unnamed
 
 VIEWS = ("full", "masked", "crop")
 VIEW_MODES = ("full", "sample", "all")
@@ -45,7 +45,7 @@ EPISODE_INDEX = "episode_index"
 FRAME_INDEX = "frame_index"
 AUGMENTED = "augmented"  # per-frame flag written by stage=triplets (data.triplets.AUGMENTED)
 # Config errors name settings under this prefix, as a user overrides them.
-KEY = "training_set"
+KEY = "fit.data"
 # lerobot's stats also carry these quantiles (LeRobot's QUANTILES normalisation reads q01 / q99).
 QUANTILES = (0.01, 0.10, 0.50, 0.90, 0.99)
 
@@ -251,6 +251,8 @@ class ChunkDataset(torch.utils.data.Dataset):
                 f"(longest: {int(lengths.max())} frames); every chunk would be padded"
             )
         self._cameras = self._resolve_cameras(cfg.cameras)
+        for cam in self._cameras:
+            check_shift_pad(cfg.shift_pad, self.source.image_shape(keys.image_key(cam)), f"{KEY}.shift_pad")
         self._view_keys = self._resolve_view_keys()
         missing = [e for e in episodes if self.segment_root is not None and e not in self._segments]
         if missing:
@@ -335,6 +337,8 @@ class ChunkDataset(torch.utils.data.Dataset):
         # Per segment sub-task (numbered across the set): (target id, related id) and its relevant ids.
         self._subtask_objects: list[tuple[int, int]] = []
         self._subtask_relevant: list[list[int]] = []
+        self._subtask_target_name: list[int] = []  # index into self._object_names, -1 where unnamed
+        object_names: dict[str, int] = {}
         task_names: dict[str, int] = {}
         offset = padded = 0
         table = src.all_columns(names)
@@ -368,7 +372,13 @@ class ChunkDataset(torch.utils.data.Dataset):
                 ids = [task_names.setdefault(seg.subtasks[j].instruction, len(task_names)) for j in frame_sub]
                 tasks.append(np.asarray(ids, dtype=np.int64))
                 base = len(self._subtask_objects)
+                named = {int(o["instance_id"]): str(o.get("name", "")) for o in seg.objects}
                 for sub in seg.subtasks:
+                    name = named.get(int(sub.target_id), "")
+                    informative = bool(name) and not is_unnamed({"name": name})
+                    self._subtask_target_name.append(
+                        object_names.setdefault(name, len(object_names)) if informative else -1
+                    )
                     self._subtask_objects.append((int(sub.target_id), int(sub.related_id)))
                     self._subtask_relevant.append([int(i) for i in sub.relevant_ids] or [int(sub.target_id)])
                 sub_of.append(base + frame_sub)
@@ -394,6 +404,7 @@ class ChunkDataset(torch.utils.data.Dataset):
         # (N,): segment sub-task of each frame (index into _subtask_objects), or None without segment output.
         self._sub_of = np.concatenate(sub_of).astype(np.int64) if sub_of else None
         self._positions = np.concatenate(positions) if positions else None  # (N, 2, 3) of the focus slots
+        self._object_names = list(object_names)
         if self._segments:
             self._task_names = list(task_names)
         else:
@@ -577,6 +588,7 @@ class ChunkDataset(torch.utils.data.Dataset):
         shift = self.cfg.shift_pad if self.train else 0
         rng = np.random.default_rng([self.seed, int(self._epoch), i]) if shift else None
         sub = int(self._sub_of[g]) if self._sub_of is not None else -1
+        crop = None  # the target alone, from the first camera that shows it (the object embedding's input)
         for cam in self._cameras:
             key = self._view_keys[cam][view] or self._view_keys[cam][0]
             # Copies: a caller normalising in place must not write into the cache.
@@ -585,6 +597,8 @@ class ChunkDataset(torch.utils.data.Dataset):
             if cam in self._instances:
                 instances = self._instances[cam][g]
                 focus = focus_masks(instances, self._subtask_objects[sub]) if self.cfg.focus else None
+                if focus is not None and crop is None:
+                    crop = object_crop(pixels, focus[0])
                 pixels, focus = view_of_frame(pixels, instances, self._subtask_relevant[sub], VIEWS[view], focus)
             arrays = random_shift([pixels] if focus is None else [pixels, focus], shift, rng)
             sample[keys.image_key(cam)] = torch.from_numpy(arrays[0])
@@ -594,6 +608,11 @@ class ChunkDataset(torch.utils.data.Dataset):
             sample[keys.FOCUS_POSITIONS] = torch.from_numpy(self._positions[g].copy())
         if self._sub_of is not None and self.cfg.focus:
             sample[keys.FOCUS_PRESENT] = torch.tensor([oid > 0 for oid in self._subtask_objects[sub]])
+            if self._instances:
+                blank = np.zeros((3, OBJECT_CROP_SIDE, OBJECT_CROP_SIDE), np.uint8)
+                sample[keys.FOCUS_OBJECT_CROP] = torch.from_numpy(crop if crop is not None else blank)
+                sample[keys.FOCUS_OBJECT_CROP_VALID] = torch.tensor(crop is not None)
+                sample[keys.FOCUS_OBJECT_NAME] = torch.tensor(self._subtask_target_name[sub], dtype=torch.int64)
         c, k = int(self._chunk_at[g]), self.cfg.chunk_size
         task = int(self._task_index[g])
         sample[VIEW_INDEX] = torch.tensor(view, dtype=torch.int64)

@@ -35,12 +35,31 @@ def remove_staging_images(root: Path) -> None:
 UNBOUNDED_ENCODER_QUEUE = 0
 
 
+def video_encoder():
+    """The camera videos' encoder: H.264 at 4:4:4 chroma, constant quality 0 (near-lossless), 2-frame GOPs.
+
+    lerobot's default (SVT-AV1, 4:2:0 chroma, CRF 30) halves the colour resolution: on 96 x 128 tabletop frames
+    the decoded training frames were 30 dB from the renders a policy sees at evaluation (up to 247 levels off at
+    object edges, where the colour that names the target lives). H.264 4:4:4 CRF 0: 52 dB, at most 2 levels off,
+    1.2 KB per frame, and a third of SVT-AV1's encoding time (measured on 200 frames, one core). Short GOPs keep
+    random access cheap for readers that seek.
+    """
+    from lerobot.configs.video import RGBEncoderConfig
+
+    return RGBEncoderConfig(vcodec="h264", pix_fmt="yuv444p", crf=0, g=2, preset="veryfast")
+
+
 def create_dataset(**kwargs):
-    """`LeRobotDataset.create(**kwargs)` with videos encoded as frames are added, and a queue that never drops."""
+    """`LeRobotDataset.create(**kwargs)` with videos encoded as frames are added (`video_encoder()`), and a queue
+    that never drops."""
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
     return LeRobotDataset.create(
-        **kwargs, use_videos=True, streaming_encoding=True, encoder_queue_maxsize=UNBOUNDED_ENCODER_QUEUE
+        **kwargs,
+        use_videos=True,
+        streaming_encoding=True,
+        encoder_queue_maxsize=UNBOUNDED_ENCODER_QUEUE,
+        rgb_encoder=video_encoder(),
     )
 
 

@@ -191,8 +191,8 @@ TABLES: tuple[TableSpec, ...] = (
         rows=("task", "policy"),
         columns=_presets(*PRESETS) + (Column("steps to success", "steps"),),
         reproduce=(
-            ".venv/bin/python -m train -m +experiment=pi_pick_place policy=act,pi",
-            ".venv/bin/python -m train -m +experiment=pi_two_pick_place policy=act,pi",
+            ".venv/bin/python -m train -m +experiment=pi_pick_place policy=act_resnet,pi",
+            ".venv/bin/python -m train -m +experiment=pi_two_pick_place policy=act_resnet,pi",
         ),
         order={"task": ("pick_place", "two_pick_place"), "policy": ("act", "pi")},
         planned=tuple((t, p) for t in ("pick_place", "two_pick_place") for p in ("act", "pi")),

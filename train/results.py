@@ -119,7 +119,9 @@ def cell_record(cfg: ResultsConfig, metrics: dict[str, Any], fit_record: dict[st
         "date": time.strftime("%Y-%m-%d"),
         "policy": metrics["policy"],
         "policy_config": metrics["policy_config"],
-        "eval": {k: ev.get(k) for k in ("task", "episodes", "execution", "offset", "align_window", "switching", "max_steps")},
+        "eval": {
+            k: ev.get(k) for k in ("task", "episodes", "execution", "offset", "align_window", "switching", "max_steps")
+        },
         "fit": fit_description(fit_record),
         "presets": {name: preset_summary(m) for name, m in metrics["presets"].items()},
     }

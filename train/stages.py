@@ -10,6 +10,7 @@ import dataclasses
 import json
 import os
 import shutil
+import time
 from collections.abc import Callable
 from pathlib import Path
 
@@ -186,20 +187,62 @@ def fit_settings(cfg: Config) -> tuple[FitConfig, dict]:
     return fit_cfg, policy
 
 
+def check_fit_settings(cfg: Config) -> None:
+    """Everything of `stage=fit`'s settings that can be checked without its data, so that `stage=all` stops with
+    one line before it collects anything: fit.*, fit.data.* and the policy's own fields."""
+    import dataclasses as dc
+
+    from data.training_set import validate_training_set
+    from models.policy import POLICIES, available_policies
+    from train.loop import validate_fit
+
+    fit_cfg, policy = fit_settings(cfg)
+    name = policy.pop("name", None)
+    if name not in available_policies():
+        raise ConfigError(f"policy.name={name!r} is not a policy; allowed: {', '.join(available_policies())}")
+    # The fields fit takes from the dataset get stand-ins; everything else is checked by the config class.
+    stand_in = {"cameras": ["camera"], "state_dim": 1, "action_dim": 1, "image_size": [96, 128]}
+    known = {f.name for f in dc.fields(POLICIES[name].config_class)}
+    unknown = sorted(set(policy) - known)
+    try:
+        validate_fit(fit_cfg)
+        validate_training_set(fit_cfg.data)
+        if unknown:
+            raise ValueError(f"unknown keys {unknown}; known keys are {sorted(known)}")
+        POLICIES[name].config_class(**{**policy, **{k: v for k, v in stand_in.items() if policy.get(k) in ([], 0)}})
+    except ValueError as err:
+        # fit.* messages name their setting; a policy config's name its field under `policy.`.
+        raise ConfigError(f"policy: {err}" if "Config" in str(err) or unknown else str(err)) from None
+
+
+def _check_localisation_data(policy: dict, dataset_root: Path, segments: Path | None) -> None:
+    """A policy that learns (or reads) where the sub-task's objects are needs data that says so."""
+    vision = policy.get("vision") or {}
+    localization = policy.get("localization") or {}
+    if vision.get("backbone") == "oracle" and segments is None:
+        raise ConfigError(
+            "policy.vision.backbone=oracle reads the true object positions: it needs stage=segment's output for the "
+            f"fit dataset ({dataset_root}) and ground_truth.object_positions in it (the tabletop's collect writes both)"
+        )
+    if localization.get("enabled") and segments is None:
+        raise ConfigError(
+            f"policy.localization.enabled=true needs localisation targets, and the fit dataset {dataset_root} comes "
+            "without stage=segment's output (its masks, and 3-D positions where the dataset has "
+            "ground_truth.object_positions); run stage=segment first, or set policy.localization.enabled=false"
+        )
+
+
 def run_fit(cfg: Config) -> StageOutput:
     """Train into DIR/fit. Not built by rename: a fit is long, so it resumes from its last checkpoint
     instead (and the completion marker is written when it ends)."""
     from train.atomic import MARKER, read_marker
-    from train.loop import fit, validate_fit
+    from train.loop import fit
 
+    check_fit_settings(cfg)
     fit_cfg, policy = fit_settings(cfg)
-    validate_fit(fit_cfg)
     name = policy.pop("name", None)
-    from models.policy import available_policies
-
-    if name not in available_policies():
-        raise ConfigError(f"policy.name={name!r} is not a policy; allowed: {', '.join(available_policies())}")
     dataset_root, repo_id, segments = _fit_dataset(cfg)
+    _check_localisation_data(policy, dataset_root, segments)
     fit_cfg = dataclasses.replace(fit_cfg, repo_id=repo_id)
     run_dir = Path(cfg.workdir) / "fit"
     settings = {
@@ -331,11 +374,31 @@ def run(cfg: Config) -> list[StageOutput]:
     stage = cfg.stage.value if isinstance(cfg.stage, Stage) else str(cfg.stage)
     if stage != "all":
         return [run_stage(stage, cfg)]
+    started = time.time()
+    check_fit_settings(cfg)  # before collecting: a bad fit setting would otherwise surface minutes later
     # The views dataset only where asked for: fit derives the views from DIR/segment in memory (TripletsConfig.write).
     names = [n for n in PIPELINE if n != "triplets" or cfg.triplets.write]
     outputs = [run_stage(name, cfg) for name in names]
     _print_where_things_are(cfg)
+    print(summary_line(evaluate_root(cfg) / "metrics.json", time.time() - started), flush=True)
     return outputs
+
+
+def summary_line(metrics_path: Path, seconds: float) -> str:
+    """The main job's last line: the policy's success on `clean` (or the first preset evaluated) with its Wilson
+    interval, and the wall time of the stages on this machine."""
+    from train.results import machine_description
+
+    metrics = json.loads(Path(metrics_path).read_text())
+    presets = metrics["presets"]
+    name = "clean" if "clean" in presets else next(iter(presets))
+    m = presets[name]
+    lo, hi = m["success_ci95"]
+    task = (metrics.get("env") or {}).get("task") or "the task"
+    return (
+        f"[all] {task} success on {name}: {m['successes']}/{m['episodes']} = {m['success_rate']:.2f} "
+        f"[95 % Wilson {lo:.2f}-{hi:.2f}]; stages took {seconds / 60:.1f} min on {machine_description()}"
+    )
 
 
 def _print_where_things_are(cfg: Config) -> None:

@@ -1,10 +1,14 @@
 # @package _global_
-# Shared by every ablation cell (not a cell itself): the CPU scale the results tables were measured at.
-# A cell preset names its table and labels (results.*), its workdir and what it changes.
+# Shared by every ablation cell of tables 1-5 and table 0's ResNet-18 rows (not a cell itself): the CPU scale
+# and the settings those tables were measured with, pinned here so their commands keep reproducing them after
+# the defaults moved on (issue 17): the ResNet-18 ACT (policy=act_resnet), chunks padded at the episode end,
+# no random shift, chunk alignment over the whole chunk.
 #
 # Why these numbers (2-core CPU, no GPU; see README "Results"): the CPU-demo ACT on both cameras, with the
 # ResNet-18 trained at the full learning rate (no ImageNet weights can be fetched offline, and at the 1e-5
 # meant for a pretrained trunk a random one barely moves).
+defaults:
+  - override /policy: act_resnet
 stage: all
 seed: 0
 # The data stages are shared by every cell with the same data settings (built once, then reused).
@@ -21,9 +25,15 @@ triplets:
 fit:
   steps: 1500
   batch_size: 16
+  lr: 1e-4
+  warmup_steps: 100
   backbone_lr: 1e-4
   logger: none
+  data:
+    pad_at: episode
+    shift_pad: 0
 eval:
+  align_window: null
   episodes: 50
   presets: [clean, distractors, table, lighting, camera, all]
   videos: 1

@@ -30,6 +30,7 @@ vision:
   channels: 32  # focus: width of the conv trunk
   map_pool: 8  # focus: coarse map tokens pooled from the stride-4 map (3 x 4 per camera at 96 x 128)
   position_tokens: true  # focus: tokens from the estimated 3-D object positions
+  peak_window: 0  # focus: keypoints from the n x n heat-map cells around each peak (0 = the whole map)
   weights: null  # resnet18: a local ImageNet file (.pth/.safetensors), `imagenet` (torchvision's cache), or random
   use_tsa: true
   tsa_temperature: 1.0

@@ -53,6 +53,9 @@ class VisionConfig:
     # bit) from the position head's estimate and the slots' visibility, so the policy reads where the objects are
     # in the world frame the actions live in (the heads that make it are trained by `localization`).
     position_tokens: bool = True
+    # Focus only: the keypoint is the soft-argmax of the peak_window x peak_window heat-map cells around the peak
+    # (0 = of the whole map; see models.common.focus.soft_argmax).
+    peak_window: int = 0
 
 
 def _default_text() -> TextEncoderConfig:
@@ -169,6 +172,7 @@ class ActConfig:
             f"vision.channels must be a positive multiple of 8, got {self.vision.channels}",
         )
         need(self.vision.map_pool >= 1, f"vision.map_pool must be >= 1, got {self.vision.map_pool}")
+        need(self.vision.peak_window >= 0, f"vision.peak_window must be >= 0, got {self.vision.peak_window}")
         need(
             not (self.localization.enabled and self.vision.backbone == "resnet18"),
             f"localization.enabled needs vision.backbone='focus' or 'oracle' (the heads it trains), got "

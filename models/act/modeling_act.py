@@ -125,6 +125,8 @@ class ActModel(nn.Module):
                 tsa_temperature=c.vision.tsa_temperature,
                 tsa_kernel_size=c.vision.tsa_kernel_size,
                 position_tokens=c.vision.position_tokens,
+                peak_window=c.vision.peak_window,
+                object_embedding=c.localization.object_embedding_weight > 0,
             )
         else:
             self.vision = VisionBackbone(
@@ -349,7 +351,9 @@ class ActPolicy(Policy):
         else:
             metrics["kl"] = 0.0
         if c.localization.enabled and "focus" in aux:
-            loc, loc_metrics = localization_terms(c.localization, batch, aux, c.cameras, device)
+            loc, loc_metrics = localization_terms(
+                c.localization, batch, aux, c.cameras, device, self.model.vision, self.processor.normalize_image
+            )
             loss = loss + loc
             metrics.update(loc_metrics)
         metrics["lambda"] = float(lam)

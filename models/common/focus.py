@@ -7,7 +7,7 @@ learned, supervised part of the network that runs on full views:
     image (B, 3, H, W) ─ stem: 2x2/2 conv 16 ─ 3x3/2 conv C ─┬─ 3x3 conv C + FiLM(instruction) ─ 3x3 conv C + FiLM ─ F
                                                                (stride 4: 24 x 32 cells at 96 x 128)
     F ─ 1x1 conv ─ K heat-map logits (K = 2 object slots: the sub-task's target, its related object)
-      ├─ spatial softmax per slot ─ keypoint (x, y) in [-1, 1] (soft-argmax) + the slot's pooled features
+      ├─ spatial softmax per slot ─ keypoint (x, y) in [-1, 1] (soft-argmax around the peak) + pooled features
       ├─ max logit ─ affine ─ visibility logit per slot
       └─ TSA (optional) ─ average pool ─ 1x1 conv ─ coarse map tokens (with 2-D sine positions)
 
@@ -32,7 +32,14 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 
-from data.keys import FOCUS_POSITIONS, FOCUS_PRESENT, focus_mask_key
+from data.keys import (
+    FOCUS_OBJECT_CROP,
+    FOCUS_OBJECT_CROP_VALID,
+    FOCUS_OBJECT_NAME,
+    FOCUS_POSITIONS,
+    FOCUS_PRESENT,
+    focus_mask_key,
+)
 from models.common.vision import TemperatureScaledSpatialAttention, sinusoidal_positions_2d
 
 # The two object slots every sub-task fills: the object it acts on and the one it relates it to (receptacle or base of
@@ -61,14 +68,27 @@ class FiLM(nn.Module):
         return x * (1 + gamma) + beta
 
 
-def soft_argmax(logits: Tensor) -> tuple[Tensor, Tensor]:
+def soft_argmax(logits: Tensor, window: int = 0) -> tuple[Tensor, Tensor]:
     """logits: (N, K, h, w) -> probabilities (N, K, h, w) (softmax over each map), keypoints (N, K, 2) as (x, y).
 
     Coordinates are cell centres mapped to [-1, 1] (x: -1 = left edge of the image, y: -1 = top edge), so a keypoint
     reads the same at any feature resolution; `pixel_coordinates` turns them into pixels.
+
+    window > 0: the softmax runs over the `window` x `window` cells around each map's peak only (a local soft-argmax,
+    as in pose estimation's integral regression around the argmax). A map split between two look-alike objects then
+    points at the likelier one instead of at the table between them; 0 = the whole map.
     """
     n, k, h, w = logits.shape
-    probs = logits.flatten(2).float().softmax(-1).view(n, k, h, w)
+    flat = logits.flatten(2).float()
+    if window > 0:
+        peak = flat.argmax(-1)  # (N, K)
+        rows = torch.arange(h, device=logits.device)
+        cols = torch.arange(w, device=logits.device)
+        near_r = (rows[None, None, :] - (peak // w)[..., None]).abs() <= window // 2  # (N, K, h)
+        near_c = (cols[None, None, :] - (peak % w)[..., None]).abs() <= window // 2  # (N, K, w)
+        near = (near_r[..., :, None] & near_c[..., None, :]).flatten(2)
+        flat = flat.masked_fill(~near, float("-inf"))
+    probs = flat.softmax(-1).view(n, k, h, w)
     xs = (torch.arange(w, device=logits.device, dtype=probs.dtype) + 0.5) / w * 2 - 1
     ys = (torch.arange(h, device=logits.device, dtype=probs.dtype) + 0.5) / h * 2 - 1
     x = (probs.sum(2) * xs).sum(-1)
@@ -98,10 +118,14 @@ class FocusBackbone(nn.Module):
         use_tsa: bool = True,
         tsa_temperature: float = 1.0,
         tsa_kernel_size: int = 7,
+        peak_window: int = 0,
         *,
         tsa: TemperatureScaledSpatialAttention | None = None,
     ):
         super().__init__()
+        if peak_window < 0:
+            raise ValueError(f"vision.peak_window={peak_window} must be >= 0 (0 = soft-argmax over the whole map)")
+        self.peak_window = peak_window
         if channels < GROUP_CHANNELS or channels % GROUP_CHANNELS:
             raise ValueError(f"vision.channels={channels} must be a positive multiple of {GROUP_CHANNELS}")
         if map_pool < 1:
@@ -151,7 +175,7 @@ class FocusBackbone(nn.Module):
         x = F.relu(self.film1(self.norm1(self.conv1(x)), cond))
         x = F.relu(self.film2(self.norm2(self.conv2(x)), cond))  # (N, C, h, w)
         heat = self.heat(x)  # (N, K, h, w)
-        probs, keypoints = soft_argmax(heat)
+        probs, keypoints = soft_argmax(heat, self.peak_window)
         visibility = heat.flatten(2).amax(-1).float() * self.visibility_scale + self.visibility_bias  # (N, K)
         pooled = torch.einsum("nkhw,nchw->nkc", probs.to(x.dtype), x)
         slot_in = torch.cat([keypoints.to(x.dtype), torch.sigmoid(visibility).to(x.dtype)[..., None], pooled], -1)
@@ -190,12 +214,19 @@ class LocalizationConfig:
     enabled: bool = False
     weight: float = 1.0
     position_weight: float = 1.0
+    # Paper 002 §3.2's object embedding, as a training signal: an encoder of the target's own crop (training only)
+    # and the target slot's features of the full / masked / crop view are pulled together, apart from other objects'
+    # crops in the batch (supervised contrastive, crops of the same named object are positives). 0 = off (no
+    # encoder is built). See README, results table 0, for whether it helps.
+    object_embedding_weight: float = 0.0
 
     def errors(self) -> list[str]:
         out = []
-        if not (self.weight >= 0 and self.position_weight >= 0):
+        weights = (self.weight, self.position_weight, self.object_embedding_weight)
+        if not all(w >= 0 for w in weights):
             out.append(
-                f"localization.weight and position_weight must be >= 0, got {self.weight}, {self.position_weight}"
+                "localization.weight, position_weight and object_embedding_weight must be >= 0, got "
+                + ", ".join(str(w) for w in weights)
             )
         return out
 
@@ -221,6 +252,39 @@ class PositionTokens(nn.Module):
         return tokens, self.pos.expand(slots.shape[0], -1, -1)
 
 
+class ObjectEmbedding(nn.Module):
+    """The object embedding of paper 002 §3.2 from a (3, S, S) crop of one object: a small conv net, mean-pooled,
+    projected and L2-normalised to `dim` (their crop goes through a pretrained VLM; none can be fetched here)."""
+
+    def __init__(self, dim: int, channels: int = 32):
+        super().__init__()
+        layers, c_in = [], 3
+        for c_out in (channels, 2 * channels, 2 * channels):
+            layers += [nn.Conv2d(c_in, c_out, 3, stride=2, padding=1), _group_norm(c_out), nn.ReLU(inplace=True)]
+            c_in = c_out
+        self.net = nn.Sequential(*layers)
+        self.proj = nn.Linear(c_in, dim)
+
+    def forward(self, crops: Tensor) -> Tensor:
+        """crops: (B, 3, S, S) normalised -> (B, dim), unit norm."""
+        return F.normalize(self.proj(self.net(crops).mean((2, 3))), dim=-1)
+
+
+def object_embedding_loss(slot: Tensor, crop: Tensor, names: Tensor, valid: Tensor, temperature: float = 0.1):
+    """Supervised contrastive loss (Khosla et al. 2020) between the target slots' embeddings (B, E) and the crops'
+    (B, E), both unit norm: row i's positives are the crops of samples showing the same named object (names (B,),
+    -1 = unnamed: only itself); rows and columns without a crop (valid False) are left out. Returns a scalar."""
+    keep = valid.bool()
+    if keep.sum() < 2:
+        return slot.new_zeros(())
+    slot, crop, names = slot[keep].float(), crop[keep].float(), names[keep]
+    logits = slot @ crop.T / temperature  # (n, n)
+    same = (names[:, None] == names[None, :]) & (names[:, None] >= 0)
+    positive = same | torch.eye(len(names), dtype=torch.bool, device=names.device)
+    log_p = logits.log_softmax(-1)
+    return -((log_p * positive).sum(-1) / positive.sum(-1)).mean()
+
+
 class FocusEncoder(nn.Module):
     """Every camera through one shared FocusBackbone, conditioned on the instruction, to encoder tokens.
 
@@ -242,11 +306,13 @@ class FocusEncoder(nn.Module):
         tsa_temperature: float = 1.0,
         tsa_kernel_size: int = 7,
         position_tokens: bool = True,
+        peak_window: int = 0,
+        object_embedding: bool = False,
     ):
         super().__init__()
         k = len(FOCUS_SLOTS)
         self.backbone = FocusBackbone(
-            dim_model, dim_model, channels, map_pool, use_tsa, tsa_temperature, tsa_kernel_size
+            dim_model, dim_model, channels, map_pool, use_tsa, tsa_temperature, tsa_kernel_size, peak_window
         )
         self.cond_proj = nn.Linear(cond_dim, dim_model)
         self.camera_embed = nn.Embedding(n_cameras, dim_model)
@@ -255,6 +321,9 @@ class FocusEncoder(nn.Module):
             nn.Linear(n_cameras * k * dim_model, dim_model), nn.ReLU(), nn.Linear(dim_model, k * 3)
         )
         self.position_tokens = PositionTokens(dim_model) if position_tokens else None
+        # Training only (LocalizationConfig.object_embedding_weight): the crop encoder and the slot's projection.
+        self.object_embedding = ObjectEmbedding(dim_model, channels) if object_embedding else None
+        self.slot_embedding = nn.Linear(dim_model, dim_model) if object_embedding else None
 
     def backbone_parameters(self) -> list[nn.Parameter]:
         """None: `fit.backbone_lr` is for pretrained trunks; this one starts from random weights and trains at
@@ -273,6 +342,10 @@ class FocusEncoder(nn.Module):
         slots = out["slot_features"].view(n_cam, b, -1).permute(1, 0, 2).reshape(b, -1)
         positions = self.position_head(slots).view(b, k, 3).float() * POSITION_SCALE
         aux = {"focus": out, "positions": positions}
+        if self.slot_embedding is not None:
+            # The target slot of every camera, averaged: the policy's own "which object" features.
+            target = out["slot_features"][:, 0].view(n_cam, b, -1).mean(0)
+            aux["slot_embedding"] = F.normalize(self.slot_embedding(target), dim=-1)
         if self.position_tokens is not None:
             # Present where any camera sees the slot's object (a grasp's empty related slot: nowhere).
             seen = torch.sigmoid(out["visibility_logits"].float()).view(n_cam, b, k).amax(0)
@@ -339,10 +412,17 @@ def localization_loss(out: dict[str, Tensor], masks: Tensor) -> tuple[Tensor, di
 
 
 def localization_terms(
-    cfg: LocalizationConfig, batch: Mapping[str, Any], aux: dict, cameras: list[str], device
+    cfg: LocalizationConfig,
+    batch: Mapping[str, Any],
+    aux: dict,
+    cameras: list[str],
+    device,
+    encoder: FocusEncoder | None = None,
+    normalize_image=None,
 ) -> tuple[Tensor, dict[str, float]]:
     """The localisation loss of a policy with a FocusEncoder on whatever targets the batch carries: the mask terms
-    where every camera has `focus.masks.<cam>`, the position term where it has `focus.positions` / `focus.present`."""
+    where every camera has `focus.masks.<cam>`, the position term where it has `focus.positions` / `focus.present`,
+    the object-embedding term where it has `focus.object_crop` (`encoder` and the policy's `normalize_image`)."""
     loss = aux["positions"].new_zeros(())
     metrics: dict[str, float] = {}
     mask_keys = [focus_mask_key(cam) for cam in cameras]
@@ -354,12 +434,24 @@ def localization_terms(
         pos_l1 = position_loss(aux["positions"], batch[FOCUS_POSITIONS].to(device), batch[FOCUS_PRESENT].to(device))
         loss = loss + cfg.position_weight * pos_l1
         metrics["loc_pos"] = pos_l1.item()
+    if cfg.object_embedding_weight > 0 and "slot_embedding" in aux and FOCUS_OBJECT_CROP in batch:
+        crops = normalize_image(batch[FOCUS_OBJECT_CROP].to(device))
+        emb = object_embedding_loss(
+            aux["slot_embedding"],
+            encoder.object_embedding(crops),
+            batch[FOCUS_OBJECT_NAME].to(device),
+            batch[FOCUS_OBJECT_CROP_VALID].to(device),
+        )
+        loss = loss + cfg.object_embedding_weight * emb
+        metrics["loc_obj"] = emb.item()
     return loss, metrics
 
 
 __all__ = [
     "FOCUS_SLOTS",
     "LocalizationConfig",
+    "ObjectEmbedding",
+    "object_embedding_loss",
     "localization_terms",
     "POSITION_SCALE",
     "FiLM",

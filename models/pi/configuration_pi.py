@@ -48,9 +48,9 @@ class VisionTowerConfig(PretrainedPartConfig):
     """The prefix's image encoder. backbone="siglip": a SigLIP-like vision tower (SiglipVisionModel, or the vision
     half of a SigLIP / CLIP checkpoint); each camera image is resized with padding (aspect kept, as π0 does) to the
     tower's own `image_size`. backbone="focus": models.common.focus.FocusEncoder at the camera's own resolution
-    (`channels`, `map_pool`, TSA, `position_tokens` as in ActConfig.vision; name_or_path and mode unused). Both
-    normalise with `image_mean` / `image_std` (SigLIP's 0.5 / 0.5 by default: inputs in [-1, 1]). Checkpoints written
-    before `backbone` existed read as "siglip".
+    (`channels`, `map_pool`, TSA, `position_tokens`, `peak_window` as in ActConfig.vision; name_or_path and mode
+    unused). Both normalise with `image_mean` / `image_std` (SigLIP's 0.5 / 0.5 by default: inputs in [-1, 1]).
+    Checkpoints written before `backbone` existed read as "siglip".
     """
 
     image_mean: list[float] = field(default_factory=lambda: [0.5, 0.5, 0.5])
@@ -62,6 +62,7 @@ class VisionTowerConfig(PretrainedPartConfig):
     tsa_temperature: float = 1.0
     tsa_kernel_size: int = 7
     position_tokens: bool = True
+    peak_window: int = 0
 
 
 @dataclass
@@ -191,8 +192,9 @@ class PiConfig:
         )
         v = self.vision
         need(v.backbone in PI_BACKBONES, f"vision.backbone must be one of {list(PI_BACKBONES)}, got {v.backbone!r}")
-        need(v.channels >= 8 and v.channels % 8 == 0, f"vision.channels must be a positive multiple of 8, got {v.channels}")
+        need(v.channels >= 8 and v.channels % 8 == 0, f"vision.channels must be a multiple of 8, got {v.channels}")
         need(v.map_pool >= 1, f"vision.map_pool must be >= 1, got {v.map_pool}")
+        need(v.peak_window >= 0, f"vision.peak_window must be >= 0, got {v.peak_window}")
         need(
             not (self.localization.enabled and v.backbone != "focus"),
             f"localization.enabled needs vision.backbone='focus' (the heat maps it trains), got {v.backbone!r}",

@@ -107,7 +107,11 @@ class PiPolicy(Policy):
         else:
             metrics["bce"] = 0.0
         if c.localization.enabled and "focus" in aux:
-            loc, loc_metrics = localization_terms(c.localization, batch, aux, c.cameras, device)
+            prefix = self.model.prefix
+            normalize = lambda x: (prefix._unit(x) - prefix.image_mean) / prefix.image_std  # noqa: E731
+            loc, loc_metrics = localization_terms(
+                c.localization, batch, aux, c.cameras, device, prefix.vision, normalize
+            )
             loss = loss + loc
             metrics.update(loc_metrics)
         metrics.update(loss=loss.item(), **{"lambda": float(lam)})

@@ -130,6 +130,23 @@ def test_format_1_exports_with_every_weight_still_load(trained, tmp_path):
         assert torch.equal(old.predict_action_chunk(batch)["action"], new.predict_action_chunk(batch)["action"])
 
 
+def test_exports_written_before_the_focus_fields_load_and_predict_as_before(trained, tmp_path):
+    out = export_policy(trained, tmp_path / "new", {})
+    record = json.loads((out / "config.json").read_text())
+    old = json.loads(json.dumps(record))
+    for key in ("backbone", "channels", "map_pool", "position_tokens", "peak_window"):
+        del old["config"]["vision"][key]
+    del old["config"]["localization"]
+    shutil.copytree(out, tmp_path / "old")
+    (tmp_path / "old" / "config.json").write_text(json.dumps(old))
+    then, _ = load_exported(tmp_path / "old")
+    now, _ = load_exported(out)
+    assert then.config.vision.backbone == "resnet18" and not then.config.localization.enabled
+    batch = _batch(record["config"])
+    with torch.no_grad():
+        assert torch.equal(then.predict_action_chunk(batch)["action"], now.predict_action_chunk(batch)["action"])
+
+
 def test_export_folder_moves_with_its_files(trained, tmp_path):
     out = export_policy(trained, tmp_path / "a", {})
     moved = shutil.move(str(out), str(tmp_path / "elsewhere"))

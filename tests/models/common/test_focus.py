@@ -41,6 +41,17 @@ def test_soft_argmax_of_a_peak_is_its_cell_centre_and_maps_to_pixels():
     assert pixel_coordinates(kp, 24, 32)[0, 0].tolist() == pytest.approx([21.5, 9.5], abs=1e-4)
 
 
+def test_peak_window_picks_the_likelier_of_two_objects_instead_of_the_middle():
+    logits = torch.full((1, 1, 8, 16), -30.0)
+    logits[0, 0, 4, 2] = 1.0  # the likelier object
+    logits[0, 0, 4, 13] = 0.5  # a look-alike far away
+    _, whole = soft_argmax(logits)
+    _, local = soft_argmax(logits, window=5)
+    x_of = lambda col: (col + 0.5) / 16 * 2 - 1  # noqa: E731
+    assert x_of(2) < whole[0, 0, 0].item() < x_of(13)  # the whole-map mean lands between them
+    assert local[0, 0, 0].item() == pytest.approx(x_of(2), abs=1e-4)
+
+
 def test_mask_targets_centroid_visibility_and_cell_distribution():
     masks = torch.zeros(1, K, 8, 8, dtype=torch.uint8)
     masks[0, 0, 2:4, 4:6] = 1  # a 2 x 2 square, pixels (x 4..5, y 2..3)
