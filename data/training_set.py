@@ -87,9 +87,7 @@ def validate_training_set(cfg: TrainingSetConfig) -> None:
         or not all(isinstance(p, int | float) and math.isfinite(p) and p >= 0 for p in probs)
         or sum(probs) <= 0
     ):
-        raise ValueError(
-            f"{KEY}.view_probs={probs} must be 3 non-negative numbers (full, masked, crop) with a sum > 0"
-        )
+        raise ValueError(f"{KEY}.view_probs={probs} must be 3 non-negative numbers (full, masked, crop) with a sum > 0")
     if not isinstance(cfg.chunk_size, int) or cfg.chunk_size < 1:
         raise ValueError(f"{KEY}.chunk_size={cfg.chunk_size} must be an integer >= 1")
     if not 0 <= cfg.val_fraction < 1:
@@ -470,8 +468,10 @@ class ChunkDataset(torch.utils.data.Dataset):
             for cam in self._mask_cameras:
                 m = masks[cam]
                 if m.shape[0] != length:
-                    raise ValueError(f"{masks_path(self.segment_root, ep)}: '{cam}' has {m.shape[0]} masks for "
-                                     f"{length} frames of episode {ep}")
+                    raise ValueError(
+                        f"{masks_path(self.segment_root, ep)}: '{cam}' has {m.shape[0]} masks for "
+                        f"{length} frames of episode {ep}"
+                    )
                 if cam not in out:
                     out[cam] = np.empty((self._n_frames, *m.shape[1:]), dtype=np.uint8)
                 out[cam][start : start + length] = m
@@ -490,8 +490,11 @@ class ChunkDataset(torch.utils.data.Dataset):
             meta = src.dataset.meta
             ts = float(meta.episodes[ep][f"videos/{key}/from_timestamp"]) + float(self._timestamp[g])
             frames = decode_video_frames(
-                src.root / meta.get_video_file_path(ep, key), [ts], src.dataset.tolerance_s,
-                backend="pyav", return_uint8=True,
+                src.root / meta.get_video_file_path(ep, key),
+                [ts],
+                src.dataset.tolerance_s,
+                backend="pyav",
+                return_uint8=True,
             )
             out = frames[0].numpy()
             return np.ascontiguousarray(np.repeat(out, 3, axis=0) if out.shape[0] == 1 else out[:3])

@@ -18,7 +18,7 @@ import json
 import math
 import os
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -65,6 +65,10 @@ class FitConfig:
     save_every: int = 500
     keep_last: int = 3  # checkpoints kept on disk
     log_every: int = 10
+    # Closed-loop progress: every `rollout_every` steps, export the checkpoint and roll it out for
+    # `rollout_episodes` clean episodes (stage=fit only; 0 = off). Training loss says little about success.
+    rollout_every: int = 0
+    rollout_episodes: int = 20
     num_workers: int = 0
     resume: bool = True  # continue from DIR/fit/checkpoints/last when it exists
     deterministic: bool = True  # torch.use_deterministic_algorithms (exact resume on CPU)
@@ -80,7 +84,7 @@ AMP_MODES = ("auto", "bf16", "fp16", "none")
 
 
 def validate_fit(cfg: FitConfig) -> None:
-    for name in ("steps", "batch_size", "grad_accum", "save_every", "val_every", "log_every"):
+    for name in ("steps", "batch_size", "grad_accum", "save_every", "val_every", "log_every", "rollout_episodes"):
         if getattr(cfg, name) < 1:
             raise ValueError(f"fit.{name}={getattr(cfg, name)} must be >= 1")
     if cfg.logger not in LOGGERS:
@@ -91,6 +95,8 @@ def validate_fit(cfg: FitConfig) -> None:
         raise ValueError("fit.amp=fp16 needs a GPU (float16 on a CPU is slow and needs loss scaling); use bf16 or none")
     if not 0 <= cfg.ema_decay < 1:
         raise ValueError(f"fit.ema_decay={cfg.ema_decay} must be in [0, 1)")
+    if cfg.rollout_every < 0:
+        raise ValueError(f"fit.rollout_every={cfg.rollout_every} must be >= 0 (0 = no rollouts during training)")
 
 
 # --- distributed ----------------------------------------------------------------------------------
@@ -245,11 +251,14 @@ def fit(
     dataset_root: Path,
     seed: int = 0,
     segments: Path | None = None,
+    rollouts: Callable[[int, Path], dict[str, float]] | None = None,
 ) -> dict[str, Any]:
     """Train `policy_name` on the LeRobotDataset at `dataset_root`; checkpoints go to `run_dir/checkpoints`.
 
     segments: stage=segment's output for that dataset (sub-task boundaries and instructions, in-memory masked /
-    crop views, localisation targets; see data.training_set.ChunkDataset)."""
+    crop views, localisation targets; see data.training_set.ChunkDataset).
+    rollouts: called on the main process with (step, checkpoint folder) every `cfg.rollout_every` steps before
+    the last; its numbers (e.g. closed-loop success) go to the log beside the losses."""
     from models.policy import make_policy
 
     validate_fit(cfg)
@@ -383,7 +392,9 @@ def fit(
                 val = validate(model, val_set, cfg, device, done, world)
                 logger.log(done, val)
                 history[-1].update(val)
-            if world.main and (done % cfg.save_every == 0 or done == cfg.steps):
+            rollout_now = rollouts is not None and cfg.rollout_every > 0 and done % cfg.rollout_every == 0
+            rollout_now = rollout_now and done < cfg.steps  # the last one is stage=evaluate's
+            if world.main and (done % cfg.save_every == 0 or done == cfg.steps or rollout_now):
                 save_checkpoint(
                     run_dir,
                     done,
@@ -395,6 +406,11 @@ def fit(
                     ema_state=ema.state if ema else None,
                     keep_last=cfg.keep_last,
                 )
+            if world.main and rollout_now:
+                closed_loop = rollouts(done, last_checkpoint(run_dir))
+                logger.log(done, closed_loop)
+                history[-1].update(closed_loop)
+                bar.write(f"[fit] step {done}: " + ", ".join(f"{k} {v:.3g}" for k, v in closed_loop.items()))
             if world.world > 1:
                 dist.barrier()
             bar.update(1)

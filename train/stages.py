@@ -192,6 +192,7 @@ def check_fit_settings(cfg: Config) -> None:
     one line before it collects anything: fit.*, fit.data.* and the policy's own fields."""
     import dataclasses as dc
 
+    from data.sample_views import check_shift_pad
     from data.training_set import validate_training_set
     from models.policy import POLICIES, available_policies
     from train.loop import validate_fit
@@ -207,6 +208,8 @@ def check_fit_settings(cfg: Config) -> None:
     try:
         validate_fit(fit_cfg)
         validate_training_set(fit_cfg.data)
+        if not cfg.fit.dataset:  # the tabletop's frames, as collect will write them
+            check_shift_pad(fit_cfg.data.shift_pad, (cfg.env.height, cfg.env.width), "fit.data.shift_pad")
         if unknown:
             raise ValueError(f"unknown keys {unknown}; known keys are {sorted(known)}")
         POLICIES[name].config_class(**{**policy, **{k: v for k, v in stand_in.items() if policy.get(k) in ([], 0)}})
@@ -232,6 +235,19 @@ def _check_localisation_data(policy: dict, dataset_root: Path, segments: Path | 
         )
 
 
+def _check_shift_against_images(pad: int, dataset_root: Path) -> None:
+    """fit.data.shift_pad against the dataset's smallest camera image (one line, before the data loads)."""
+    from data.sample_views import check_shift_pad
+
+    features = json.loads((dataset_root / "meta" / "info.json").read_text()).get("features", {})
+    sizes = [f["shape"][:2] for f in features.values() if f.get("dtype") in ("video", "image")]
+    if sizes:
+        try:
+            check_shift_pad(pad, (min(h for h, _ in sizes), min(w for _, w in sizes)), "fit.data.shift_pad")
+        except ValueError as err:
+            raise ConfigError(f"{err}; the images of {dataset_root} are {sizes[0][0]} x {sizes[0][1]}") from None
+
+
 def run_fit(cfg: Config) -> StageOutput:
     """Train into DIR/fit. Not built by rename: a fit is long, so it resumes from its last checkpoint
     instead (and the completion marker is written when it ends)."""
@@ -243,6 +259,7 @@ def run_fit(cfg: Config) -> StageOutput:
     name = policy.pop("name", None)
     dataset_root, repo_id, segments = _fit_dataset(cfg)
     _check_localisation_data(policy, dataset_root, segments)
+    _check_shift_against_images(fit_cfg.data.shift_pad, dataset_root)
     fit_cfg = dataclasses.replace(fit_cfg, repo_id=repo_id)
     run_dir = Path(cfg.workdir) / "fit"
     settings = {
@@ -276,12 +293,47 @@ def run_fit(cfg: Config) -> StageOutput:
     run_dir.mkdir(parents=True, exist_ok=True)
     if rank == 0:
         (run_dir / "settings.json").write_text(json.dumps(settings, indent=2))
-    summary = fit(fit_cfg, name, policy, run_dir, dataset_root, seed=cfg.seed, segments=segments)
+    rollouts = _progress_rollouts(cfg, run_dir) if fit_cfg.rollout_every else None
+    summary = fit(fit_cfg, name, policy, run_dir, dataset_root, seed=cfg.seed, segments=segments, rollouts=rollouts)
     if rank == 0:
         (run_dir / MARKER).write_text(
             json.dumps({"stage": "fit", "settings": settings, "summary": summary}, indent=2, default=str)
         )
     return StageOutput(run_dir, reused=False, summary=summary)
+
+
+def _progress_rollouts(cfg: Config, run_dir: Path):
+    """fit's closed-loop progress check: export a checkpoint to run_dir/rollouts/<step>/policy and roll it out
+    on `fit.rollout_episodes` clean episodes with the evaluation settings (one process, no videos); the
+    success rate and its Wilson interval go to the fit log, and a line to run_dir/rollouts.jsonl."""
+    from models.export import export_policy
+    from train.evaluation import evaluate_policy
+
+    eval_cfg = dataclasses.replace(
+        cfg.eval, episodes=cfg.fit.rollout_episodes, presets=["clean"], workers=1, videos=0, trajectory_steps=0
+    )
+
+    def rollouts(step: int, checkpoint: Path) -> dict[str, float]:
+        out = run_dir / "rollouts" / str(step)
+        if out.exists():
+            shutil.rmtree(out)
+        export_policy(checkpoint, out / "policy", {"name": f"fit step {step}"})
+        started = time.time()
+        metrics = json.loads(evaluate_policy(out / "policy", eval_cfg, cfg.env, out, seed=cfg.seed).read_text())
+        clean = metrics["presets"]["clean"]
+        line = {
+            "step": step,
+            "successes": clean["successes"],
+            "episodes": clean["episodes"],
+            "success_ci95": clean["success_ci95"],
+            "seconds": round(time.time() - started, 1),
+        }
+        with open(run_dir / "rollouts.jsonl", "a") as f:
+            f.write(json.dumps(line) + "\n")
+        shutil.rmtree(out / "policy")  # the weights are in the fit checkpoint already
+        return {"rollout_success": clean["success_rate"], "rollout_ci_low": clean["success_ci95"][0]}
+
+    return rollouts
 
 
 def run_export(cfg: Config) -> StageOutput:

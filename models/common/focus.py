@@ -134,8 +134,12 @@ class FocusBackbone(nn.Module):
         self.map_pool = map_pool
         k = len(FOCUS_SLOTS)
         self.stem = nn.Sequential(
-            nn.Conv2d(3, 16, 2, stride=2), _group_norm(16), nn.ReLU(inplace=True),
-            nn.Conv2d(16, channels, 3, stride=2, padding=1), _group_norm(channels), nn.ReLU(inplace=True),
+            nn.Conv2d(3, 16, 2, stride=2),
+            _group_norm(16),
+            nn.ReLU(inplace=True),
+            nn.Conv2d(16, channels, 3, stride=2, padding=1),
+            _group_norm(channels),
+            nn.ReLU(inplace=True),
         )
         self.conv1 = nn.Conv2d(channels, channels, 3, padding=1)
         self.norm1 = _group_norm(channels)
@@ -402,7 +406,7 @@ def localization_loss(out: dict[str, Tensor], masks: Tensor) -> tuple[Tensor, di
     err = (out["keypoints"].float() - centroid).abs().sum(-1)  # (N, K) in keypoint units
     l1 = (err * weight).sum() / n_visible
     vis = F.binary_cross_entropy_with_logits(out["visibility_logits"].float(), weight)
-    pixels = (pixel_coordinates(out["keypoints"].float(), height, width) - pixel_coordinates(centroid, height, width))
+    pixels = pixel_coordinates(out["keypoints"].float(), height, width) - pixel_coordinates(centroid, height, width)
     px_err = (pixels.norm(dim=-1) * weight).sum() / n_visible
     loss = ce + l1 + vis
     metrics = {"loc_ce": ce.item(), "loc_l1": l1.item(), "loc_vis": vis.item(), "loc_px": px_err.item()}

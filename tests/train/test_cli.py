@@ -54,6 +54,25 @@ def test_bad_input_stops_with_one_line(tmp_path, train_cli, override, message):
     assert not list((tmp_path / "w").glob(".collect.tmp-*"))
 
 
+@pytest.mark.parametrize(
+    ("override", "message"),
+    [
+        ("policy.vision.backbone=vgg", "policy: invalid ActConfig: vision.backbone must be one of"),
+        ("fit.data.shift_pad=-1", "fit.data.shift_pad=-1 is out of range; allowed: an integer >= 0"),
+        ("fit.data.shift_pad=40", "fit.data.shift_pad=40 is out of range; allowed: an integer in 0..24"),
+        ("policy.localization.weight=-1", "policy: invalid ActConfig: localization.weight"),
+        ("fit.rollout_every=-1", "fit.rollout_every=-1 must be >= 0"),
+        ("policy.vision.peak_window=-1", "policy: invalid ActConfig: vision.peak_window must be >= 0"),
+    ],
+)
+def test_bad_fit_settings_stop_stage_all_before_collect(tmp_path, train_cli, override, message):
+    proc = train_cli("stage=all", f"workdir={tmp_path / 'w'}", override, cwd=tmp_path)
+    assert proc.returncode == 2, proc.stderr
+    lines = [line for line in proc.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and lines[0].startswith(f"error: {message}"), proc.stderr
+    assert not (tmp_path / "w" / "collect").exists()
+
+
 def test_foreign_output_folder_stops(tmp_path, train_cli):
     (tmp_path / "w" / "collect").mkdir(parents=True)
     (tmp_path / "w" / "collect" / "notes.txt").write_text("mine")

@@ -1,5 +1,6 @@
 """`stage=fit`: the one training loop, end to end on tabletop triplets; kill + resume; DDP on 2 CPU processes."""
 
+import json
 import os
 import signal
 import socket
@@ -15,6 +16,9 @@ from safetensors.torch import load_file
 from models.act.configuration_act import FROM_DATASET, TINY_SIZE
 from train.checkpoint import last_checkpoint
 from train.loop import FitConfig, fit
+
+# These fits read a triplets dataset without its segment output: no localisation targets to learn from.
+NO_LOCALISATION = "policy.localization.enabled=false"
 
 ROOT = Path(__file__).resolve().parents[2]
 # Small enough to take a step in well under a second on 2 cores; dropout and the CVAE off where a test
@@ -39,7 +43,9 @@ def _fit_cfg(**overrides) -> FitConfig:
 
 
 def test_cli_debug_fit_trains_checkpoints_and_plots(triplets, tmp_path, train_cli):
-    proc = train_cli("stage=fit", f"workdir={tmp_path}", "policy=act", "debug=true", f"fit.dataset={triplets}")
+    proc = train_cli(
+        "stage=fit", f"workdir={tmp_path}", "policy=act", "debug=true", f"fit.dataset={triplets}", NO_LOCALISATION
+    )
     assert proc.returncode == 0, proc.stderr[-3000:]
     run = tmp_path / "fit"
     checkpoint = last_checkpoint(run)
@@ -47,7 +53,9 @@ def test_cli_debug_fit_trains_checkpoints_and_plots(triplets, tmp_path, train_cl
     assert (run / "loss_curves.png").is_file() and (run / ".stage_complete.json").is_file()
     weights = load_file(checkpoint / "pretrained_model" / "model.safetensors")
     assert "processor.action_mean" in weights  # normalisation stats live beside the weights
-    again = train_cli("stage=fit", f"workdir={tmp_path}", "policy=act", "debug=true", f"fit.dataset={triplets}")
+    again = train_cli(
+        "stage=fit", f"workdir={tmp_path}", "policy=act", "debug=true", f"fit.dataset={triplets}", NO_LOCALISATION
+    )
     assert again.returncode == 0 and "reusing the completed run" in again.stdout
 
 
@@ -56,6 +64,7 @@ def test_killed_run_resumes_to_the_same_weights(triplets, tmp_path, train_cli):
         "stage=fit",
         "policy=act",
         f"fit.dataset={triplets}",
+        NO_LOCALISATION,
         "fit.logger=none",
         "fit.steps=8",
         "fit.save_every=2",
@@ -117,6 +126,7 @@ def test_ddp_two_processes_match_one_on_the_combined_batch(triplets, tmp_path, t
         "stage=fit",
         "policy=act",
         f"fit.dataset={triplets}",
+        NO_LOCALISATION,
         "fit.logger=none",
         "fit.steps=2",
         "fit.save_every=2",
@@ -184,6 +194,22 @@ def test_nan_loss_stops_with_step_and_keeps_the_last_checkpoint(triplets, tmp_pa
     assert last_checkpoint(tmp_path / "run").name == "000002"
 
 
+def test_rollouts_run_on_saved_checkpoints_and_reach_the_log(triplets, tmp_path):
+    calls = []
+
+    def rollouts(step, checkpoint):
+        calls.append((step, checkpoint.name, (checkpoint / "pretrained_model" / "model.safetensors").is_file()))
+        return {"rollout_success": step / 10}
+
+    cfg = _fit_cfg(steps=6, save_every=5, rollout_every=2)
+    summary = fit(cfg, "act", TINY, tmp_path / "run", triplets, rollouts=rollouts)
+    # Every 2 steps before the last (stage=evaluate rolls the last out), each on a checkpoint of that step.
+    assert calls == [(2, "000002", True), (4, "000004", True)]
+    logged = [json.loads(line) for line in (tmp_path / "run" / "metrics.jsonl").read_text().splitlines()]
+    assert [r["rollout_success"] for r in logged if "rollout_success" in r] == [0.2, 0.4]
+    assert summary["steps"] == 6
+
+
 @pytest.mark.parametrize(("amp", "autocast"), [("auto", False), ("bf16", True)])
 def test_cpu_fit_autocasts_to_bf16_only_when_asked(triplets, tmp_path, monkeypatch, amp, autocast):
     from models.act.modeling_act import ActPolicy
@@ -229,6 +255,7 @@ def test_wandb_logger_writes_an_offline_run(triplets, tmp_path, train_cli):
         "debug=true",
         "logger=wandb",
         f"fit.dataset={triplets}",
+        NO_LOCALISATION,
         "policy.text.mode=none",
         "policy.use_bca=false",
         "fit.steps=2",
@@ -236,3 +263,11 @@ def test_wandb_logger_writes_an_offline_run(triplets, tmp_path, train_cli):
     assert proc.returncode == 0, proc.stderr[-3000:]
     runs = list((tmp_path / "fit" / "wandb").glob("offline-run-*"))
     assert len(runs) == 1 and any(runs[0].glob("*.wandb"))
+
+
+def test_localisation_without_segment_output_stops_with_one_line(triplets, tmp_path, train_cli):
+    proc = train_cli("stage=fit", f"workdir={tmp_path}", "policy=act", "debug=true", f"fit.dataset={triplets}")
+    assert proc.returncode == 2, proc.stderr[-3000:]
+    lines = [line for line in proc.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and lines[0].startswith("error: policy.localization.enabled=true needs localisation targets")
+    assert not (tmp_path / "fit" / "checkpoints").exists()
