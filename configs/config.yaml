@@ -10,6 +10,19 @@ stage: all
 workdir: runs/demo
 seed: 0
 
+# The main job's sizes (stage=all on 2 CPU cores; README "Quick start" has its time and success). Ablation
+# presets pin their own (configs/experiment/_ablation.yaml).
+collect:
+  episodes: 400  # layouts: the policy must find the named object on tables it never saw
+fit:
+  steps: 3000
+  batch_size: 32
+  lr: 3e-4
+  warmup_steps: 200
+eval:
+  episodes: 50
+  presets: [clean]
+
 hydra:
   run:
     dir: ${workdir}/logs/${now:%Y%m%d-%H%M%S}

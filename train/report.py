@@ -53,10 +53,41 @@ def _presets(*names: str) -> tuple[Column, ...]:
 
 
 SUCCESS_BY_PRESET = _presets(*PRESETS)
+# The ladder's cells (rung, backbone, localisation, demos, steps, distractors): one data set per distractor count.
+LADDER_DEMOS, LADDER_STEPS = 400, 6000
+LADDER_RUNGS = (("oracle", "oracle", False), ("pixels+loc", "focus", True), ("pixels", "focus", False))
 TABLES: tuple[TableSpec, ...] = (
     TableSpec(
+        name="ladder",
+        title="0. The ladder: true object positions, then pixels with localisation supervision, then pixels alone",
+        source="issue 17: is a failure in the pipeline or in perception?",
+        rows=("rung", "backbone", "localisation", "demos", "steps", "distractors"),
+        planned=tuple(
+            (rung, backbone, loc, LADDER_DEMOS, LADDER_STEPS, 3) for rung, backbone, loc in LADDER_RUNGS
+        ),
+        order={"rung": tuple(r for r, _, _ in LADDER_RUNGS)},
+        columns=(
+            Column("success (clean)", "success"),
+            Column("grasp sub-task (clean)", "subtask:0"),
+            Column("steps to success", "steps"),
+        ),
+        reproduce=(
+            ".venv/bin/python -m train -m +experiment=ladder_oracle,ladder_pixels_loc,ladder_pixels "
+            f"collect.episodes={LADDER_DEMOS} fit.steps={LADDER_STEPS}",
+        ),
+        notes="The CPU ACT (configs/policy/act.yaml: dim 128, no VAE, frozen MiniLM, mask head, batch 32, lr 3e-4) "
+        "on `pick_place` among 3 distractors, trained on the collected full views with the sub-task's objects "
+        "from `stage=segment`, evaluated on 50 `clean` layouts it never saw. `oracle`: the policy reads the "
+        "sub-task's true object positions (no pixels); if it fails, the bug is in the data, actions, chunking or "
+        "evaluation. `pixels+loc`: the focus backbone (a GroupNorm conv net with FiLM from the instruction, heat "
+        "maps and keypoints, models/common/focus.py) whose heat maps learn the segment masks and whose position "
+        "head learns `ground_truth.object_positions` in training; nothing privileged at run time. `pixels`: the "
+        "same network without that supervision. Closed-loop success every 1000 steps on 20 episodes is in each "
+        "run's fit/rollouts.jsonl.",
+    ),
+    TableSpec(
         name="tuning",
-        title="0. The default policy, in distribution",
+        title="0b. The ResNet-18 ACT, in distribution",
         source="issue 7's first rule: pick_place on `clean` should reach 90 %",
         rows=("demos", "steps", "backbone_lr", "features", "norm", "distractors", "image", "cameras"),
         planned=tuple(

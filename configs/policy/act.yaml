@@ -31,6 +31,7 @@ vision:
   map_pool: 8  # focus: coarse map tokens pooled from the stride-4 map (3 x 4 per camera at 96 x 128)
   position_tokens: true  # focus: tokens from the estimated 3-D object positions
   peak_window: 0  # focus: keypoints from the n x n heat-map cells around each peak (0 = the whole map)
+  position_teacher: 0.0  # focus: share of training samples whose position tokens use the true positions
   weights: null  # resnet18: a local ImageNet file (.pth/.safetensors), `imagenet` (torchvision's cache), or random
   use_tsa: true
   tsa_temperature: 1.0

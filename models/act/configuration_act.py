@@ -56,6 +56,11 @@ class VisionConfig:
     # Focus only: the keypoint is the soft-argmax of the peak_window x peak_window heat-map cells around the peak
     # (0 = of the whole map; see models.common.focus.soft_argmax).
     peak_window: int = 0
+    # Focus with position tokens only, training only: the probability that a sample's position tokens are made
+    # from the sub-task's true object positions (focus.positions) instead of the position head's estimate, so the
+    # decoder learns early what the oracle rung learns (positions -> actions) while the head learns to estimate
+    # them; at run time the tokens always come from the estimate. 0 = off (checkpoints before the field: off).
+    position_teacher: float = 0.0
 
 
 def _default_text() -> TextEncoderConfig:
@@ -173,6 +178,10 @@ class ActConfig:
         )
         need(self.vision.map_pool >= 1, f"vision.map_pool must be >= 1, got {self.vision.map_pool}")
         need(self.vision.peak_window >= 0, f"vision.peak_window must be >= 0, got {self.vision.peak_window}")
+        need(
+            0.0 <= self.vision.position_teacher <= 1.0,
+            f"vision.position_teacher must be in [0, 1], got {self.vision.position_teacher}",
+        )
         need(
             not (self.localization.enabled and self.vision.backbone == "resnet18"),
             f"localization.enabled needs vision.backbone='focus' or 'oracle' (the heads it trains), got "

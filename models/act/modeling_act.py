@@ -200,6 +200,7 @@ class ActModel(nn.Module):
         action_is_pad: Tensor | None = None,
         aux: dict | None = None,
         privileged: Tensor | None = None,
+        teacher: Tensor | None = None,
     ) -> tuple[Tensor, Tensor | None, tuple[Tensor, Tensor] | None]:
         """Predict a normalised action chunk and its validity logits.
 
@@ -208,7 +209,8 @@ class ActModel(nn.Module):
         action: (B, k, D) normalised and action_is_pad: (B, k), only to sample z from the CVAE posterior;
         aux: a dict to receive the focus backbone's outputs ("focus": its dict over the n_cam*B images, camera-major;
         "positions": (B, K, 3) in metres), for the localisation losses;
-        privileged: (B, K, 4) true slot positions (m) and presence, for the oracle (`vision.backbone="oracle"`).
+        privileged: (B, K, 4) true slot positions (m) and presence, for the oracle (`vision.backbone="oracle"`);
+        teacher: the same, in training, for the focus backbone's `vision.position_teacher`.
         Returns actions (B, k, D), mask_logits (B, k) or None, (mu, logvar) each (B, latent) or None.
         """
         c = self.config
@@ -233,7 +235,8 @@ class ActModel(nn.Module):
             vis, vis_pos = self.position_tokens(privileged)  # (B, K, D) each
         elif self.focus:
             cond = masked_mean(txt, txt_pad) if txt is not None else None
-            vis, vis_pos, focus_aux = self.vision(images, cond)
+            teach = c.vision.position_teacher if self.training else 0.0
+            vis, vis_pos, focus_aux = self.vision(images, cond, teacher=teacher, teacher_prob=teach)
             if aux is not None:
                 aux.update(focus_aux)
         else:
@@ -325,7 +328,19 @@ class ActPolicy(Policy):
         is_pad = batch[ACTION_IS_PAD].to(device=device, dtype=torch.bool)
         target = self.processor.normalize_action(batch[ACTION].to(device))
         aux: dict = {}
-        pred, mask_logits, posterior = self.model(images, state, texts, target, is_pad, aux=aux, privileged=privileged)
+        teacher = None
+        if c.vision.backbone == "focus" and c.vision.position_teacher > 0:
+            if FOCUS_POSITIONS not in batch or FOCUS_PRESENT not in batch:
+                raise ValueError(
+                    f"vision.position_teacher={c.vision.position_teacher} needs the true object positions "
+                    f"(focus.positions, focus.present: segment output of a dataset with ground_truth.object_positions)"
+                )
+            positions = batch[FOCUS_POSITIONS].to(device=device, dtype=torch.float32)
+            present = batch[FOCUS_PRESENT].to(device=device, dtype=torch.float32)[..., None]
+            teacher = torch.cat([positions * present, present], dim=-1)
+        pred, mask_logits, posterior = self.model(
+            images, state, texts, target, is_pad, aux=aux, privileged=privileged, teacher=teacher
+        )
 
         # L1 averaged over the valid (non-padded) elements of the whole batch (paper 003 A.4 "averaged over
         # the available steps"), not diluted by the padded tail as a plain mean over k would be.

@@ -334,7 +334,11 @@ class FocusEncoder(nn.Module):
         `fit.lr` with the rest of the policy."""
         return []
 
-    def forward(self, images: list[Tensor], cond: Tensor | None) -> tuple[Tensor, Tensor, dict]:
+    def forward(
+        self, images: list[Tensor], cond: Tensor | None, teacher: Tensor | None = None, teacher_prob: float = 0.0
+    ) -> tuple[Tensor, Tensor, dict]:
+        """teacher: (B, K, 4) true slot positions (m) and presence; with probability `teacher_prob` per sample the
+        position tokens are made from it instead of the estimate (training only; the caller passes 0 otherwise)."""
         n_cam, b, k = len(images), images[0].shape[0], len(FOCUS_SLOTS)
         camera = self.camera_embed.weight[:, None, :].expand(n_cam, b, -1)
         film = camera + self.cond_proj(cond.to(camera.dtype))[None] if cond is not None else camera
@@ -353,7 +357,11 @@ class FocusEncoder(nn.Module):
         if self.position_tokens is not None:
             # Present where any camera sees the slot's object (a grasp's empty related slot: nowhere).
             seen = torch.sigmoid(out["visibility_logits"].float()).view(n_cam, b, k).amax(0)
-            extra, extra_pos = self.position_tokens(torch.cat([positions, seen[..., None]], dim=-1))
+            slots = torch.cat([positions, seen[..., None]], dim=-1)
+            if teacher is not None and teacher_prob > 0:
+                taught = torch.rand(b, device=slots.device) < teacher_prob
+                slots = torch.where(taught[:, None, None], teacher.to(slots.dtype), slots)
+            extra, extra_pos = self.position_tokens(slots)
             tokens, pos = torch.cat([tokens, extra.to(tokens.dtype)], 1), torch.cat([pos, extra_pos.to(pos.dtype)], 1)
         return tokens, pos, aux
 

@@ -7,6 +7,7 @@ import torch
 from models.common.focus import (
     FOCUS_SLOTS,
     FocusBackbone,
+    FocusEncoder,
     localization_loss,
     mask_targets,
     pixel_coordinates,
@@ -28,6 +29,21 @@ def test_shapes_and_keypoint_range():
     # Odd sizes: ceil division everywhere, and the tokens still line up with their positions.
     odd = net(torch.randn(2, 3, 50, 70), torch.randn(2, 16))
     assert odd["tokens"].shape[1] == odd["pos"].shape[1]
+
+
+def test_position_teacher_swaps_in_the_true_positions_only_when_asked():
+    torch.manual_seed(0)
+    enc = FocusEncoder(dim_model=32, cond_dim=16, n_cameras=2, channels=16, map_pool=4).train()
+    images, cond = [torch.randn(3, 3, 48, 64) for _ in range(2)], torch.randn(3, 16)
+    teacher = torch.tensor([[0.1, -0.2, 0.05, 1.0], [0.0, 0.0, 0.0, 0.0]]).expand(3, K, 4).contiguous()
+    taught, _, _ = enc(images, cond, teacher=teacher, teacher_prob=1.0)
+    estimated, _, aux = enc(images, cond, teacher=teacher, teacher_prob=0.0)
+    from_teacher, _ = enc.position_tokens(teacher)
+    # The last K tokens are the position tokens: the true positions' at probability 1, the estimate's at 0.
+    torch.testing.assert_close(taught[:, -K:], from_teacher)
+    assert not torch.allclose(estimated[:, -K:], from_teacher)
+    torch.testing.assert_close(taught[:, :-K], estimated[:, :-K])  # the image tokens never change
+    assert aux["positions"].shape == (3, K, 3)
 
 
 def test_soft_argmax_of_a_peak_is_its_cell_centre_and_maps_to_pixels():

@@ -1,0 +1,12 @@
+# @package _global_
+# Table 0, the ladder's first rung: ACT fed the sub-task's true object positions (no pixels). See _ladder.yaml.
+defaults:
+  - _ladder
+policy:
+  vision:
+    backbone: oracle
+  localization:
+    enabled: false  # nothing to localise: the positions are given
+results:
+  cell:
+    rung: oracle

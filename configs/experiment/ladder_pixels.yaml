@@ -1,0 +1,11 @@
+# @package _global_
+# Table 0, the ladder's third rung: pixels alone, the focus backbone without localisation supervision.
+# See _ladder.yaml.
+defaults:
+  - _ladder
+policy:
+  localization:
+    enabled: false
+results:
+  cell:
+    rung: pixels
