@@ -19,6 +19,10 @@ fit:
   batch_size: 32
   lr: 3e-4
   warmup_steps: 200
+  data:
+    # Full views only: sampling the masked / crop views too (paper 002's triplets) left the focus ACT at 0/20
+    # clean successes after 2000 steps where full views gave 4/20 (shift 4, 400 demos; README, table 0).
+    views: full
 eval:
   episodes: 50
   presets: [clean]

@@ -61,9 +61,10 @@ TABLES: tuple[TableSpec, ...] = (
         name="ladder",
         title="0. The ladder: true object positions, then pixels with localisation supervision, then pixels alone",
         source="issue 17: is a failure in the pipeline or in perception?",
-        rows=("rung", "backbone", "localisation", "demos", "steps", "distractors"),
+        rows=("rung", "backbone", "localisation", "views", "demos", "steps", "distractors"),
         planned=tuple(
-            (rung, backbone, loc, LADDER_DEMOS, LADDER_STEPS, 3) for rung, backbone, loc in LADDER_RUNGS
+            (rung, backbone, loc, "none" if rung == "oracle" else "full", LADDER_DEMOS, LADDER_STEPS, 3)
+            for rung, backbone, loc in LADDER_RUNGS
         ),
         order={"rung": tuple(r for r, _, _ in LADDER_RUNGS)},
         columns=(

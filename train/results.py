@@ -133,8 +133,8 @@ LABEL_DEFAULTS: dict[str, dict[str, Any]] = {
     # policy.vision.feature_layer, env.n_distractors, policy.vision.norm and the image size arrived after table 0's
     # first cells; they were 4, 3, frozen BatchNorm and 96x128.
     "tuning": {"features": "layer4", "distractors": 3, "norm": "frozen_bn", "image": "96x128"},
-    # The ladder's first cells were trained on the default views (sampled) before the label existed.
-    "ladder": {"views": "sample"},
+    # The ladder's first cell, the oracle's, predates the label; it reads no pixels.
+    "ladder": {"views": "none"},
 }
 
 

@@ -2,7 +2,7 @@
 # Shared by every ablation cell of tables 1-5 and table 0's ResNet-18 rows (not a cell itself): the CPU scale
 # and the settings those tables were measured with, pinned here so their commands keep reproducing them after
 # the defaults moved on (issue 17): the ResNet-18 ACT (policy=act_resnet), chunks padded at the episode end,
-# no random shift, chunk alignment over the whole chunk.
+# sampled training views, no random shift, chunk alignment over the whole chunk, the main job's old sizes.
 #
 # Why these numbers (2-core CPU, no GPU; see README "Results"): the CPU-demo ACT on both cameras, with the
 # ResNet-18 trained at the full learning rate (no ImageNet weights can be fetched offline, and at the 1e-5
@@ -30,6 +30,7 @@ fit:
   backbone_lr: 1e-4
   logger: none
   data:
+    views: sample  # the training set's default; the main job trains on full views only
     pad_at: episode
     shift_pad: 0
 eval:

@@ -10,3 +10,4 @@ policy:
 results:
   cell:
     rung: oracle
+    views: none  # it reads no pixels
