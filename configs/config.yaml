@@ -23,6 +23,9 @@ fit:
     # Full views only: sampling the masked / crop views too (paper 002's triplets) left the focus ACT at 0/20
     # clean successes after 2000 steps where full views gave 4/20 (shift 4, 400 demos; README, table 0).
     views: full
+    # No random shift: at this budget it slowed learning (same 20 layouts after 3000 steps: 4/20 with shift 4,
+    # 9/20 without; README, table 0). The training set's own default is 4 (fit.data.shift_pad=4 for long runs).
+    shift_pad: 0
 eval:
   episodes: 50
   presets: [clean]

@@ -31,3 +31,5 @@ results:
     steps: ${fit.steps}
     distractors: ${env.n_distractors}
     views: ${fit.data.views}  # the training views: full, or sample (full / masked / crop drawn per sample)
+    shift: ${fit.data.shift_pad}  # random shift of the training images, pixels
+    teacher: ${policy.vision.position_teacher}  # share of training samples with true-position tokens

@@ -4,6 +4,8 @@
 defaults:
   - _ladder
 policy:
+  vision:
+    position_teacher: 0.0  # privileged help in training: not on this rung
   localization:
     enabled: false
 results:

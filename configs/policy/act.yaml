@@ -31,7 +31,9 @@ vision:
   map_pool: 8  # focus: coarse map tokens pooled from the stride-4 map (3 x 4 per camera at 96 x 128)
   position_tokens: true  # focus: tokens from the estimated 3-D object positions
   peak_window: 0  # focus: keypoints from the n x n heat-map cells around each peak (0 = the whole map)
-  position_teacher: 0.0  # focus: share of training samples whose position tokens use the true positions
+  # focus: the share of training samples whose position tokens come from the true object positions; 0.5 gave
+  # 12/20 clean successes against 9/20 on the same 20 layouts after 3000 steps (README, table 0)
+  position_teacher: 0.5
   weights: null  # resnet18: a local ImageNet file (.pth/.safetensors), `imagenet` (torchvision's cache), or random
   use_tsa: true
   tsa_temperature: 1.0

@@ -18,7 +18,7 @@ from train.checkpoint import last_checkpoint
 from train.loop import FitConfig, fit
 
 # These fits read a triplets dataset without its segment output: no localisation targets to learn from.
-NO_LOCALISATION = "policy.localization.enabled=false"
+NO_LOCALISATION = ("policy.localization.enabled=false", "policy.vision.position_teacher=0")
 
 ROOT = Path(__file__).resolve().parents[2]
 # Small enough to take a step in well under a second on 2 cores; dropout and the CVAE off where a test
@@ -44,7 +44,7 @@ def _fit_cfg(**overrides) -> FitConfig:
 
 def test_cli_debug_fit_trains_checkpoints_and_plots(triplets, tmp_path, train_cli):
     proc = train_cli(
-        "stage=fit", f"workdir={tmp_path}", "policy=act", "debug=true", f"fit.dataset={triplets}", NO_LOCALISATION
+        "stage=fit", f"workdir={tmp_path}", "policy=act", "debug=true", f"fit.dataset={triplets}", *NO_LOCALISATION
     )
     assert proc.returncode == 0, proc.stderr[-3000:]
     run = tmp_path / "fit"
@@ -54,7 +54,7 @@ def test_cli_debug_fit_trains_checkpoints_and_plots(triplets, tmp_path, train_cl
     weights = load_file(checkpoint / "pretrained_model" / "model.safetensors")
     assert "processor.action_mean" in weights  # normalisation stats live beside the weights
     again = train_cli(
-        "stage=fit", f"workdir={tmp_path}", "policy=act", "debug=true", f"fit.dataset={triplets}", NO_LOCALISATION
+        "stage=fit", f"workdir={tmp_path}", "policy=act", "debug=true", f"fit.dataset={triplets}", *NO_LOCALISATION
     )
     assert again.returncode == 0 and "reusing the completed run" in again.stdout
 
@@ -64,7 +64,7 @@ def test_killed_run_resumes_to_the_same_weights(triplets, tmp_path, train_cli):
         "stage=fit",
         "policy=act",
         f"fit.dataset={triplets}",
-        NO_LOCALISATION,
+        *NO_LOCALISATION,
         "fit.logger=none",
         "fit.steps=8",
         "fit.save_every=2",
@@ -126,7 +126,7 @@ def test_ddp_two_processes_match_one_on_the_combined_batch(triplets, tmp_path, t
         "stage=fit",
         "policy=act",
         f"fit.dataset={triplets}",
-        NO_LOCALISATION,
+        *NO_LOCALISATION,
         "fit.logger=none",
         "fit.steps=2",
         "fit.save_every=2",
@@ -255,7 +255,7 @@ def test_wandb_logger_writes_an_offline_run(triplets, tmp_path, train_cli):
         "debug=true",
         "logger=wandb",
         f"fit.dataset={triplets}",
-        NO_LOCALISATION,
+        *NO_LOCALISATION,
         "policy.text.mode=none",
         "policy.use_bca=false",
         "fit.steps=2",
@@ -265,9 +265,19 @@ def test_wandb_logger_writes_an_offline_run(triplets, tmp_path, train_cli):
     assert len(runs) == 1 and any(runs[0].glob("*.wandb"))
 
 
-def test_localisation_without_segment_output_stops_with_one_line(triplets, tmp_path, train_cli):
-    proc = train_cli("stage=fit", f"workdir={tmp_path}", "policy=act", "debug=true", f"fit.dataset={triplets}")
+@pytest.mark.parametrize(
+    ("overrides", "message"),
+    [
+        ((), "policy.localization.enabled=true needs localisation targets"),
+        (("policy.localization.enabled=false",), "policy.vision.position_teacher=0.5 needs the true object positions"),
+    ],
+)
+def test_privileged_training_without_segment_output_stops_with_one_line(
+    triplets, tmp_path, train_cli, overrides, message
+):
+    args = ("stage=fit", f"workdir={tmp_path}", "policy=act", "debug=true", f"fit.dataset={triplets}", *overrides)
+    proc = train_cli(*args)
     assert proc.returncode == 2, proc.stderr[-3000:]
     lines = [line for line in proc.stderr.splitlines() if line.strip()]
-    assert len(lines) == 1 and lines[0].startswith("error: policy.localization.enabled=true needs localisation targets")
+    assert len(lines) == 1 and lines[0].startswith(f"error: {message}")
     assert not (tmp_path / "fit" / "checkpoints").exists()

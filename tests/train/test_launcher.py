@@ -3,7 +3,7 @@
 import json
 
 # These fits read a triplets dataset without its segment output: no localisation targets to learn from.
-NO_LOCALISATION = "policy.localization.enabled=false"
+NO_LOCALISATION = ("policy.localization.enabled=false", "policy.vision.position_teacher=0")
 
 
 def test_submitit_local_multirun_of_two_tiny_fits(triplets, tmp_path, train_cli):
@@ -24,7 +24,7 @@ def test_submitit_local_multirun_of_two_tiny_fits(triplets, tmp_path, train_cli)
         "seed=0,1",
         f"workdir={tmp_path}/seed_${{seed}}",
         f"fit.dataset={triplets}",
-        NO_LOCALISATION,
+        *NO_LOCALISATION,
         "logger=none",
         "fit.steps=2",
         "fit.save_every=2",
@@ -62,7 +62,7 @@ def test_submitit_job_killed_mid_run_resumes_when_relaunched(triplets, tmp_path)
         "seed=0",
         f"workdir={tmp_path}",
         f"fit.dataset={triplets}",
-        NO_LOCALISATION,
+        *NO_LOCALISATION,
         "logger=none",
         "fit.steps=10",
         "fit.save_every=2",
