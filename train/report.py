@@ -55,18 +55,24 @@ def _presets(*names: str) -> tuple[Column, ...]:
 SUCCESS_BY_PRESET = _presets(*PRESETS)
 # The ladder's cells (rung, backbone, localisation, demos, steps, distractors): one data set per distractor count.
 LADDER_DEMOS, LADDER_STEPS = 400, 6000
-LADDER_RUNGS = (("oracle", "oracle", False), ("pixels+loc", "focus", True), ("pixels", "focus", False))
+# (rung, backbone, localisation, views, shift, position teacher): the third is the main job's policy.
+LADDER_CELLS = (
+    ("oracle", "oracle", False, "none", 0, 0.0),
+    ("pixels+loc", "focus", True, "full", 4, 0.0),
+    ("pixels+loc", "focus", True, "full", 0, 0.5),
+    ("pixels", "focus", False, "full", 0, 0.0),
+)
 TABLES: tuple[TableSpec, ...] = (
     TableSpec(
         name="ladder",
         title="0. The ladder: true object positions, then pixels with localisation supervision, then pixels alone",
         source="issue 17: is a failure in the pipeline or in perception?",
-        rows=("rung", "backbone", "localisation", "views", "demos", "steps", "distractors"),
+        rows=("rung", "backbone", "localisation", "views", "shift", "teacher", "demos", "steps", "distractors"),
         planned=tuple(
-            (rung, backbone, loc, "none" if rung == "oracle" else "full", LADDER_DEMOS, LADDER_STEPS, 3)
-            for rung, backbone, loc in LADDER_RUNGS
+            (rung, backbone, loc, views, shift, teacher, LADDER_DEMOS, LADDER_STEPS, 3)
+            for rung, backbone, loc, views, shift, teacher in LADDER_CELLS
         ),
-        order={"rung": tuple(r for r, _, _ in LADDER_RUNGS)},
+        order={"rung": ("oracle", "pixels+loc", "pixels")},
         columns=(
             Column("success (clean)", "success"),
             Column("grasp sub-task (clean)", "subtask:0"),
@@ -75,6 +81,9 @@ TABLES: tuple[TableSpec, ...] = (
         reproduce=(
             ".venv/bin/python -m train -m +experiment=ladder_oracle,ladder_pixels_loc,ladder_pixels "
             f"collect.episodes={LADDER_DEMOS} fit.steps={LADDER_STEPS}",
+            ".venv/bin/python -m train -m +experiment=ladder_pixels_loc "
+            f"collect.episodes={LADDER_DEMOS} fit.steps={LADDER_STEPS} fit.data.shift_pad=4 "
+            "policy.vision.position_teacher=0.0",
         ),
         notes="The CPU ACT (configs/policy/act.yaml: dim 128, no VAE, frozen MiniLM, mask head, batch 32, lr 3e-4) "
         "on `pick_place` among 3 distractors, trained on the collected full views with the sub-task's objects "

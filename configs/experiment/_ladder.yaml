@@ -10,7 +10,7 @@
 stage: all
 seed: 0
 data_workdir: runs/ladder/data/${collect.task}_d${collect.episodes}_x${env.n_distractors}_s${seed}
-workdir: runs/ladder/${results.cell.rung}_d${collect.episodes}_s${fit.steps}_x${env.n_distractors}_${fit.data.views}
+workdir: runs/ladder/${results.cell.rung}_d${collect.episodes}_s${fit.steps}_x${env.n_distractors}_${fit.data.views}_sh${fit.data.shift_pad}_t${policy.vision.position_teacher}
 name: ${policy.name}
 export:
   checkpoints_dir: ${workdir}/checkpoints

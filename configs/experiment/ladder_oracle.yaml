@@ -5,6 +5,7 @@ defaults:
 policy:
   vision:
     backbone: oracle
+    position_teacher: 0.0  # the positions are given: nothing to teach
   localization:
     enabled: false  # nothing to localise: the positions are given
 results:
