@@ -54,7 +54,7 @@ def _presets(*names: str) -> tuple[Column, ...]:
 
 SUCCESS_BY_PRESET = _presets(*PRESETS)
 # The ladder's cells (rung, backbone, localisation, demos, steps, distractors): one data set per distractor count.
-LADDER_DEMOS, LADDER_STEPS = 400, 6000
+LADDER_DEMOS, LADDER_STEPS, MAIN_JOB_STEPS = 400, 6000, 3000
 # (rung, backbone, localisation, views, shift, position teacher): the third is the main job's policy.
 LADDER_CELLS = (
     ("oracle", "oracle", False, "none", 0, 0.0),
@@ -71,7 +71,9 @@ TABLES: tuple[TableSpec, ...] = (
         planned=tuple(
             (rung, backbone, loc, views, shift, teacher, LADDER_DEMOS, LADDER_STEPS, 3)
             for rung, backbone, loc, views, shift, teacher in LADDER_CELLS
-        ),
+        )
+        # The main job's policy (stage=all's defaults): half the steps.
+        + (("pixels+loc", "focus", True, "full", 0, 0.5, LADDER_DEMOS, MAIN_JOB_STEPS, 3),),
         order={"rung": ("oracle", "pixels+loc", "pixels")},
         columns=(
             Column("success (clean)", "success"),
@@ -84,16 +86,20 @@ TABLES: tuple[TableSpec, ...] = (
             ".venv/bin/python -m train -m +experiment=ladder_pixels_loc "
             f"collect.episodes={LADDER_DEMOS} fit.steps={LADDER_STEPS} fit.data.shift_pad=4 "
             "policy.vision.position_teacher=0.0",
+            ".venv/bin/python -m train -m +experiment=ladder_pixels_loc "
+            f"collect.episodes={LADDER_DEMOS} fit.steps={MAIN_JOB_STEPS}",
         ),
-        notes="The CPU ACT (configs/policy/act.yaml: dim 128, no VAE, frozen MiniLM, mask head, batch 32, lr 3e-4) "
-        "on `pick_place` among 3 distractors, trained on the collected full views with the sub-task's objects "
-        "from `stage=segment`, evaluated on 50 `clean` layouts it never saw. `oracle`: the policy reads the "
-        "sub-task's true object positions (no pixels); if it fails, the bug is in the data, actions, chunking or "
-        "evaluation. `pixels+loc`: the focus backbone (a GroupNorm conv net with FiLM from the instruction, heat "
-        "maps and keypoints, models/common/focus.py) whose heat maps learn the segment masks and whose position "
-        "head learns `ground_truth.object_positions` in training; nothing privileged at run time. `pixels`: the "
-        "same network without that supervision. Closed-loop success every 1000 steps on 20 episodes is in each "
-        "run's fit/rollouts.jsonl.",
+        notes="The CPU ACT (configs/policy/act.yaml: dim 128, no VAE, frozen MiniLM, mask head; batch 32, lr 3e-4) "
+        "on `pick_place` among 3 distractors, 400 demonstrations, evaluated on 50 `clean` layouts it never saw. "
+        "`oracle`: the policy reads the sub-task's true object positions (no pixels); if it fails, the bug is in "
+        "the data, actions, chunking or evaluation. `pixels+loc`: the focus backbone (a GroupNorm conv net with "
+        "FiLM from the instruction, heat maps, keypoints and position tokens; models/common/focus.py) whose heat "
+        "maps learn the segment masks and whose position head learns `ground_truth.object_positions` in "
+        "training; nothing privileged at run time. `pixels`: the same network without that supervision. "
+        "`views`: the training views (full frames; `none`: no pixels). `shift`: the random shift of the training "
+        "images in pixels. `teacher`: the share of training samples whose position tokens are made from the true "
+        "positions instead of the estimate (`policy.vision.position_teacher`). Closed-loop success on 20 of the "
+        "same layouts every 1000 steps is in each run's fit/rollouts.jsonl (and the issue notes).",
     ),
     TableSpec(
         name="tuning",
