@@ -55,12 +55,14 @@ def _presets(*names: str) -> tuple[Column, ...]:
 SUCCESS_BY_PRESET = _presets(*PRESETS)
 # The ladder's cells (rung, backbone, localisation, demos, steps, distractors): one data set per distractor count.
 LADDER_DEMOS, LADDER_STEPS, MAIN_JOB_STEPS = 400, 6000, 3000
-# (rung, backbone, localisation, views, shift, position teacher): the third is the main job's policy.
+# (rung, backbone, localisation, views, shift, position teacher, steps); the main job's policy is the third at
+# MAIN_JOB_STEPS (stage=all's defaults).
 LADDER_CELLS = (
-    ("oracle", "oracle", False, "none", 0, 0.0),
-    ("pixels+loc", "focus", True, "full", 4, 0.0),
-    ("pixels+loc", "focus", True, "full", 0, 0.5),
-    ("pixels", "focus", False, "full", 0, 0.0),
+    ("oracle", "oracle", False, "none", "none", "none", LADDER_STEPS),
+    ("pixels+loc", "focus", True, "full", 4, 0.0, LADDER_STEPS),
+    ("pixels+loc", "focus", True, "full", 0, 0.5, LADDER_STEPS),
+    ("pixels+loc", "focus", True, "full", 0, 0.5, MAIN_JOB_STEPS),
+    ("pixels", "focus", False, "full", 0, 0.0, MAIN_JOB_STEPS),
 )
 TABLES: tuple[TableSpec, ...] = (
     TableSpec(
@@ -69,11 +71,9 @@ TABLES: tuple[TableSpec, ...] = (
         source="issue 17: is a failure in the pipeline or in perception?",
         rows=("rung", "backbone", "localisation", "views", "shift", "teacher", "demos", "steps", "distractors"),
         planned=tuple(
-            (rung, backbone, loc, views, shift, teacher, LADDER_DEMOS, LADDER_STEPS, 3)
-            for rung, backbone, loc, views, shift, teacher in LADDER_CELLS
-        )
-        # The main job's policy (stage=all's defaults): half the steps.
-        + (("pixels+loc", "focus", True, "full", 0, 0.5, LADDER_DEMOS, MAIN_JOB_STEPS, 3),),
+            (rung, backbone, loc, views, shift, teacher, LADDER_DEMOS, steps, 3)
+            for rung, backbone, loc, views, shift, teacher, steps in LADDER_CELLS
+        ),
         order={"rung": ("oracle", "pixels+loc", "pixels")},
         columns=(
             Column("success (clean)", "success"),
@@ -81,12 +81,12 @@ TABLES: tuple[TableSpec, ...] = (
             Column("steps to success", "steps"),
         ),
         reproduce=(
-            ".venv/bin/python -m train -m +experiment=ladder_oracle,ladder_pixels_loc,ladder_pixels "
+            ".venv/bin/python -m train -m +experiment=ladder_oracle,ladder_pixels_loc "
             f"collect.episodes={LADDER_DEMOS} fit.steps={LADDER_STEPS}",
             ".venv/bin/python -m train -m +experiment=ladder_pixels_loc "
             f"collect.episodes={LADDER_DEMOS} fit.steps={LADDER_STEPS} fit.data.shift_pad=4 "
             "policy.vision.position_teacher=0.0",
-            ".venv/bin/python -m train -m +experiment=ladder_pixels_loc "
+            ".venv/bin/python -m train -m +experiment=ladder_pixels_loc,ladder_pixels "
             f"collect.episodes={LADDER_DEMOS} fit.steps={MAIN_JOB_STEPS}",
         ),
         notes="The CPU ACT (configs/policy/act.yaml: dim 128, no VAE, frozen MiniLM, mask head; batch 32, lr 3e-4) "
@@ -99,7 +99,9 @@ TABLES: tuple[TableSpec, ...] = (
         "`views`: the training views (full frames; `none`: no pixels). `shift`: the random shift of the training "
         "images in pixels. `teacher`: the share of training samples whose position tokens are made from the true "
         "positions instead of the estimate (`policy.vision.position_teacher`). Closed-loop success on 20 of the "
-        "same layouts every 1000 steps is in each run's fit/rollouts.jsonl (and the issue notes).",
+        "same layouts every 1000 steps is in each run's fit/rollouts.jsonl (and the issue notes). The 6000-step "
+        "cells ran two at a time with one thread each (hence ~70 samples/s; alone with 2 threads the focus ACT "
+        "trains at ~145).",
     ),
     TableSpec(
         name="tuning",

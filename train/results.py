@@ -133,9 +133,6 @@ LABEL_DEFAULTS: dict[str, dict[str, Any]] = {
     # policy.vision.feature_layer, env.n_distractors, policy.vision.norm and the image size arrived after table 0's
     # first cells; they were 4, 3, frozen BatchNorm and 96x128.
     "tuning": {"features": "layer4", "distractors": 3, "norm": "frozen_bn", "image": "96x128"},
-    # The ladder's first cells predate these labels: the oracle's (it reads no pixels) and one at the training
-    # set's default shift, without the position teacher.
-    "ladder": {"views": "none", "shift": 4, "teacher": 0.0},
 }
 
 

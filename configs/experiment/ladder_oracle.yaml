@@ -11,4 +11,7 @@ policy:
 results:
   cell:
     rung: oracle
-    views: none  # it reads no pixels
+    # It reads no pixels: the training views, their shift and the position teacher do not apply.
+    views: none
+    shift: none
+    teacher: none
