@@ -40,7 +40,7 @@ from data.keys import (
     FOCUS_PRESENT,
     focus_mask_key,
 )
-from models.common.vision import TemperatureScaledSpatialAttention, sinusoidal_positions_2d
+from models.common.vision import TemperatureScaledSpatialAttention, shared_or_new_tsa, sinusoidal_positions_2d
 
 # The two object slots every sub-task fills: the object it acts on and the one it relates it to (receptacle or base of
 # a place; empty during a grasp).
@@ -153,12 +153,7 @@ class FocusBackbone(nn.Module):
         self.visibility_bias = nn.Parameter(torch.zeros(k))
         self.slot_proj = nn.Linear(3 + channels, dim_model)
         self.slot_pos = nn.Parameter(torch.randn(1, k, dim_model) * 0.02)
-        if tsa is not None:
-            self.tsa = tsa
-        elif use_tsa:
-            self.tsa = TemperatureScaledSpatialAttention(tsa_kernel_size, tsa_temperature)
-        else:
-            self.tsa = None
+        self.tsa = shared_or_new_tsa(tsa, use_tsa, tsa_kernel_size, tsa_temperature)
         self.map_proj = nn.Conv2d(channels + k, dim_model, 1)
         self._pos_cache: dict[tuple, Tensor] = {}
 

@@ -63,6 +63,15 @@ class TemperatureScaledSpatialAttention(nn.Module):
         return f"temperature={self.temperature}"
 
 
+def shared_or_new_tsa(
+    tsa: TemperatureScaledSpatialAttention | None, use_tsa: bool, kernel_size: int, temperature: float
+) -> TemperatureScaledSpatialAttention | None:
+    """The TSA a trunk applies: the one it is handed (shared across trunks), else a new one, else none."""
+    if tsa is not None:
+        return tsa
+    return TemperatureScaledSpatialAttention(kernel_size, temperature) if use_tsa else None
+
+
 def sinusoidal_positions_2d(height: int, width: int, dim_model: int, *, device=None, dtype=None) -> Tensor:
     """DETR / ACT style 2-D sine positions: (1, H*W, dim_model), row-major like `features.flatten(2)`.
 
@@ -183,12 +192,7 @@ class VisionBackbone(nn.Module):
                 )
         stages = ("conv1", "bn1", "relu", "maxpool", "layer1", "layer2", "layer3", "layer4")[: 4 + feature_layer]
         self.trunk = nn.Sequential(OrderedDict((name, getattr(resnet, name)) for name in stages))
-        if tsa is not None:
-            self.tsa = tsa
-        elif use_tsa:
-            self.tsa = TemperatureScaledSpatialAttention(tsa_kernel_size, tsa_temperature)
-        else:
-            self.tsa = None
+        self.tsa = shared_or_new_tsa(tsa, use_tsa, tsa_kernel_size, tsa_temperature)
         self.proj = nn.Conv2d(RESNET18_LAYERS[feature_layer][0], dim_model, kernel_size=1)
         self._pos_cache: dict[tuple, Tensor] = {}
 
