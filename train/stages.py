@@ -233,11 +233,7 @@ def _check_localisation_data(policy: dict, dataset_root: Path, segments: Path | 
             "without stage=segment's output (its masks, and 3-D positions where the dataset has "
             "ground_truth.object_positions); run stage=segment first, or set policy.localization.enabled=false"
         )
-    if (
-        vision.get("backbone", "focus") == "focus"
-        and float(vision.get("position_teacher") or 0) > 0
-        and segments is None
-    ):
+    if vision.get("backbone") == "focus" and float(vision.get("position_teacher") or 0) > 0 and segments is None:
         raise ConfigError(
             f"policy.vision.position_teacher={vision['position_teacher']} needs the true object positions, and the fit "
             f"dataset {dataset_root} comes without stage=segment's output; run stage=segment first, or set "

@@ -276,6 +276,13 @@ class ActModel(nn.Module):
         return actions, mask_logits, posterior
 
 
+def _true_slots(batch: Mapping[str, Any], device: torch.device) -> Tensor:
+    """(B, K, 4): each focus slot's true position (m, zero where the slot is empty) and its presence bit."""
+    positions = batch[FOCUS_POSITIONS].to(device=device, dtype=torch.float32)
+    present = batch[FOCUS_PRESENT].to(device=device, dtype=torch.float32)[..., None]
+    return torch.cat([positions * present, present], dim=-1)
+
+
 @register_policy
 class ActPolicy(Policy):
     """ACT + action-validity mask head behind the `Policy` contract (see models/policy.py)."""
@@ -308,9 +315,7 @@ class ActPolicy(Policy):
                         f"train it on segment output of a dataset with ground_truth.object_positions); "
                         f"batch has keys {sorted(batch)}"
                     )
-            positions = batch[FOCUS_POSITIONS].to(device=device, dtype=torch.float32)
-            present = batch[FOCUS_PRESENT].to(device=device, dtype=torch.float32)[..., None]
-            return [], state, texts, torch.cat([positions * present, present], dim=-1)
+            return [], state, texts, _true_slots(batch, device)
         images = [self.processor.normalize_image(batch[image_key(cam)].to(device)) for cam in self.config.cameras]
         return images, state, texts, None
 
@@ -335,9 +340,7 @@ class ActPolicy(Policy):
                     f"vision.position_teacher={c.vision.position_teacher} needs the true object positions "
                     f"(focus.positions, focus.present: segment output of a dataset with ground_truth.object_positions)"
                 )
-            positions = batch[FOCUS_POSITIONS].to(device=device, dtype=torch.float32)
-            present = batch[FOCUS_PRESENT].to(device=device, dtype=torch.float32)[..., None]
-            teacher = torch.cat([positions * present, present], dim=-1)
+            teacher = _true_slots(batch, device)
         pred, mask_logits, posterior = self.model(
             images, state, texts, target, is_pad, aux=aux, privileged=privileged, teacher=teacher
         )
