@@ -17,7 +17,9 @@ collect:
 fit:
   steps: 3000
   batch_size: 32
-  lr: 3e-4
+  # 1e-3 (was 3e-4): the focus trunk, trained from scratch, was the slow learner; at 1e-3 its position estimate
+  # reached in 1000 steps what took 2250 at 3e-4, and 8/20 clean successes at step 1000 against 0/20 (README, table 0).
+  lr: 1e-3
   warmup_steps: 200
   data:
     # Full views only: sampling the masked / crop views too (paper 002's triplets) left the focus ACT at 0/20

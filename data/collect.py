@@ -259,7 +259,12 @@ def collect_demonstrations(out: Path, cfg: CollectConfig, env_cfg: EnvConfig, se
         robot_type="tabletop_floating_gripper",
     )
     max_attempts = max(cfg.episodes, int(np.ceil(cfg.episodes * cfg.max_attempts_per_episode)))
-    kept: list[EpisodeRecord] = []
+    # Only what the end of the stage needs, not the records: 400 episodes' frames (images and masks) held 6 GB and
+    # slowed every later episode and stage in the process.
+    lengths: list[int] = []
+    language: dict[int, list[dict[str, Any]]] = {}
+    first: EpisodeRecord | None = None
+    fps = env_cfg.control_hz
     attempts = successes = 0
     (out / SIDECAR).mkdir(parents=True, exist_ok=True)
     bar = tqdm(total=cfg.episodes, desc=f"collect {cfg.task}", unit="ep", dynamic_ncols=True)
@@ -270,35 +275,36 @@ def collect_demonstrations(out: Path, cfg: CollectConfig, env_cfg: EnvConfig, se
             bar.set_postfix(expert_success=f"{successes}/{attempts}", refresh=False)
             if record.success or cfg.keep_failed:
                 _write_episode(dataset, record)
-                sidecar.write(json.dumps(_episode_metadata(len(kept), record)) + "\n")
-                kept.append(record)
+                sidecar.write(json.dumps(_episode_metadata(len(lengths), record)) + "\n")
+                language[len(lengths)] = _language_rows(record, fps)
+                lengths.append(record.length)
+                first = first or record
                 bar.update(1)
-            if len(kept) == cfg.episodes:
+            if len(lengths) == cfg.episodes:
                 break
     bar.close()
     finalize(dataset)
     remove_staging_images(out)
-    if len(kept) < cfg.episodes:
+    if len(lengths) < cfg.episodes:
         raise RuntimeError(
             f"the expert solved only {successes} of {attempts} attempts of '{cfg.task}', fewer than "
             f"collect.episodes={cfg.episodes}; raise collect.max_attempts_per_episode or lower collect.noise"
         )
-    fps = env_cfg.control_hz
-    write_subtask_language(out, {i: _language_rows(r, fps) for i, r in enumerate(kept)})
+    write_subtask_language(out, language)
     (out / SIDECAR / "info.json").write_text(json.dumps(_sidecar_info(cfg, env_cfg, seed), indent=2))
     if cfg.contact_sheet:
         from data.contact_sheet import save_contact_sheet
 
-        save_contact_sheet(kept[0], out / "contact_sheet.png", cameras=list(env_cfg.cameras))
+        save_contact_sheet(first, out / "contact_sheet.png", cameras=list(env_cfg.cameras))
 
     summary = CollectSummary(
-        episodes=len(kept),
-        frames=sum(r.length for r in kept),
+        episodes=len(lengths),
+        frames=sum(lengths),
         attempts=attempts,
         expert_successes=successes,
         seconds=time.perf_counter() - started,
         root=str(out),
-        per_episode_length=[r.length for r in kept],
+        per_episode_length=lengths,
     )
     print(
         f"[collect] {summary.episodes} episodes, {summary.frames} frames, expert success "

@@ -33,6 +33,25 @@ def _status(state: str, **extra) -> None:
     (folder / "status.json").write_text(json.dumps(record, indent=2))
 
 
+def _keep_freed_memory() -> None:
+    """Let glibc keep freed blocks up to 32 MB for reuse instead of unmapping them (its default for blocks of a few MB,
+    the size of our activations): every training step then faulted its activations' pages back in and zeroed them.
+    The focus ACT's training step on 2 cores of an AMD EPYC spent 8 % of its time in the kernel that way; with this,
+    none, and the step ran ~10 % faster (1 thread, 30 steps). No effect beyond glibc."""
+    import ctypes
+    import ctypes.util
+
+    name = ctypes.util.find_library("c")
+    if not name or not sys.platform.startswith("linux"):
+        return
+    libc = ctypes.CDLL(name)
+    if not hasattr(libc, "mallopt"):  # musl and other C libraries
+        return
+    m_trim_threshold, m_mmap_threshold = -1, -3  # glibc's malloc.h
+    libc.mallopt(m_mmap_threshold, 32 << 20)  # the largest glibc accepts on 64-bit
+    libc.mallopt(m_trim_threshold, 1 << 30)
+
+
 def _distributed_env_from_submitit() -> None:
     """Under submitit with several tasks, give torch.distributed its RANK/WORLD_SIZE/MASTER_* variables."""
     if "SUBMITIT_EXECUTOR" not in os.environ or "WORLD_SIZE" in os.environ:
@@ -55,6 +74,7 @@ def main(dict_cfg: DictConfig) -> None:
     from train.config import ConfigError
     from train.stages import run
 
+    _keep_freed_memory()
     _distributed_env_from_submitit()
     if cfg.results.table and not cfg.results.command:
         # The command that reproduces this job (in a multirun: this job's own values), kept with its results.

@@ -55,24 +55,30 @@ def _presets(*names: str) -> tuple[Column, ...]:
 SUCCESS_BY_PRESET = _presets(*PRESETS)
 # The ladder's cells (rung, backbone, localisation, demos, steps, distractors): one data set per distractor count.
 LADDER_DEMOS, LADDER_STEPS, MAIN_JOB_STEPS = 400, 6000, 3000
-# (rung, backbone, localisation, views, shift, position teacher, steps); the main job's policy is the third at
-# MAIN_JOB_STEPS (stage=all's defaults).
+OLD_LR = 3e-4  # the ladder's first cells, before the main job moved to lr 1e-3
+# (rung, backbone, localisation, views, shift, position teacher, steps, lr, state in the position head); the main
+# job's policy is the last (stage=all's defaults).
 LADDER_CELLS = (
-    ("oracle", "oracle", False, "none", "none", "none", LADDER_STEPS),
-    ("pixels+loc", "focus", True, "full", 4, 0.0, LADDER_STEPS),
-    ("pixels+loc", "focus", True, "full", 0, 0.5, LADDER_STEPS),
-    ("pixels+loc", "focus", True, "full", 0, 0.5, MAIN_JOB_STEPS),
-    ("pixels", "focus", False, "full", 0, 0.0, MAIN_JOB_STEPS),
+    ("oracle", "oracle", False, "none", "none", "none", LADDER_STEPS, OLD_LR, "none"),
+    ("pixels+loc", "focus", True, "full", 4, 0.0, LADDER_STEPS, OLD_LR, False),
+    ("pixels+loc", "focus", True, "full", 0, 0.5, LADDER_STEPS, OLD_LR, False),
+    ("pixels+loc", "focus", True, "full", 0, 0.5, MAIN_JOB_STEPS, OLD_LR, False),
+    ("pixels", "focus", False, "full", 0, 0.0, MAIN_JOB_STEPS, OLD_LR, False),
+    ("pixels+loc", "focus", True, "full", 0, 0.5, MAIN_JOB_STEPS, OLD_LR, True),
+    ("pixels+loc", "focus", True, "full", 0, 0.5, MAIN_JOB_STEPS, 1e-3, True),
 )
+LADDER_ROWS = ("rung", "backbone", "localisation", "views", "shift", "teacher", "state", "lr", "demos", "steps")
+LADDER_ROWS += ("distractors",)
+_OLD = f"fit.lr={OLD_LR} policy.vision.position_state=false"
 TABLES: tuple[TableSpec, ...] = (
     TableSpec(
         name="ladder",
         title="0. The ladder: true object positions, then pixels with localisation supervision, then pixels alone",
         source="issue 17: is a failure in the pipeline or in perception?",
-        rows=("rung", "backbone", "localisation", "views", "shift", "teacher", "demos", "steps", "distractors"),
+        rows=LADDER_ROWS,
         planned=tuple(
-            (rung, backbone, loc, views, shift, teacher, LADDER_DEMOS, steps, 3)
-            for rung, backbone, loc, views, shift, teacher, steps in LADDER_CELLS
+            (rung, backbone, loc, views, shift, teacher, state, lr, LADDER_DEMOS, steps, 3)
+            for rung, backbone, loc, views, shift, teacher, steps, lr, state in LADDER_CELLS
         ),
         order={"rung": ("oracle", "pixels+loc", "pixels")},
         columns=(
@@ -82,14 +88,18 @@ TABLES: tuple[TableSpec, ...] = (
         ),
         reproduce=(
             ".venv/bin/python -m train -m +experiment=ladder_oracle,ladder_pixels_loc "
-            f"collect.episodes={LADDER_DEMOS} fit.steps={LADDER_STEPS}",
+            f"collect.episodes={LADDER_DEMOS} fit.steps={LADDER_STEPS} {_OLD}",
             ".venv/bin/python -m train -m +experiment=ladder_pixels_loc "
             f"collect.episodes={LADDER_DEMOS} fit.steps={LADDER_STEPS} fit.data.shift_pad=4 "
-            "policy.vision.position_teacher=0.0",
+            f"policy.vision.position_teacher=0.0 {_OLD}",
             ".venv/bin/python -m train -m +experiment=ladder_pixels_loc,ladder_pixels "
+            f"collect.episodes={LADDER_DEMOS} fit.steps={MAIN_JOB_STEPS} {_OLD}",
+            ".venv/bin/python -m train -m +experiment=ladder_pixels_loc "
+            f"collect.episodes={LADDER_DEMOS} fit.steps={MAIN_JOB_STEPS} fit.lr={OLD_LR}",
+            ".venv/bin/python -m train -m +experiment=ladder_pixels_loc "
             f"collect.episodes={LADDER_DEMOS} fit.steps={MAIN_JOB_STEPS}",
         ),
-        notes="The CPU ACT (configs/policy/act.yaml: dim 128, no VAE, frozen MiniLM, mask head; batch 32, lr 3e-4) "
+        notes="The CPU ACT (configs/policy/act.yaml: dim 128, no VAE, frozen MiniLM, mask head; batch 32) "
         "on `pick_place` among 3 distractors, 400 demonstrations, evaluated on 50 `clean` layouts it never saw. "
         "`oracle`: the policy reads the sub-task's true object positions (no pixels); if it fails, the bug is in "
         "the data, actions, chunking or evaluation. `pixels+loc`: the focus backbone (a GroupNorm conv net with "
@@ -98,7 +108,9 @@ TABLES: tuple[TableSpec, ...] = (
         "training; nothing privileged at run time. `pixels`: the same network without that supervision. "
         "`views`: the training views (full frames; `none`: no pixels). `shift`: the random shift of the training "
         "images in pixels. `teacher`: the share of training samples whose position tokens are made from the true "
-        "positions instead of the estimate (`policy.vision.position_teacher`). Closed-loop success on 20 of the "
+        "positions instead of the estimate (`policy.vision.position_teacher`). `state`: the position head also reads "
+        "the robot state, which places the wrist camera (`policy.vision.position_state`). `lr`: `fit.lr` (warm-up "
+        "200 steps, then cosine). Closed-loop success on 20 of the "
         "same layouts every 1000 steps is in each run's fit/rollouts.jsonl (and the issue notes). The 6000-step "
         "cells ran two at a time with one thread each (hence ~70 samples/s; alone with 2 threads the focus ACT "
         "trains at ~145).",

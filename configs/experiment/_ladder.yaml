@@ -10,7 +10,7 @@
 stage: all
 seed: 0
 data_workdir: runs/ladder/data/${collect.task}_d${collect.episodes}_x${env.n_distractors}_s${seed}
-workdir: runs/ladder/${results.cell.rung}_d${collect.episodes}_s${fit.steps}_x${env.n_distractors}_${fit.data.views}_sh${fit.data.shift_pad}_t${policy.vision.position_teacher}
+workdir: runs/ladder/${results.cell.rung}_d${collect.episodes}_s${fit.steps}_x${env.n_distractors}_${fit.data.views}_sh${fit.data.shift_pad}_t${policy.vision.position_teacher}_lr${fit.lr}_st${policy.vision.position_state}
 name: ${policy.name}
 export:
   checkpoints_dir: ${workdir}/checkpoints
@@ -33,3 +33,5 @@ results:
     views: ${fit.data.views}  # the training views: full, or sample (full / masked / crop drawn per sample)
     shift: ${fit.data.shift_pad}  # random shift of the training images, pixels
     teacher: ${policy.vision.position_teacher}  # share of training samples with true-position tokens
+    lr: ${fit.lr}
+    state: ${policy.vision.position_state}  # the position head reads the robot state (it places the wrist camera)

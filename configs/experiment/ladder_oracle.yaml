@@ -11,7 +11,8 @@ policy:
 results:
   cell:
     rung: oracle
-    # It reads no pixels: the training views, their shift and the position teacher do not apply.
+    # It reads no pixels: the training views, their shift, the position teacher and head do not apply.
     views: none
     shift: none
     teacher: none
+    state: none

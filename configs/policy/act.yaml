@@ -34,6 +34,9 @@ vision:
   # focus: the share of training samples whose position tokens come from the true object positions; 0.5 gave
   # 12/20 clean successes against 9/20 on the same 20 layouts after 3000 steps (README, table 0)
   position_teacher: 0.5
+  # focus: the position head also reads the robot state, which places the wrist camera (23/50 clean successes
+  # against 18/50 without, 3000 steps; README, table 0)
+  position_state: true
   weights: null  # resnet18: a local ImageNet file (.pth/.safetensors), `imagenet` (torchvision's cache), or random
   use_tsa: true
   tsa_temperature: 1.0
@@ -66,3 +69,6 @@ localization:
   enabled: true
   weight: 1.0
   position_weight: 1.0
+  # Paper 002 §3.2's object embedding as a training signal (a crop encoder, contrastive against the target slot);
+  # 0 = off, no encoder built (README, table 0, for what it does)
+  object_embedding_weight: 0.0

@@ -61,6 +61,10 @@ class VisionConfig:
     # decoder learns early what the oracle rung learns (positions -> actions) while the head learns to estimate
     # them; at run time the tokens always come from the estimate. 0 = off (checkpoints before the field: off).
     position_teacher: float = 0.0
+    # Focus only: the position head also reads the (normalised) robot state, which places the wrist camera; without
+    # it the wrist camera's keypoints cannot say where an object is in the world. False for checkpoints before the
+    # field existed (their heads have no state inputs).
+    position_state: bool = False
 
 
 def _default_text() -> TextEncoderConfig:

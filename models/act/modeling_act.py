@@ -127,6 +127,7 @@ class ActModel(nn.Module):
                 position_tokens=c.vision.position_tokens,
                 peak_window=c.vision.peak_window,
                 object_embedding=c.localization.object_embedding_weight > 0,
+                state_dim=c.state_dim if c.vision.position_state else 0,
             )
         else:
             self.vision = VisionBackbone(
@@ -236,7 +237,7 @@ class ActModel(nn.Module):
         elif self.focus:
             cond = masked_mean(txt, txt_pad) if txt is not None else None
             teach = c.vision.position_teacher if self.training else 0.0
-            vis, vis_pos, focus_aux = self.vision(images, cond, teacher=teacher, teacher_prob=teach)
+            vis, vis_pos, focus_aux = self.vision(images, cond, teacher=teacher, teacher_prob=teach, state=state)
             if aux is not None:
                 aux.update(focus_aux)
         else:

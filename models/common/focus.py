@@ -307,17 +307,22 @@ class FocusEncoder(nn.Module):
         position_tokens: bool = True,
         peak_window: int = 0,
         object_embedding: bool = False,
+        *,
+        state_dim: int = 0,
     ):
         super().__init__()
         k = len(FOCUS_SLOTS)
+        self.state_dim = state_dim
         self.backbone = FocusBackbone(
             dim_model, dim_model, channels, map_pool, use_tsa, tsa_temperature, tsa_kernel_size, peak_window
         )
         self.cond_proj = nn.Linear(cond_dim, dim_model)
         self.camera_embed = nn.Embedding(n_cameras, dim_model)
-        # Every slot's 3-D position from all cameras' slot tokens (trained by localization.position_weight).
+        # Every slot's 3-D position from all cameras' slot tokens (trained by localization.position_weight), and with
+        # state_dim > 0 from the robot state too: a wrist camera moves with the end effector, so its keypoints say
+        # where an object is only together with where the camera is.
         self.position_head = nn.Sequential(
-            nn.Linear(n_cameras * k * dim_model, dim_model), nn.ReLU(), nn.Linear(dim_model, k * 3)
+            nn.Linear(n_cameras * k * dim_model + state_dim, dim_model), nn.ReLU(), nn.Linear(dim_model, k * 3)
         )
         self.position_tokens = PositionTokens(dim_model) if position_tokens else None
         # Training only (LocalizationConfig.object_embedding_weight): the crop encoder and the slot's projection.
@@ -330,10 +335,16 @@ class FocusEncoder(nn.Module):
         return []
 
     def forward(
-        self, images: list[Tensor], cond: Tensor | None, teacher: Tensor | None = None, teacher_prob: float = 0.0
+        self,
+        images: list[Tensor],
+        cond: Tensor | None,
+        teacher: Tensor | None = None,
+        teacher_prob: float = 0.0,
+        state: Tensor | None = None,
     ) -> tuple[Tensor, Tensor, dict]:
         """teacher: (B, K, 4) true slot positions (m) and presence; with probability `teacher_prob` per sample the
-        position tokens are made from it instead of the estimate (training only; the caller passes 0 otherwise)."""
+        position tokens are made from it instead of the estimate (training only; the caller passes 0 otherwise).
+        state: (B, state_dim) normalised robot state, required when the encoder was built with state_dim > 0."""
         n_cam, b, k = len(images), images[0].shape[0], len(FOCUS_SLOTS)
         camera = self.camera_embed.weight[:, None, :].expand(n_cam, b, -1)
         film = camera + self.cond_proj(cond.to(camera.dtype))[None] if cond is not None else camera
@@ -343,6 +354,11 @@ class FocusEncoder(nn.Module):
         tokens = tokens.permute(1, 0, 2, 3).reshape(b, n_cam * n, -1)  # camera-major
         pos = out["pos"].repeat(1, n_cam, 1).expand(b, -1, -1)
         slots = out["slot_features"].view(n_cam, b, -1).permute(1, 0, 2).reshape(b, -1)
+        if self.state_dim:
+            if state is None or state.shape != (b, self.state_dim):
+                got = None if state is None else tuple(state.shape)
+                raise ValueError(f"this focus encoder's position head reads the state (B, {self.state_dim}), got {got}")
+            slots = torch.cat([slots, state.to(slots.dtype)], dim=-1)
         positions = self.position_head(slots).view(b, k, 3).float() * POSITION_SCALE
         aux = {"focus": out, "positions": positions}
         if self.slot_embedding is not None:

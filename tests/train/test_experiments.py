@@ -67,7 +67,8 @@ def test_the_cells_of_a_table_compose_with_distinct_labels_and_outputs(table):
                 node = cfg
                 for part in key.split("."):
                     node = node[part] if isinstance(node, dict) else getattr(node, part)  # cfg.policy is a dict
-                assert str(node) == value, (preset, override)
+                shown = str(node).lower() if isinstance(node, bool) else str(node)  # Hydra spells booleans false/true
+                assert shown == value, (preset, override)
     assert len(set(labels)) == len(labels), labels
     assert len(set(outputs)) == len(outputs), outputs
     # The README's "not run" rows are exactly the cells these commands make.

@@ -46,6 +46,20 @@ def test_position_teacher_swaps_in_the_true_positions_only_when_asked():
     assert aux["positions"].shape == (3, K, 3)
 
 
+def test_position_head_reads_the_state_only_when_built_to():
+    torch.manual_seed(0)
+    images, cond = [torch.randn(2, 3, 48, 64) for _ in range(2)], torch.randn(2, 16)
+    enc = FocusEncoder(dim_model=32, cond_dim=16, n_cameras=2, channels=16, map_pool=4, state_dim=4).eval()
+    with torch.no_grad():
+        here = enc(images, cond, state=torch.zeros(2, 4))[2]["positions"]
+        there = enc(images, cond, state=torch.ones(2, 4))[2]["positions"]
+    assert not torch.allclose(here, there)  # where the wrist camera is changes where its objects are
+    with pytest.raises(ValueError, match=r"reads the state \(B, 4\), got None"):
+        enc(images, cond)
+    blind = FocusEncoder(dim_model=32, cond_dim=16, n_cameras=2, channels=16, map_pool=4).eval()
+    assert blind.position_head[0].in_features == enc.position_head[0].in_features - 4
+
+
 def test_soft_argmax_of_a_peak_is_its_cell_centre_and_maps_to_pixels():
     logits = torch.full((1, 1, 6, 8), -1e4)
     logits[0, 0, 2, 5] = 0.0
