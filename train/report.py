@@ -66,6 +66,7 @@ LADDER_CELLS = (
     ("pixels", "focus", False, "full", 0, 0.0, MAIN_JOB_STEPS, OLD_LR, False),
     ("pixels+loc", "focus", True, "full", 0, 0.5, MAIN_JOB_STEPS, OLD_LR, True),
     ("pixels+loc", "focus", True, "full", 0, 0.5, MAIN_JOB_STEPS, 1e-3, True),
+    ("pixels+loc", "focus", True, "full", 0, 0.5, LADDER_STEPS, 1e-3, True),  # +experiment=ladder_recipe
 )
 LADDER_ROWS = ("rung", "backbone", "localisation", "views", "shift", "teacher", "state", "lr", "demos", "steps")
 LADDER_ROWS += ("distractors",)
@@ -85,6 +86,7 @@ TABLES: tuple[TableSpec, ...] = (
             Column("success (clean)", "success"),
             Column("grasp sub-task (clean)", "subtask:0"),
             Column("steps to success", "steps"),
+            *_presets(*PRESETS[1:]),  # the recipe's cell only
         ),
         reproduce=(
             ".venv/bin/python -m train -m +experiment=ladder_oracle,ladder_pixels_loc "
@@ -98,6 +100,7 @@ TABLES: tuple[TableSpec, ...] = (
             f"collect.episodes={LADDER_DEMOS} fit.steps={MAIN_JOB_STEPS} fit.lr={OLD_LR}",
             ".venv/bin/python -m train -m +experiment=ladder_pixels_loc "
             f"collect.episodes={LADDER_DEMOS} fit.steps={MAIN_JOB_STEPS}",
+            f".venv/bin/python -m train -m +experiment=ladder_recipe collect.episodes={LADDER_DEMOS}",
         ),
         notes="The CPU ACT (configs/policy/act.yaml: dim 128, no VAE, frozen MiniLM, mask head; batch 32) "
         "on `pick_place` among 3 distractors, 400 demonstrations, evaluated on 50 `clean` layouts it never saw. "
