@@ -36,13 +36,15 @@ def _status(state: str, **extra) -> None:
 def _keep_freed_memory() -> None:
     """Let glibc keep freed blocks up to 32 MB for reuse instead of unmapping them (its default for blocks of a few MB,
     the size of our activations): every training step then faulted its activations' pages back in and zeroed them.
-    The focus ACT's training step on 2 cores of an AMD EPYC spent 8 % of its time in the kernel that way; with this,
-    none, and the step ran ~10 % faster (1 thread, 30 steps). No effect beyond glibc."""
+    A synthetic focus-ACT training step (batch 32, two 96 x 128 cameras, 1 thread, 30 steps, AMD EPYC) spent 8 % of
+    its time in the kernel that way; with this, none, and it ran 2.69 steps/s against 2.39. No effect beyond glibc."""
     import ctypes
     import ctypes.util
 
+    if not sys.platform.startswith("linux"):
+        return
     name = ctypes.util.find_library("c")
-    if not name or not sys.platform.startswith("linux"):
+    if not name:
         return
     libc = ctypes.CDLL(name)
     if not hasattr(libc, "mallopt"):  # musl and other C libraries

@@ -68,8 +68,10 @@ LADDER_CELLS = (
     ("pixels+loc", "focus", True, "full", 0, 0.5, MAIN_JOB_STEPS, 1e-3, True),
     ("pixels+loc", "focus", True, "full", 0, 0.5, LADDER_STEPS, 1e-3, True),  # +experiment=ladder_recipe
 )
-LADDER_ROWS = ("rung", "backbone", "localisation", "views", "shift", "teacher", "state", "lr", "demos", "steps")
-LADDER_ROWS += ("distractors",)
+LADDER_ROWS = (
+    *("rung", "backbone", "localisation", "views", "shift", "teacher", "state", "lr"),
+    *("demos", "steps", "distractors"),
+)
 _OLD = f"fit.lr={OLD_LR} policy.vision.position_state=false"
 TABLES: tuple[TableSpec, ...] = (
     TableSpec(
@@ -115,8 +117,8 @@ TABLES: tuple[TableSpec, ...] = (
         "the robot state, which places the wrist camera (`policy.vision.position_state`). `lr`: `fit.lr` (warm-up "
         "200 steps, then cosine). Closed-loop success on 20 of the "
         "same layouts every 1000 steps is in each run's fit/rollouts.jsonl (and the issue notes). The 6000-step "
-        "cells ran two at a time with one thread each (hence ~70 samples/s; alone with 2 threads the focus ACT "
-        "trains at ~145).",
+        "cells ran two at a time with one thread each (hence ~70-80 samples/s; alone with 2 threads the focus ACT "
+        "trained at 100-145).",
     ),
     TableSpec(
         name="tuning",
