@@ -8,6 +8,8 @@ import shutil
 from collections.abc import Iterator
 from pathlib import Path
 
+import numpy as np
+
 
 def quiet_encoders() -> None:
     """Keep SVT-AV1's per-video configuration dump, FFmpeg's per-file notes ("moving the moov atom")
@@ -83,16 +85,80 @@ def keep_scheduling() -> Iterator[None]:
             os.sched_setscheduler(0, policy, param)
 
 
+def label_map_stats(array: np.ndarray, quantiles: list[float]) -> dict[str, np.ndarray]:
+    """lerobot's per-episode statistics of a (T, H, W) feature, computed in one vectorised pass.
+
+    Same keys and shapes as `lerobot.datasets.compute_stats.get_feature_stats(array, axis=0, keepdims=False)`:
+    per column W, over the T * H values above it. lerobot fills a histogram per column and searches it once per
+    quantile in Python; for our two (96, 128) instance-id masks that was 0.25 s of every episode. Exact quantiles
+    here, in the sense lerobot's histogram search approximates (the smallest value whose CDF reaches q: an id, never
+    a blend of two)."""
+    columns = array.reshape(-1, array.shape[-1]).astype(np.float64)
+    stats = {
+        "min": columns.min(axis=0),
+        "max": columns.max(axis=0),
+        "mean": columns.mean(axis=0),
+        "std": columns.std(axis=0),
+        "count": np.array([array.shape[0]], dtype=np.int64),
+    }
+    for q, value in zip(quantiles, np.quantile(columns, quantiles, axis=0, method="inverted_cdf"), strict=True):
+        stats[f"q{int(q * 100):02d}"] = value
+    return stats
+
+
+def _is_label_map(feature: dict) -> bool:
+    return feature["dtype"] in ("uint8", "int16", "int32", "int64") and len(feature["shape"]) == 2
+
+
+@contextlib.contextmanager
+def _lean_episode_writes(writer_module) -> Iterator[None]:
+    """Two of lerobot's per-episode costs, made cheap for the duration of one `save_episode`:
+
+    - statistics of 2-D integer features (our ground-truth masks) through `label_map_stats`; all others as lerobot
+      computes them;
+    - `embed_images`, a per-row `datasets.map` that only changes tables holding embeddable features (`Image`,
+      `Audio`): ours hold none (cameras are videos), and the pass cost 0.19 s of every 63-frame episode in Array2D
+      schema conversions.
+    Together they were 0.44 of every episode's 0.85 s on 2 cores (AMD EPYC, 100 episodes). The parquet rows are the
+    same bytes; tests/data/test_writer.py checks both against lerobot's own functions.
+    """
+    from datasets.features.features import require_storage_embed
+    from lerobot.datasets.compute_stats import DEFAULT_QUANTILES
+
+    compute_episode_stats, embed_images = writer_module.compute_episode_stats, writer_module.embed_images
+
+    def episode_stats(episode_data: dict, features: dict, quantile_list: list[float] | None = None) -> dict:
+        quantiles = quantile_list or DEFAULT_QUANTILES
+        label_maps = {k for k in episode_data if k in features and _is_label_map(features[k])}
+        others = {k: v for k, v in episode_data.items() if k not in label_maps}
+        stats = compute_episode_stats(others, features, quantiles)
+        stats.update({k: label_map_stats(np.asarray(episode_data[k]), quantiles) for k in label_maps})
+        return stats
+
+    def embed_if_needed(dataset):
+        if any(require_storage_embed(feature) for feature in dataset.features.values()):
+            return embed_images(dataset)
+        return dataset
+
+    writer_module.compute_episode_stats, writer_module.embed_images = episode_stats, embed_if_needed
+    try:
+        yield
+    finally:
+        writer_module.compute_episode_stats, writer_module.embed_images = compute_episode_stats, embed_images
+
+
 def save_episode(dataset) -> None:
     """`dataset.save_episode()`, refusing an episode whose video lost frames (the encoder only warns about it).
 
     In-process encoding: with small cameras a process pool per episode costs more than it saves.
     """
+    from lerobot.datasets import dataset_writer
+
     encoder = getattr(getattr(dataset, "writer", None), "_streaming_encoder", None)
     dropped = {k: n for k, n in (getattr(encoder, "_dropped_frames", None) or {}).items() if n}
     if dropped:
         raise RuntimeError(f"the video encoder dropped frames {dropped}; the episode is not saved")
-    with keep_scheduling():
+    with keep_scheduling(), _lean_episode_writes(dataset_writer):
         dataset.save_episode(parallel_encoding=False)
 
 

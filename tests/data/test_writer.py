@@ -49,3 +49,76 @@ def test_keep_scheduling_undoes_svt_av1_switching_a_root_thread_to_real_time(tmp
             _encode_av1(tmp_path / "b.mp4")
 
     assert _policy_after(guarded) == os.SCHED_OTHER
+
+
+def test_label_map_stats_match_lerobots_keys_and_shapes_with_exact_quantiles():
+    from lerobot.datasets.compute_stats import DEFAULT_QUANTILES, get_feature_stats
+
+    from data.writer import label_map_stats
+
+    rng = np.random.default_rng(0)
+    masks = rng.integers(0, 6, size=(40, 12, 16)).astype(np.uint8) * (rng.random((40, 12, 16)) < 0.3)
+    ours = label_map_stats(masks, DEFAULT_QUANTILES)
+    theirs = get_feature_stats(masks, axis=0, keepdims=False, quantile_list=DEFAULT_QUANTILES)
+    assert set(ours) == set(theirs)
+    assert all(ours[k].shape == theirs[k].shape for k in theirs)
+    columns = masks.reshape(-1, 16).astype(np.float64)
+    for k in ("min", "max", "mean", "std", "count"):
+        np.testing.assert_allclose(ours[k], theirs[k], rtol=1e-5)
+    for q in DEFAULT_QUANTILES:
+        key = f"q{int(q * 100):02d}"
+        np.testing.assert_array_equal(ours[key], np.quantile(columns, q, axis=0, method="inverted_cdf"))
+        # lerobot's histogram estimate of an integer quantile lands within a fraction of an id of the exact one.
+        np.testing.assert_allclose(ours[key], theirs[key], atol=0.05)
+
+
+def _write_two_episodes(root, lean: bool) -> None:
+    from data.writer import create_dataset, finalize, save_episode
+
+    features = {
+        "observation.images.top": {"dtype": "video", "shape": (16, 16, 3), "names": ["height", "width", "channels"]},
+        "ground_truth.masks.top": {"dtype": "uint8", "shape": (16, 16), "names": ["height", "width"]},
+        "observation.state": {"dtype": "float32", "shape": (4,), "names": None},
+    }
+    dataset = create_dataset(repo_id="local/t", fps=10, features=features, root=root)
+    rng = np.random.default_rng(1)
+    for _ in range(2):
+        for _ in range(6):
+            dataset.add_frame(
+                {
+                    "observation.images.top": rng.integers(0, 255, (16, 16, 3), dtype=np.uint8),
+                    "ground_truth.masks.top": rng.integers(0, 4, (16, 16), dtype=np.uint8),
+                    "observation.state": rng.random(4, dtype=np.float32),
+                    "task": "pick",
+                }
+            )
+        if lean:
+            save_episode(dataset)
+        else:
+            with keep_scheduling():
+                dataset.save_episode(parallel_encoding=False)
+    finalize(dataset)
+
+
+def test_save_episode_writes_the_rows_and_stats_lerobot_writes(tmp_path):
+    import json
+
+    import pyarrow.parquet as pq
+
+    _write_two_episodes(tmp_path / "lean", lean=True)
+    _write_two_episodes(tmp_path / "lerobot", lean=False)
+    files = sorted((tmp_path / "lerobot" / "data").rglob("*.parquet"))
+    assert files
+    for path in files:
+        theirs = pq.read_table(path)
+        ours = pq.read_table(tmp_path / "lean" / path.relative_to(tmp_path / "lerobot"))
+        assert theirs.num_rows == 12 and ours.equals(theirs)
+        # The same features schema; lerobot's map pass only adds a `fingerprint` of itself.
+        features = [json.loads(t.schema.metadata[b"huggingface"])["info"]["features"] for t in (ours, theirs)]
+        assert features[0] == features[1]
+    ours, theirs = (json.loads((tmp_path / d / "meta" / "stats.json").read_text()) for d in ("lean", "lerobot"))
+    assert set(ours) == set(theirs)
+    for key in theirs:
+        assert set(ours[key]) == set(theirs[key])
+        for stat in ("min", "max", "mean", "count"):
+            np.testing.assert_allclose(ours[key][stat], theirs[key][stat], rtol=1e-5, atol=1e-6)
