@@ -70,6 +70,10 @@ class FitConfig:
     rollout_every: int = 0
     rollout_episodes: int = 20
     num_workers: int = 0
+    # Data-parallel processes on this machine for `python -m train` (gloo on CPUs; train/local_processes.py): they
+    # split `batch_size` and the cores. Under torchrun or Slurm leave it at 1 (they start the processes; there
+    # batch_size is per process).
+    processes: int = 1
     resume: bool = True  # continue from DIR/fit/checkpoints/last when it exists
     deterministic: bool = True  # torch.use_deterministic_algorithms (exact resume on CPU)
     logger: str = "wandb"  # wandb | none
@@ -95,6 +99,12 @@ def validate_fit(cfg: FitConfig) -> None:
         raise ValueError("fit.amp=fp16 needs a GPU (float16 on a CPU is slow and needs loss scaling); use bf16 or none")
     if not 0 <= cfg.ema_decay < 1:
         raise ValueError(f"fit.ema_decay={cfg.ema_decay} must be in [0, 1)")
+    if cfg.processes < 1:
+        raise ValueError(f"fit.processes={cfg.processes} must be >= 1")
+    if cfg.processes > 1 and int(os.environ.get("WORLD_SIZE", "1")) > 1:
+        raise ValueError(f"fit.processes={cfg.processes} under torchrun / Slurm, which start the processes: use 1")
+    if cfg.batch_size % cfg.processes:
+        raise ValueError(f"fit.batch_size={cfg.batch_size} must split evenly over fit.processes={cfg.processes}")
     if cfg.rollout_every < 0:
         raise ValueError(f"fit.rollout_every={cfg.rollout_every} must be >= 0 (0 = no rollouts during training)")
 
@@ -312,8 +322,12 @@ def fit(
 
     model = policy
     if world.world > 1:
+        # Gradients as views of DDP's buckets: no copy of every gradient into them per step.
         model = torch.nn.parallel.DistributedDataParallel(
-            policy, device_ids=[device.index] if device.type == "cuda" else None, find_unused_parameters=True
+            policy,
+            device_ids=[device.index] if device.type == "cuda" else None,
+            find_unused_parameters=True,
+            gradient_as_bucket_view=True,
         )
 
     per_step = cfg.batch_size * cfg.grad_accum

@@ -7,6 +7,7 @@ call the same functions with a `Config()` they build themselves.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import os
 import shutil
@@ -180,6 +181,7 @@ def fit_settings(cfg: Config) -> tuple[FitConfig, dict]:
             val_every=3,
             log_every=1,
             warmup_steps=1,
+            processes=1,
         )
         policy = _merged(policy, DEBUG_POLICY.get(policy.get("name"), {}))
         policy["chunk_size"] = min(int(policy.get("chunk_size", 10)), 10)
@@ -258,7 +260,6 @@ def run_fit(cfg: Config) -> StageOutput:
     """Train into DIR/fit. Not built by rename: a fit is long, so it resumes from its last checkpoint
     instead (and the completion marker is written when it ends)."""
     from train.atomic import MARKER, read_marker
-    from train.loop import fit
 
     check_fit_settings(cfg)
     fit_cfg, policy = fit_settings(cfg)
@@ -274,7 +275,9 @@ def run_fit(cfg: Config) -> StageOutput:
         "dataset": str(dataset_root),
         "segments": str(segments) if segments else None,
         "policy": {"name": name, **policy},
-        "fit": {k: v for k, v in dataclasses.asdict(fit_cfg).items() if k not in ("resume", "num_workers")},
+        "fit": {
+            k: v for k, v in dataclasses.asdict(fit_cfg).items() if k not in ("resume", "num_workers", "processes")
+        },
     }
     settings = json.loads(json.dumps(settings, default=str))
     rank = int(os.environ.get("RANK", "0"))
@@ -299,13 +302,31 @@ def run_fit(cfg: Config) -> StageOutput:
     run_dir.mkdir(parents=True, exist_ok=True)
     if rank == 0:
         (run_dir / "settings.json").write_text(json.dumps(settings, indent=2))
-    rollouts = _progress_rollouts(cfg, run_dir) if fit_cfg.rollout_every else None
-    summary = fit(fit_cfg, name, policy, run_dir, dataset_root, seed=cfg.seed, segments=segments, rollouts=rollouts)
+    if fit_cfg.processes > 1:
+        from train.local_processes import run_local_processes
+
+        per_process = dataclasses.replace(fit_cfg, batch_size=fit_cfg.batch_size // fit_cfg.processes, processes=1)
+        print(f"[fit] {fit_cfg.processes} data-parallel processes, batch {per_process.batch_size} each")
+        job = functools.partial(_fit_job, cfg, per_process, name, policy, run_dir, dataset_root, segments)
+        run_local_processes(fit_cfg.processes, job)
+        summary = json.loads((run_dir / "summary.json").read_text())  # rank 0 wrote it
+    else:
+        summary = _fit_job(cfg, fit_cfg, name, policy, run_dir, dataset_root, segments)
     if rank == 0:
         (run_dir / MARKER).write_text(
             json.dumps({"stage": "fit", "settings": settings, "summary": summary}, indent=2, default=str)
         )
     return StageOutput(run_dir, reused=False, summary=summary)
+
+
+def _fit_job(
+    cfg: Config, fit_cfg: FitConfig, name: str, policy: dict, run_dir: Path, dataset_root: Path, segments: Path | None
+) -> dict:
+    """One process's fit (module level, so that `fit.processes` can hand it to spawned processes)."""
+    from train.loop import fit
+
+    rollouts = _progress_rollouts(cfg, run_dir) if fit_cfg.rollout_every else None
+    return fit(fit_cfg, name, policy, run_dir, dataset_root, seed=cfg.seed, segments=segments, rollouts=rollouts)
 
 
 def _progress_rollouts(cfg: Config, run_dir: Path):

@@ -171,12 +171,33 @@ def test_ddp_two_processes_match_one_on_the_combined_batch(triplets, tmp_path, t
     assert ddp.returncode == 0, ddp.stderr[-3000:]
     one = train_cli(*common, "fit.batch_size=4", f"workdir={tmp_path / 'one'}")
     assert one.returncode == 0, one.stderr[-3000:]
-    a = load_file(last_checkpoint(tmp_path / "ddp" / "fit") / "pretrained_model" / "model.safetensors")
+    # The same two processes started by `python -m train` itself (fit.processes), splitting batch 4.
+    local = train_cli(*common, "fit.batch_size=4", "fit.processes=2", f"workdir={tmp_path / 'local'}")
+    assert local.returncode == 0, local.stderr[-3000:]
+    assert "2 data-parallel processes, batch 2 each" in local.stdout
     b = load_file(last_checkpoint(tmp_path / "one" / "fit") / "pretrained_model" / "model.safetensors")
-    for key in a:
-        # Ranks average their per-rank means; with a different count of padded steps per rank this
-        # differs from the global mean by a little, hence a tolerance rather than equality.
-        torch.testing.assert_close(a[key], b[key], rtol=2e-3, atol=2e-4, msg=key)
+    for run in ("ddp", "local"):
+        a = load_file(last_checkpoint(tmp_path / run / "fit") / "pretrained_model" / "model.safetensors")
+        for key in a:
+            # Ranks average their per-rank means; with a different count of padded steps per rank this
+            # differs from the global mean by a little, hence a tolerance rather than equality.
+            torch.testing.assert_close(a[key], b[key], rtol=2e-3, atol=2e-4, msg=f"{run}: {key}")
+    summary = json.loads((tmp_path / "local" / "fit" / ".stage_complete.json").read_text())["summary"]
+    assert summary["steps"] == 2 and summary["samples_per_s"] > 0
+
+
+def test_a_failing_local_process_raises_its_own_error_in_the_caller():
+    import functools
+
+    from train.local_processes import run_local_processes
+
+    with pytest.raises(ValueError, match="invalid literal"):
+        run_local_processes(2, functools.partial(int, "not a number"))
+
+
+def test_local_processes_refuse_a_batch_they_cannot_split():
+    with pytest.raises(ValueError, match="fit.batch_size=5 must split evenly over fit.processes=2"):
+        fit(_fit_cfg(batch_size=5, processes=2), "act", TINY, Path("/nonexistent"), Path("/nonexistent"))
 
 
 def test_nan_loss_stops_with_step_and_keeps_the_last_checkpoint(triplets, tmp_path, monkeypatch):
