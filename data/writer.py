@@ -51,13 +51,21 @@ def video_encoder():
     return RGBEncoderConfig(vcodec="h264", pix_fmt="yuv444p", crf=0, g=2, preset="veryfast")
 
 
+# lerobot appends each episode's video to its camera's current file by re-muxing that whole file, packet by packet in
+# Python, and starts a new file only past `video_files_size_in_mb` (default 200). Our frames are ~1.2 KB, so at the
+# default every camera stayed in one file and the append grew with the dataset: collect slowed from 0.6 s per episode
+# over the first 100 to 1.2 s past episode 400 (600 episodes, 2-core AMD EPYC), 70 % of it re-muxing. 2 MB files
+# (~1700 frames, ~27 episodes of 63 frames) bound the re-mux; readers take the file from each episode's metadata.
+VIDEO_FILE_SIZE_MB = 2
+
+
 def create_dataset(**kwargs):
-    """`LeRobotDataset.create(**kwargs)` with videos encoded as frames are added (`video_encoder()`), and a queue
-    that never drops."""
+    """`LeRobotDataset.create(**kwargs)` with videos encoded as frames are added (`video_encoder()`), a queue
+    that never drops, and small video files (`VIDEO_FILE_SIZE_MB`)."""
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
     return LeRobotDataset.create(
-        **kwargs,
+        **{"video_files_size_in_mb": VIDEO_FILE_SIZE_MB, **kwargs},
         use_videos=True,
         streaming_encoding=True,
         encoder_queue_maxsize=UNBOUNDED_ENCODER_QUEUE,
@@ -110,6 +118,10 @@ def _is_label_map(feature: dict) -> bool:
     return feature["dtype"] in ("uint8", "int16", "int32", "int64") and len(feature["shape"]) == 2
 
 
+# scripts/bench_collect.py turns this off to time lerobot's own per-episode path beside ours.
+LEAN_EPISODE_WRITES = True
+
+
 @contextlib.contextmanager
 def _lean_episode_writes(writer_module) -> Iterator[None]:
     """Two of lerobot's per-episode costs, made cheap for the duration of one `save_episode`:
@@ -122,6 +134,9 @@ def _lean_episode_writes(writer_module) -> Iterator[None]:
     Together they were 0.44 of every episode's 0.85 s on 2 cores (AMD EPYC, 100 episodes). The parquet rows are the
     same bytes; tests/data/test_writer.py checks both against lerobot's own functions.
     """
+    if not LEAN_EPISODE_WRITES:
+        yield
+        return
     from datasets.features.features import require_storage_embed
     from lerobot.datasets.compute_stats import DEFAULT_QUANTILES
 

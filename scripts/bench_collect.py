@@ -3,7 +3,8 @@
     .venv/bin/python scripts/bench_collect.py [--task pick_place] [--episodes 8] [--steps 300]
 
 End-to-end collection runs with workers=0 (simulation in the writing process), 1 and 2 in the same
-command and prints each one's ratio to workers=0.
+command and prints each one's ratio to workers=0; then workers=1 with lerobot's own per-episode statistics and
+embedding pass (`data.writer.LEAN_EPISODE_WRITES` off), the competitor of our writer's shortcuts.
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ ensure_gl()  # MuJoCo reads MUJOCO_GL once, when first imported: choose it befor
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
+import data.writer  # noqa: E402
 from data.collect import collect_demonstrations, make_env  # noqa: E402
 from data.sim import ScriptedExpert  # noqa: E402
 from train.config import CollectConfig, EnvConfig  # noqa: E402
@@ -80,9 +82,7 @@ def bench_collect(env_cfg: EnvConfig, task: str, episodes: int, workers: int) ->
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--task", default="pick_place")
     parser.add_argument("--episodes", type=int, default=8)
     parser.add_argument("--steps", type=int, default=300)
@@ -91,6 +91,9 @@ def main() -> None:
 
     env = bench_env(env_cfg, args.task, args.steps)
     results = {w: bench_collect(env_cfg, args.task, args.episodes, workers=w) for w in (0, 1, 2)}
+    data.writer.LEAN_EPISODE_WRITES = False
+    lerobot_writes = bench_collect(env_cfg, args.task, args.episodes, workers=1)
+    data.writer.LEAN_EPISODE_WRITES = True
     print()
     print(
         f"machine: {os.cpu_count()} CPUs, MUJOCO_GL={os.environ.get('MUJOCO_GL')}, "
@@ -100,10 +103,11 @@ def main() -> None:
     print(f"render only (RGB + mask, all cams)  : {env['render_fps']:8.1f} frames/s")
     print(f"env.step (physics + render + checks): {env['env_step_fps']:8.1f} steps/s")
     for workers, fps in results.items():
-        print(
-            f"collect end to end, workers={workers}       : {fps:8.1f} frames/s  "
-            f"({fps / results[0]:.2f}x workers=0)"
-        )
+        print(f"collect end to end, workers={workers}       : {fps:8.1f} frames/s  ({fps / results[0]:.2f}x workers=0)")
+    print(
+        f"collect, workers=1, lerobot's writes : {lerobot_writes:8.1f} frames/s  "
+        f"(ours {results[1] / lerobot_writes:.2f}x)"
+    )
 
 
 if __name__ == "__main__":

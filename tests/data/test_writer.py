@@ -72,7 +72,7 @@ def test_label_map_stats_match_lerobots_keys_and_shapes_with_exact_quantiles():
         np.testing.assert_allclose(ours[key], theirs[key], atol=0.05)
 
 
-def _write_two_episodes(root, lean: bool) -> None:
+def _write_two_episodes(root, lean: bool, **create) -> None:
     from data.writer import create_dataset, finalize, save_episode
 
     features = {
@@ -80,7 +80,7 @@ def _write_two_episodes(root, lean: bool) -> None:
         "ground_truth.masks.top": {"dtype": "uint8", "shape": (16, 16), "names": ["height", "width"]},
         "observation.state": {"dtype": "float32", "shape": (4,), "names": None},
     }
-    dataset = create_dataset(repo_id="local/t", fps=10, features=features, root=root)
+    dataset = create_dataset(repo_id="local/t", fps=10, features=features, root=root, **create)
     rng = np.random.default_rng(1)
     for _ in range(2):
         for _ in range(6):
@@ -122,3 +122,18 @@ def test_save_episode_writes_the_rows_and_stats_lerobot_writes(tmp_path):
         assert set(ours[key]) == set(theirs[key])
         for stat in ("min", "max", "mean", "count"):
             np.testing.assert_allclose(ours[key][stat], theirs[key][stat], rtol=1e-5, atol=1e-6)
+
+
+def test_episodes_split_over_video_files_read_back_as_written(tmp_path):
+    from data.segment.source import SourceDataset
+
+    _write_two_episodes(tmp_path / "one", lean=True)
+    _write_two_episodes(tmp_path / "split", lean=True, video_files_size_in_mb=1e-6)  # a new file per episode
+    key = "observation.images.top"
+    videos = {d: sorted((tmp_path / d / "videos").rglob("*.mp4")) for d in ("one", "split")}
+    assert len(videos["one"]) == 1 and len(videos["split"]) == 2
+    one, split = (SourceDataset.open(tmp_path / d, "local/t") for d in ("one", "split"))
+    pairs = zip(one.frames_of_episodes(key, [0, 1]), split.frames_of_episodes(key, [0, 1]), strict=True)
+    for (ep_a, a), (ep_b, b) in pairs:
+        assert ep_a == ep_b and a.shape == b.shape == (6, 16, 16, 3)
+        np.testing.assert_array_equal(a, b)
