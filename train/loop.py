@@ -47,7 +47,7 @@ class FitConfig:
     # A LeRobotDataset root; empty = DIR/triplets if it is complete, else DIR/collect.
     dataset: str | None = None
     repo_id: str = "local/dataset"
-    steps: int = 1500  # the main job (stage=all) is sized to finish in about 20 minutes on 2 cores
+    steps: int = 1500  # the main job (stage=all) sets its own sizes in configs/config.yaml
     batch_size: int = 16
     grad_accum: int = 1
     lr: float = 1e-4

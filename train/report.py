@@ -53,20 +53,21 @@ def _presets(*names: str) -> tuple[Column, ...]:
 
 
 SUCCESS_BY_PRESET = _presets(*PRESETS)
-# The ladder's cells (rung, backbone, localisation, demos, steps, distractors): one data set per distractor count.
-LADDER_DEMOS, LADDER_STEPS, MAIN_JOB_STEPS = 400, 6000, 3000
+# The ladder's cells, one data set per (demos, distractors).
+LADDER_DEMOS, MAIN_JOB_DEMOS, LADDER_STEPS, MAIN_JOB_STEPS = 400, 600, 6000, 3000
 OLD_LR = 3e-4  # the ladder's first cells, before the main job moved to lr 1e-3
-# (rung, backbone, localisation, views, shift, position teacher, steps, lr, state in the position head); the main
-# job's policy is the last (stage=all's defaults).
+# (rung, backbone, localisation, views, shift, position teacher, steps, lr, state in the position head, demos); the
+# main job's policy is the last (stage=all's defaults).
 LADDER_CELLS = (
-    ("oracle", "oracle", False, "none", "none", "none", LADDER_STEPS, OLD_LR, "none"),
-    ("pixels+loc", "focus", True, "full", 4, 0.0, LADDER_STEPS, OLD_LR, False),
-    ("pixels+loc", "focus", True, "full", 0, 0.5, LADDER_STEPS, OLD_LR, False),
-    ("pixels+loc", "focus", True, "full", 0, 0.5, MAIN_JOB_STEPS, OLD_LR, False),
-    ("pixels", "focus", False, "full", 0, 0.0, MAIN_JOB_STEPS, OLD_LR, False),
-    ("pixels+loc", "focus", True, "full", 0, 0.5, MAIN_JOB_STEPS, OLD_LR, True),
-    ("pixels+loc", "focus", True, "full", 0, 0.5, MAIN_JOB_STEPS, 1e-3, True),
-    ("pixels+loc", "focus", True, "full", 0, 0.5, LADDER_STEPS, 1e-3, True),  # +experiment=ladder_recipe
+    ("oracle", "oracle", False, "none", "none", "none", LADDER_STEPS, OLD_LR, "none", LADDER_DEMOS),
+    ("pixels+loc", "focus", True, "full", 4, 0.0, LADDER_STEPS, OLD_LR, False, LADDER_DEMOS),
+    ("pixels+loc", "focus", True, "full", 0, 0.5, LADDER_STEPS, OLD_LR, False, LADDER_DEMOS),
+    ("pixels+loc", "focus", True, "full", 0, 0.5, MAIN_JOB_STEPS, OLD_LR, False, LADDER_DEMOS),
+    ("pixels", "focus", False, "full", 0, 0.0, MAIN_JOB_STEPS, OLD_LR, False, LADDER_DEMOS),
+    ("pixels+loc", "focus", True, "full", 0, 0.5, MAIN_JOB_STEPS, OLD_LR, True, LADDER_DEMOS),
+    ("pixels+loc", "focus", True, "full", 0, 0.5, MAIN_JOB_STEPS, 1e-3, True, LADDER_DEMOS),
+    ("pixels+loc", "focus", True, "full", 0, 0.5, LADDER_STEPS, 1e-3, True, LADDER_DEMOS),  # +experiment=ladder_recipe
+    ("pixels+loc", "focus", True, "full", 0, 0.5, MAIN_JOB_STEPS, 1e-3, True, MAIN_JOB_DEMOS),
 )
 LADDER_ROWS = (
     *("rung", "backbone", "localisation", "views", "shift", "teacher", "state", "lr"),
@@ -80,8 +81,8 @@ TABLES: tuple[TableSpec, ...] = (
         source="issue 17: is a failure in the pipeline or in perception?",
         rows=LADDER_ROWS,
         planned=tuple(
-            (rung, backbone, loc, views, shift, teacher, state, lr, LADDER_DEMOS, steps, 3)
-            for rung, backbone, loc, views, shift, teacher, steps, lr, state in LADDER_CELLS
+            (rung, backbone, loc, views, shift, teacher, state, lr, demos, steps, 3)
+            for rung, backbone, loc, views, shift, teacher, steps, lr, state, demos in LADDER_CELLS
         ),
         order={"rung": ("oracle", "pixels+loc", "pixels")},
         columns=(
@@ -103,9 +104,12 @@ TABLES: tuple[TableSpec, ...] = (
             ".venv/bin/python -m train -m +experiment=ladder_pixels_loc "
             f"collect.episodes={LADDER_DEMOS} fit.steps={MAIN_JOB_STEPS}",
             f".venv/bin/python -m train -m +experiment=ladder_recipe collect.episodes={LADDER_DEMOS}",
+            ".venv/bin/python -m train -m +experiment=ladder_pixels_loc "
+            f"collect.episodes={MAIN_JOB_DEMOS} fit.steps={MAIN_JOB_STEPS}",
         ),
         notes="The CPU ACT (configs/policy/act.yaml: dim 128, no VAE, frozen MiniLM, mask head; batch 32) "
-        "on `pick_place` among 3 distractors, 400 demonstrations, evaluated on 50 `clean` layouts it never saw. "
+        "on `pick_place` among 3 distractors, 400 or 600 demonstrations (`demos`), evaluated on 50 `clean` layouts "
+        "it never saw. "
         "`oracle`: the policy reads the sub-task's true object positions (no pixels); if it fails, the bug is in "
         "the data, actions, chunking or evaluation. `pixels+loc`: the focus backbone (a GroupNorm conv net with "
         "FiLM from the instruction, heat maps, keypoints and position tokens; models/common/focus.py) whose heat "
@@ -118,7 +122,7 @@ TABLES: tuple[TableSpec, ...] = (
         "200 steps, then cosine). Closed-loop success on 20 of the "
         "same layouts every 1000 steps is in each run's fit/rollouts.jsonl (and the issue notes). The 6000-step "
         "cells ran two at a time with one thread each (hence ~70-80 samples/s; alone with 2 threads the focus ACT "
-        "trained at 100-145).",
+        "trained at 100-155).",
     ),
     TableSpec(
         name="tuning",
