@@ -54,7 +54,7 @@ def _presets(*names: str) -> tuple[Column, ...]:
 
 SUCCESS_BY_PRESET = _presets(*PRESETS)
 # The ladder's cells, one data set per (demos, distractors).
-LADDER_DEMOS, MAIN_JOB_DEMOS, LADDER_STEPS, MAIN_JOB_STEPS = 400, 600, 6000, 3000
+LADDER_DEMOS, MAIN_JOB_DEMOS, RECIPE_DEMOS, LADDER_STEPS, MAIN_JOB_STEPS = 400, 600, 1000, 6000, 3000
 OLD_LR = 3e-4  # the ladder's first cells, before the main job moved to lr 1e-3
 # (rung, backbone, localisation, views, shift, position teacher, steps, lr, state in the position head, demos); the
 # main job's policy is the last (stage=all's defaults).
@@ -68,6 +68,8 @@ LADDER_CELLS = (
     ("pixels+loc", "focus", True, "full", 0, 0.5, MAIN_JOB_STEPS, 1e-3, True, LADDER_DEMOS),
     ("pixels+loc", "focus", True, "full", 0, 0.5, LADDER_STEPS, 1e-3, True, LADDER_DEMOS),  # +experiment=ladder_recipe
     ("pixels+loc", "focus", True, "full", 0, 0.5, MAIN_JOB_STEPS, 1e-3, True, MAIN_JOB_DEMOS),
+    ("pixels+loc", "focus", True, "full", 0, 0.5, LADDER_STEPS, 1e-3, True, RECIPE_DEMOS),  # ladder_recipe
+    ("pi pixels+loc", "focus", True, "full", 0, "none", MAIN_JOB_STEPS, 1e-3, "none", MAIN_JOB_DEMOS),  # ladder_pi
 )
 LADDER_ROWS = (
     *("rung", "backbone", "localisation", "views", "shift", "teacher", "state", "lr"),
@@ -84,7 +86,7 @@ TABLES: tuple[TableSpec, ...] = (
             (rung, backbone, loc, views, shift, teacher, state, lr, demos, steps, 3)
             for rung, backbone, loc, views, shift, teacher, steps, lr, state, demos in LADDER_CELLS
         ),
-        order={"rung": ("oracle", "pixels+loc", "pixels")},
+        order={"rung": ("oracle", "pixels+loc", "pixels", "pi pixels+loc")},
         columns=(
             Column("success (clean)", "success"),
             Column("grasp sub-task (clean)", "subtask:0"),
@@ -106,6 +108,8 @@ TABLES: tuple[TableSpec, ...] = (
             f".venv/bin/python -m train -m +experiment=ladder_recipe collect.episodes={LADDER_DEMOS}",
             ".venv/bin/python -m train -m +experiment=ladder_pixels_loc "
             f"collect.episodes={MAIN_JOB_DEMOS} fit.steps={MAIN_JOB_STEPS}",
+            f".venv/bin/python -m train -m +experiment=ladder_recipe collect.episodes={RECIPE_DEMOS}",
+            f".venv/bin/python -m train -m +experiment=ladder_pi collect.episodes={MAIN_JOB_DEMOS}",
         ),
         notes="The CPU ACT (configs/policy/act.yaml: dim 128, no VAE, frozen MiniLM, mask head; batch 32) "
         "on `pick_place` among 3 distractors, 400 or 600 demonstrations (`demos`), evaluated on 50 `clean` layouts "
@@ -115,6 +119,8 @@ TABLES: tuple[TableSpec, ...] = (
         "FiLM from the instruction, heat maps, keypoints and position tokens; models/common/focus.py) whose heat "
         "maps learn the segment masks and whose position head learns `ground_truth.object_positions` in "
         "training; nothing privileged at run time. `pixels`: the same network without that supervision. "
+        "`pi pixels+loc`: the π-style policy (policy=pi) with the focus backbone as its prefix's vision tower and the "
+        "same supervision (no position teacher or state input: `none`). "
         "`views`: the training views (full frames; `none`: no pixels). `shift`: the random shift of the training "
         "images in pixels. `teacher`: the share of training samples whose position tokens are made from the true "
         "positions instead of the estimate (`policy.vision.position_teacher`). `state`: the position head also reads "

@@ -1,0 +1,20 @@
+# @package _global_
+# Table 0, the π-style policy's row (issue 17: "the π-style policy gets the encoder and its own table-0 row"): the
+# main job's recipe (demonstrations, steps, lr, batch, localisation supervision) with policy=pi and its prefix's
+# vision tower replaced by the focus backbone. π has no position head of its own (the focus encoder's keypoint and
+# map tokens go to its language model), so the ACT cells' position teacher and state labels do not apply. See
+# _ladder.yaml.
+defaults:
+  - _ladder
+  - override /policy: pi
+policy:
+  vision:
+    backbone: focus
+  localization:
+    enabled: true
+workdir: runs/ladder/pi_${results.cell.rung}_d${collect.episodes}_s${fit.steps}_x${env.n_distractors}_lr${fit.lr}
+results:
+  cell:
+    rung: pi pixels+loc
+    teacher: none
+    state: none
