@@ -27,7 +27,7 @@ def usable_cores() -> int:
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
 
 
-def _free_port() -> int:
+def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
@@ -40,7 +40,7 @@ def run_local_processes(processes: int, job: Callable[[], Any]) -> None:
     try:
         mp.start_processes(
             _rank_main,
-            args=(processes, _free_port(), threads, job, errors),
+            args=(processes, free_port(), threads, job, errors),
             nprocs=processes,
             join=True,
             start_method="spawn",

@@ -3,7 +3,6 @@
 import json
 import os
 import signal
-import socket
 import subprocess
 import sys
 import time
@@ -15,6 +14,7 @@ from safetensors.torch import load_file
 
 from models.act.configuration_act import FROM_DATASET, TINY_SIZE
 from train.checkpoint import last_checkpoint
+from train.local_processes import free_port
 from train.loop import FitConfig, fit
 
 # These fits read a triplets dataset without its segment output: no localisation targets to learn from.
@@ -114,12 +114,6 @@ def test_killed_run_resumes_to_the_same_weights(triplets, tmp_path, train_cli):
         assert torch.equal(a[key], b[key]), key
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def test_ddp_two_processes_match_one_on_the_combined_batch(triplets, tmp_path, train_cli):
     """torchrun with 2 CPU processes (gloo), batch 2 each, against one process with batch 4."""
     common = [
@@ -156,7 +150,7 @@ def test_ddp_two_processes_match_one_on_the_combined_batch(triplets, tmp_path, t
             "-m",
             "torch.distributed.run",
             "--nproc_per_node=2",
-            f"--master_port={_free_port()}",
+            f"--master_port={free_port()}",
             "-m",
             "train",
             *common,
