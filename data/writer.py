@@ -54,7 +54,7 @@ def video_encoder():
 # lerobot appends each episode's video to its camera's current file by re-muxing that whole file, packet by packet in
 # Python, and starts a new file only past `video_files_size_in_mb` (default 200). Our frames are ~1.2 KB, so at the
 # default every camera stayed in one file and the append grew with the dataset: collect slowed from 0.6 s per episode
-# over the first 100 to 1.2 s past episode 400 (600 episodes, 2-core AMD EPYC), 70 % of it re-muxing. 2 MB files
+# over the first 100 to 1.1 s near episode 400 (600 episodes, 2-core AMD EPYC), 70 % of it re-muxing. 2 MB files
 # (~1700 frames, ~27 episodes of 63 frames) bound the re-mux; readers take the file from each episode's metadata.
 VIDEO_FILE_SIZE_MB = 2
 

@@ -57,7 +57,7 @@ SUCCESS_BY_PRESET = _presets(*PRESETS)
 LADDER_DEMOS, MAIN_JOB_DEMOS, RECIPE_DEMOS, LADDER_STEPS, MAIN_JOB_STEPS = 400, 600, 1000, 6000, 3000
 OLD_LR = 3e-4  # the ladder's first cells, before the main job moved to lr 1e-3
 # (rung, backbone, localisation, views, shift, position teacher, steps, lr, state in the position head, demos); the
-# main job's policy is the last (stage=all's defaults).
+# main job's policy (stage=all's defaults) is the one with MAIN_JOB_DEMOS.
 LADDER_CELLS = (
     ("oracle", "oracle", False, "none", "none", "none", LADDER_STEPS, OLD_LR, "none", LADDER_DEMOS),
     ("pixels+loc", "focus", True, "full", 4, 0.0, LADDER_STEPS, OLD_LR, False, LADDER_DEMOS),
@@ -112,7 +112,7 @@ TABLES: tuple[TableSpec, ...] = (
             f".venv/bin/python -m train -m +experiment=ladder_pi collect.episodes={MAIN_JOB_DEMOS}",
         ),
         notes="The CPU ACT (configs/policy/act.yaml: dim 128, no VAE, frozen MiniLM, mask head; batch 32) "
-        "on `pick_place` among 3 distractors, 400 or 600 demonstrations (`demos`), evaluated on 50 `clean` layouts "
+        "on `pick_place` among 3 distractors, 400 to 1000 demonstrations (`demos`), evaluated on 50 `clean` layouts "
         "it never saw. "
         "`oracle`: the policy reads the sub-task's true object positions (no pixels); if it fails, the bug is in "
         "the data, actions, chunking or evaluation. `pixels+loc`: the focus backbone (a GroupNorm conv net with "

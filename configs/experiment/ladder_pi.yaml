@@ -1,9 +1,9 @@
 # @package _global_
 # Table 0, the π-style policy's row (issue 17: "the π-style policy gets the encoder and its own table-0 row"): the
 # main job's recipe (demonstrations, steps, lr, batch, localisation supervision) with policy=pi and its prefix's
-# vision tower replaced by the focus backbone. π has no position head of its own (the focus encoder's keypoint and
-# map tokens go to its language model), so the ACT cells' position teacher and state labels do not apply. See
-# _ladder.yaml.
+# vision tower replaced by the focus backbone (its heat maps and position head supervised as in ACT; its tokens go to
+# π's language model). π's config has no position teacher and no state input to the position head, so those labels
+# are `none`. See _ladder.yaml.
 defaults:
   - _ladder
   - override /policy: pi
