@@ -17,6 +17,13 @@ SUBTASK_INDEX = "subtask_index"
 # (the receptacle / base during a place), 0 where there is none.
 SUBTASK_OBJECTS = "subtask_objects"
 
+# Training-batch key: (k,) bool, True where the action chunk runs past the episode end (LeRobot's name).
+ACTION_IS_PAD = "action_is_pad"
+
+# The three views of a triplet (paper 002): the full frame, the frame with all but the sub-task's objects masked
+# out, and a crop around the target object.
+VIEWS = ("full", "masked", "crop")
+
 # Ground truth from the simulator; never an input to a policy.
 GT_PREFIX = "ground_truth"
 # (N_max, 3) float32: world position of each object instance (row i is instance id i + 1).
@@ -31,6 +38,7 @@ def image_key(camera: str) -> str:
 def mask_key(camera: str) -> str:
     """``ground_truth.masks.<camera>``: (H, W) uint8 instance ids, 0 = no object (table, gripper, sky)."""
     return f"{GT_PREFIX}.masks.{camera}"
+
 
 # Localisation targets a training set adds where it knows the sub-task's objects (issue 17; never a policy input):
 # per camera the relevant-object masks of the two focus slots (target, related object), and their 3-D positions.

@@ -32,15 +32,14 @@ import numpy as np
 import torch
 
 from data import keys
+from data.keys import ACTION_IS_PAD, VIEWS
 from data.sample_views import OBJECT_CROP_SIDE, check_shift_pad, focus_masks, object_crop, random_shift, view_of_frame
 from data.segment.layout import EpisodeSegments, masks_path, read_episode_masks, read_segments
 from data.segment.source import SourceDataset, camera_name, is_unnamed
 
-VIEWS = ("full", "masked", "crop")
 VIEW_MODES = ("full", "sample", "all")
 PAD_AT = ("subtask", "episode")
 VIEW_INDEX = "view_index"
-ACTION_IS_PAD = "action_is_pad"
 EPISODE_INDEX = "episode_index"
 FRAME_INDEX = "frame_index"
 AUGMENTED = "augmented"  # per-frame flag written by stage=triplets (data.triplets.AUGMENTED)

@@ -34,11 +34,11 @@ from tqdm import tqdm
 from data import keys
 from data.augment import AugmentConfig, validate_augment_config
 from data.captions import CaptionConfig, validate_caption_config
+from data.keys import VIEWS
 from data.segment.layout import EpisodeSegments, read_episode_masks, read_segments, read_source
 from data.views import check_fill, crop_box, crop_view, masked_view
 from data.writer import finalize, save_episode
 
-VIEWS = ("full", "masked", "crop")
 VIEWS_AS_EPISODES = "views_as_episodes"
 INSTRUCTION = "instruction"
 CAPTION = "caption"

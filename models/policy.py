@@ -68,15 +68,12 @@ class Policy(nn.Module, abc.ABC):
         return {"action": action, "valid_prob": valid_prob}
 
 
-ACTION_IS_PAD = "action_is_pad"
-
-
 def check_batch(config: Any, batch: Mapping[str, Any], training: bool) -> int:
     """Check a batch against a policy config (cameras, image_size, state_dim, action_dim, chunk_size, use_text).
 
     Raises ValueError naming the key and expected vs. got; returns the batch size B.
     """
-    from data.keys import ACTION, OBS_STATE, TASK, image_key
+    from data.keys import ACTION, ACTION_IS_PAD, OBS_STATE, TASK, image_key
 
     c = config
     keys = sorted(batch)

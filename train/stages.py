@@ -344,7 +344,8 @@ def _progress_rollouts(cfg: Config, run_dir: Path):
         out = run_dir / "rollouts" / str(step)
         if out.exists():
             shutil.rmtree(out)
-        export_policy(checkpoint, out / "policy", {"name": f"fit step {step}"})
+        # The same weights stage=export will publish (the EMA's when export.use_ema is on).
+        export_policy(checkpoint, out / "policy", {"name": f"fit step {step}"}, use_ema=cfg.export.use_ema)
         started = time.time()
         metrics = json.loads(evaluate_policy(out / "policy", eval_cfg, cfg.env, out, seed=cfg.seed).read_text())
         clean = metrics["presets"]["clean"]

@@ -19,7 +19,7 @@ from typing import Any
 import torch
 from torch import Tensor, nn
 
-from data.keys import ACTION, FOCUS_POSITIONS, FOCUS_PRESENT, OBS_STATE, TASK, image_key
+from data.keys import ACTION, ACTION_IS_PAD, FOCUS_POSITIONS, FOCUS_PRESENT, OBS_STATE, TASK, image_key
 from models.act.configuration_act import ActConfig
 from models.act.processor import ActProcessor
 from models.common.focus import FocusEncoder, PositionTokens, localization_terms, masked_mean
@@ -27,7 +27,7 @@ from models.common.fusion import BidirectionalCrossAttention
 from models.common.mask_head import mask_loss
 from models.common.text import TextEncoder
 from models.common.vision import VisionBackbone
-from models.policy import ACTION_IS_PAD, Policy, check_batch, register_policy
+from models.policy import Policy, check_batch, register_policy
 
 
 def sinusoidal_positions(n: int, dim: int) -> Tensor:

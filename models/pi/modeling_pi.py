@@ -19,7 +19,7 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 
-from data.keys import ACTION, OBS_STATE, TASK, image_key
+from data.keys import ACTION, ACTION_IS_PAD, OBS_STATE, TASK, image_key
 from models.act.processor import ActProcessor
 from models.common.focus import localization_terms
 from models.common.mask_head import mask_loss
@@ -27,7 +27,7 @@ from models.pi.configuration_pi import PiConfig
 from models.pi.expert import ActionExpert
 from models.pi.flow import euler, interpolate, sample_time
 from models.pi.prefix import PrefixEncoder
-from models.policy import ACTION_IS_PAD, Policy, check_batch, register_policy
+from models.policy import Policy, check_batch, register_policy
 
 
 class PiModel(nn.Module):
