@@ -9,14 +9,17 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from data.errors import ConfigError
+
 TEMPORAL_SOURCES: tuple[str, ...] = ("auto", "labels", "heuristic", "callable")
 MASK_BACKENDS: tuple[str, ...] = ("auto", "sim", "dataset_key", "sam")
 SAM_MODEL_TYPES: tuple[str, ...] = ("vit_b", "vit_l", "vit_h", "tiny")
 PROPAGATION_MODES: tuple[str, ...] = ("track", "flow", "translate")
 
 
-class SegmentConfigError(ValueError):
-    """A segment setting (or the source dataset it points at) cannot be used; the message names it."""
+# A segment setting (or a source dataset that lacks what a setting needs) cannot be used; the message names it.
+# The pipeline's one ConfigError under its old name, kept for the imports that predate data/errors.py.
+SegmentConfigError = ConfigError
 
 
 @dataclass

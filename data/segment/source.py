@@ -3,6 +3,10 @@
 Tabular columns come from `ds.hf_dataset` (parquet through pyarrow) a whole episode at a time; video
 frames are decoded per episode with lerobot's PyAV decoder, never through `ds[i]` (which decodes every
 camera of every frame it is asked for).
+
+Errors name the setting the dataset came from (`SourceDataset.open(..., setting="fit.dataset")`; `source` by
+default, as stage=segment calls it) and its root: a dataset that cannot be read is a `DatasetError`; a key a
+setting needs but the dataset lacks is a `ConfigError` by default (the setting is what to change).
 """
 
 from __future__ import annotations
@@ -17,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from data import keys
-from data.segment.config import SegmentConfigError
+from data.errors import ConfigError, DatasetError, PipelineError
 
 SIDECAR = Path("meta") / "tabletop"
 
@@ -28,23 +32,42 @@ class SourceDataset:
     repo_id: str
     dataset: Any  # lerobot LeRobotDataset
     sidecar: dict[int, dict[str, Any]]  # episode index -> meta/tabletop/episodes.jsonl row ({} if none)
+    # The setting `root` came from, as errors name it: `source` (stage=segment), `fit.dataset`, ...
+    setting: str = "source"
 
     @classmethod
-    def open(cls, root: Path, repo_id: str) -> SourceDataset:
+    def open(cls, root: Path, repo_id: str, setting: str = "source") -> SourceDataset:
+        """Raises DatasetError `<setting>=<root> ...` where `root` is not a readable LeRobotDataset v3."""
+        from datasets.exceptions import DatasetsError
         from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
         root = Path(root)
+        where = f"{setting}={root}"
         if not (root / "meta" / "info.json").is_file():
-            raise SegmentConfigError(f"source={root} is not a LeRobotDataset v3 (no meta/info.json)")
-        dataset = LeRobotDataset(repo_id, root=root)
+            raise DatasetError(f"{where} is not a LeRobotDataset v3 (no meta/info.json)")
+        # Checked here because lerobot, missing either, goes to the Hugging Face Hub for `repo_id` instead and
+        # reports a download error (or "offline mode is enabled") that does not name the folder.
+        for part in ("meta/episodes", "data"):
+            if not (root / part).is_dir():
+                raise DatasetError(f"{where} is not a LeRobotDataset v3 (no {part}/ folder)")
+        try:
+            dataset = LeRobotDataset(repo_id, root=root)
+        except (OSError, ValueError, KeyError, DatasetsError) as err:  # broken JSON or parquet, a missing field
+            # `datasets` wraps a broken parquet file in "An error occurred while generating the dataset"; its cause
+            # names the file.
+            cause = err.__cause__ if isinstance(err, DatasetsError) and err.__cause__ is not None else err
+            raise DatasetError(f"{where} cannot be read as a LeRobotDataset v3: {_one_line(cause)}") from err
         sidecar: dict[int, dict[str, Any]] = {}
         path = root / SIDECAR / "episodes.jsonl"
         if path.is_file():
-            for line in path.read_text().splitlines():
+            for n, line in enumerate(path.read_text().splitlines(), 1):
                 if line.strip():
-                    row = json.loads(line)
-                    sidecar[int(row["episode_index"])] = row
-        return cls(root, repo_id, dataset, sidecar)
+                    try:
+                        row = json.loads(line)
+                        sidecar[int(row["episode_index"])] = row
+                    except (ValueError, KeyError, TypeError) as err:
+                        raise DatasetError(f"{where}: {path} line {n} is not an episode row: {_one_line(err)}") from err
+        return cls(root, repo_id, dataset, sidecar, setting)
 
     # ------------------------------------------------------------------ what the dataset holds
     @property
@@ -64,8 +87,11 @@ class SourceDataset:
 
     def visual_keys(self) -> list[str]:
         """Every `observation.images.*` key stored as video or image."""
-        return [k for k, f in self.features.items()
-                if k.startswith(keys.OBS_IMAGES + ".") and f["dtype"] in ("video", "image")]
+        return [
+            k
+            for k, f in self.features.items()
+            if k.startswith(keys.OBS_IMAGES + ".") and f["dtype"] in ("video", "image")
+        ]
 
     def image_shape(self, key: str) -> tuple[int, int]:
         """(H, W) of an image/video key, from the feature's declared shape and names."""
@@ -76,10 +102,13 @@ class SourceDataset:
             return int(shape[1]), int(shape[2])
         return int(shape[0]), int(shape[1])
 
-    def require(self, key: str, why: str) -> None:
+    def require(self, key: str, why: str, error: type[PipelineError] = ConfigError) -> None:
+        """`error` where the dataset has no `key`: ConfigError (the default) where a setting asks for the key (e.g.
+        `segment.temporal=labels`), DatasetError where every use needs it (the training set's action)."""
         if not self.has(key):
-            raise SegmentConfigError(
-                f"source {self.root} has no key '{key}', needed by {why}; it has: {', '.join(sorted(self.features))}"
+            raise error(
+                f"{self.setting}={self.root} has no key '{key}', needed by {why}; "
+                f"it has: {', '.join(sorted(self.features))}"
             )
 
     # ------------------------------------------------------------------ one episode
@@ -120,12 +149,15 @@ class SourceDataset:
             from lerobot.datasets.video_utils import decode_video_frames
 
             meta = self.dataset.meta
-            timestamps = np.asarray(self.dataset.hf_dataset.select_columns(["timestamp"])
-                                    .with_format("numpy")[start:stop]["timestamp"], dtype=np.float64)
+            timestamps = np.asarray(
+                self.dataset.hf_dataset.select_columns(["timestamp"]).with_format("numpy")[start:stop]["timestamp"],
+                dtype=np.float64,
+            )
             offset = float(meta.episodes[episode][f"videos/{key}/from_timestamp"])
             path = self.root / meta.get_video_file_path(episode, key)
-            frames = decode_video_frames(path, (offset + timestamps).tolist(), self.dataset.tolerance_s,
-                                         backend="pyav", return_uint8=True)
+            frames = decode_video_frames(
+                path, (offset + timestamps).tolist(), self.dataset.tolerance_s, backend="pyav", return_uint8=True
+            )
             return np.ascontiguousarray(frames.numpy().transpose(0, 2, 3, 1))
         rows = self.dataset.hf_dataset.select_columns([key])[start:stop][key]
         images = [np.asarray(img) for img in rows]
@@ -137,7 +169,6 @@ class SourceDataset:
         if out.shape[-1] not in (1, 3, 4) and out.shape[1] in (1, 3, 4):  # channel-first storage
             out = out.transpose(0, 2, 3, 1)
         return out
-
 
     def frames_of_episodes(self, key: str, episodes: list[int]) -> Iterator[tuple[int, np.ndarray]]:
         """(episode, (T, H, W, C) uint8 frames) for each of `episodes`, in that order; for many episodes at once.
@@ -176,20 +207,28 @@ class SourceDataset:
                 # The nearer of the two neighbours, and no further off than lerobot's own tolerance.
                 before = np.clip(index - 1, 0, len(pts_arr) - 1)
                 index = np.where(np.abs(pts_arr[before] - wanted) < np.abs(pts_arr[index] - wanted), before, index)
-                worst = float(np.abs(pts_arr[index] - wanted).max()) if len(index) else 0.0
+                off = np.abs(pts_arr[index] - wanted)
+                worst = float(off.max()) if len(index) else 0.0
                 if worst > self.dataset.tolerance_s:
-                    raise ValueError(
-                        f"{path}: episode {ep} of '{key}' has a frame {worst:.3f} s from its timestamp "
-                        f"(tolerance {self.dataset.tolerance_s} s); the video does not match the dataset's timestamps"
+                    raise DatasetError(
+                        f"{path}: episode {ep}, frame {int(off.argmax())}: the video frame of '{key}' is {worst:.3f} s "
+                        f"from its timestamp (tolerance {self.dataset.tolerance_s} s); the video does not match the "
+                        "dataset's timestamps"
                     )
                 decoded[ep] = np.stack([images[i] for i in index]) if len(index) else np.zeros((0, 1, 1, 3), np.uint8)
         for ep in episodes:
             yield ep, decoded.pop(ep)
 
 
+def _one_line(err: BaseException) -> str:
+    """`Type: first line of the message`: errors are reported as one line."""
+    text = str(err).strip().splitlines()
+    return f"{type(err).__name__}: {text[0]}" if text else type(err).__name__
+
+
 def camera_name(image_key: str) -> str:
     """`observation.images.top` -> `top`."""
-    return image_key[len(keys.OBS_IMAGES) + 1:]
+    return image_key[len(keys.OBS_IMAGES) + 1 :]
 
 
 def default_mask_key(camera: str) -> str:
