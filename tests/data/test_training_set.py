@@ -11,6 +11,7 @@ import torch
 
 from data import keys
 from data.collect import collect_demonstrations
+from data.errors import ConfigError, DatasetError
 from data.segment import SegmentConfig, segment_dataset
 from data.segment.source import SourceDataset
 from data.training_set import (
@@ -229,21 +230,41 @@ def test_plain_collect_dataset_falls_back_to_full_views(roots):
 
 
 @pytest.mark.parametrize(
-    "overrides, episodes, match",
+    "overrides, episodes, error, match",
     [
-        ({"cameras": ["top", "front"]}, None, r"cameras: camera 'front' \(key observation.images.front\)"),
-        ({"chunk_size": 10_000}, None, r"chunk_size=10000 is larger than every episode .*\(longest: \d+ frames\)"),
-        ({"chunk_size": 0}, None, r"chunk_size=0 must be"),
-        ({"view_probs": [0.5, 0.5]}, None, r"view_probs=\[0.5, 0.5\]"),
-        ({"view_probs": [1.0, -0.5, 0.5]}, None, r"view_probs=\[1.0, -0.5, 0.5\]"),
-        ({"view_probs": [0, 0, 0]}, None, r"view_probs=\[0, 0, 0\]"),
-        ({"views": "some"}, None, r"views='some' is not a view mode"),
-        ({}, [0, 9], r"episodes: index 9 is out of range; .* has 3 episodes"),
+        (
+            {"cameras": ["top", "front"]},
+            None,
+            ConfigError,
+            r"^fit.data.cameras: camera 'front' \(key observation.images.front\)",
+        ),
+        (
+            {"chunk_size": 10_000},
+            None,
+            ConfigError,
+            r"^fit.data.chunk_size=10000 is larger than every episode .*\(longest: \d+ frames\)",
+        ),
+        ({"chunk_size": 0}, None, ConfigError, r"^fit.data.chunk_size=0 must be"),
+        ({"view_probs": [0.5, 0.5]}, None, ConfigError, r"^fit.data.view_probs=\[0.5, 0.5\]"),
+        ({"view_probs": [1.0, -0.5, 0.5]}, None, ConfigError, r"^fit.data.view_probs=\[1.0, -0.5, 0.5\]"),
+        ({"view_probs": [0, 0, 0]}, None, ConfigError, r"^fit.data.view_probs=\[0, 0, 0\]"),
+        (
+            {"views": "some"},
+            None,
+            ConfigError,
+            r"^fit.data.views='some' is not a view mode; allowed: full, sample, all",
+        ),
+        ({"pad_at": "chunk"}, None, ConfigError, r"^fit.data.pad_at='chunk' is not valid; allowed: subtask, episode"),
+        ({"shift_pad": 13}, None, ConfigError, r"^fit.data.shift_pad=13 is out of range; allowed: an integer in 0..12"),
+        ({"val_fraction": 1.0}, None, ConfigError, r"^fit.data.val_fraction=1.0 must be in \[0, 1\)"),
+        # A caller's mistake, not a setting's: a plain ValueError.
+        ({}, [0, 9], ValueError, r"episodes: index 9 is out of range; .* has 3 episodes"),
     ],
 )
-def test_bad_input_is_named(source, overrides, episodes, match):
-    with pytest.raises(ValueError, match=match):
+def test_bad_input_is_named(source, overrides, episodes, error, match):
+    with pytest.raises(error, match=match) as info:
         _ds(source, episodes=episodes, cache=False, **overrides)
+    assert "\n" not in str(info.value)
 
 
 def test_nan_in_action_is_named(roots, tmp_path):
@@ -259,8 +280,55 @@ def test_nan_in_action_is_named(roots, tmp_path):
     pq.write_table(table.set_column(table.schema.get_field_index(keys.ACTION), keys.ACTION, column), path)
     cfg = TrainingSetConfig(chunk_size=K, cache=False)
     ChunkDataset(root, COLLECT_ID, cfg, [0])  # episode 0 is clean
-    with pytest.raises(ValueError, match=r"episode 1, frame 5: non-finite value in 'action' \(dimension 2\)"):
+    # One line naming the dataset, episode, frame and key.
+    with pytest.raises(DatasetError) as info:
         ChunkDataset(root, COLLECT_ID, cfg, [0, 1])
+    assert str(info.value) == f"{root}: episode 1, frame 5: non-finite value in 'action' (dimension 2: nan)"
+
+
+def test_unreadable_dataset_names_the_setting_and_root(roots, tmp_path):
+    cfg = TrainingSetConfig(chunk_size=K, cache=False)
+    with pytest.raises(
+        DatasetError, match=rf"^fit.dataset={tmp_path} is not a LeRobotDataset v3 \(no meta/info.json\)$"
+    ):
+        train_val_datasets(tmp_path, COLLECT_ID, cfg, dataset_setting="fit.dataset")
+    with pytest.raises(DatasetError, match=rf"^source={tmp_path} is not a LeRobotDataset v3"):  # the default name
+        ChunkDataset(tmp_path, COLLECT_ID, cfg, [0])
+    broken = tmp_path / "broken"
+    shutil.copytree(roots["collect"], broken)
+    path = next((broken / "data").rglob("*.parquet"))
+    path.write_bytes(path.read_bytes()[:300])  # a truncated parquet file
+    with pytest.raises(DatasetError, match=rf"^fit.dataset={broken} cannot be read as a LeRobotDataset v3: \w+"):
+        train_val_datasets(broken, COLLECT_ID, cfg, dataset_setting="fit.dataset")
+    source = SourceDataset.open(roots["collect"], COLLECT_ID, setting="fit.dataset")
+    with pytest.raises(DatasetError, match=rf"^fit.dataset={roots['collect']} has no key 'reward', needed by x"):
+        source.require("reward", "x", DatasetError)
+
+
+def test_bad_segment_masks_are_named(roots, tmp_path):
+    from data.segment.layout import masks_path, read_episode_masks
+
+    segments = tmp_path / "segment"
+    shutil.copytree(roots["segment"], segments)
+    cfg = TrainingSetConfig(chunk_size=K, cache=False, shift_pad=0)
+    masks = read_episode_masks(segments, 1)
+    np.savez_compressed(masks_path(segments, 1), **{**masks, "top": masks["top"][:-1]})  # a frame short
+    with pytest.raises(DatasetError) as info:
+        ChunkDataset(roots["collect"], COLLECT_ID, cfg, [0, 1], segments=segments)
+    message = str(info.value)
+    assert (
+        message.startswith(f"{masks_path(segments, 1)}: episode 1: masks for 'top' have shape ") and "\n" not in message
+    )
+    assert "key observation.images.top" in message
+    masks_path(segments, 1).unlink()
+    with pytest.raises(DatasetError, match=r"episode_000001.npz: no masks for episode 1 of "):
+        ChunkDataset(roots["collect"], COLLECT_ID, cfg, [0, 1], segments=segments)
+    lines = (segments / "segments.jsonl").read_text().splitlines()
+    (segments / "segments.jsonl").write_text("\n".join(lines[:2]) + "\n")  # as with segment.max_episodes=2
+    with pytest.raises(DatasetError, match=r"no sub-tasks for episode 2 of .* segment.max_episodes"):
+        ChunkDataset(roots["collect"], COLLECT_ID, cfg, [0, 2], segments=segments)
+    with pytest.raises(DatasetError, match=r"no_such is not stage=segment's output for .* \(no segments.jsonl\)$"):
+        ChunkDataset(roots["collect"], COLLECT_ID, cfg, [0], segments=tmp_path / "no_such")
 
 
 # ---------------------------------------------------------------------------------------- from segment output
@@ -284,7 +352,7 @@ def test_segment_output_gives_views_sub_task_instructions_and_focus_targets(from
     positions = source.columns(1, [keys.GT_OBJECT_POSITIONS])[keys.GT_OBJECT_POSITIONS]
     for sub in seg.subtasks:
         t = (sub.start + sub.end) // 2
-        g = int(np.flatnonzero((ds._episode_of == 1) & (ds._frame_index == t))[0])
+        g = int(np.flatnonzero((ds.columns.episode_of == 1) & (ds.columns.frame_index == t))[0])
         full, masked, crop = (ds[3 * g + v] for v in range(3))
         assert full[keys.TASK] == masked[keys.TASK] == sub.instruction  # the sub-task's, not the episode's
         frame = source.frames(1, keys.image_key("top"))[t]

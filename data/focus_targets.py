@@ -1,0 +1,131 @@
+"""What each frame's sub-task is about, from stage=segment's output: the training set's localisation targets.
+
+Per segment sub-task (numbered across the set): its target and related object (the focus slots), the relevant
+ids the masked / crop views keep, and the target's name; per frame: the instance masks of each camera (held in
+RAM, from which views and focus masks are drawn per sample) and the focus slots' 3-D positions where the
+dataset has `ground_truth.object_positions`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from data import keys
+from data.errors import DatasetError
+from data.segment.layout import EpisodeSegments, masks_path, read_episode_masks
+from data.segment.source import SourceDataset, is_unnamed
+
+
+@dataclass
+class SubtaskTargets:
+    """Sub-task j of the set (its episodes' sub-tasks in order) and frame g's sub-task `sub_of[g]`."""
+
+    sub_of: np.ndarray  # (N,) int64: index of frame g's sub-task in the lists below
+    objects: list[tuple[int, int]]  # (target id, related id) per sub-task: the focus slots
+    relevant: list[list[int]]  # instance ids the masked / crop views keep
+    target_name: list[int]  # index into object_names, -1 where the target is unnamed
+    object_names: list[str]
+    positions: np.ndarray | None  # (N, 2, 3) float32 of the focus slots, or None
+
+
+def subtask_targets(
+    source: SourceDataset,
+    segments: dict[int, EpisodeSegments],
+    episode_of: np.ndarray,
+    subtask: np.ndarray,
+    with_positions: bool,
+) -> SubtaskTargets:
+    """episode_of, subtask: (N,) per frame of the set, its episode and its sub-task's index in that episode's
+    segments (ChunkColumns). with_positions: read the focus slots' positions from ground_truth.object_positions."""
+    objects: list[tuple[int, int]] = []
+    relevant: list[list[int]] = []
+    target_name: list[int] = []
+    object_names: dict[str, int] = {}
+    sub_of = np.empty(len(episode_of), np.int64)
+    starts = np.flatnonzero(np.r_[True, episode_of[1:] != episode_of[:-1], True])
+    for lo, hi in zip(starts[:-1], starts[1:], strict=True):
+        seg = segments[int(episode_of[lo])]
+        sub_of[lo:hi] = len(objects) + subtask[lo:hi]
+        named = {int(o["instance_id"]): str(o.get("name", "")) for o in seg.objects}
+        for sub in seg.subtasks:
+            name = named.get(int(sub.target_id), "")
+            informative = bool(name) and not is_unnamed({"name": name})
+            target_name.append(object_names.setdefault(name, len(object_names)) if informative else -1)
+            objects.append((int(sub.target_id), int(sub.related_id)))
+            relevant.append([int(i) for i in sub.relevant_ids] or [int(sub.target_id)])
+    positions = _slot_positions(source, episode_of, sub_of, objects) if with_positions else None
+    return SubtaskTargets(sub_of, objects, relevant, target_name, list(object_names), positions)
+
+
+def _slot_positions(
+    source: SourceDataset, episode_of: np.ndarray, sub_of: np.ndarray, objects: list[tuple[int, int]]
+) -> np.ndarray:
+    """(N, 2, 3) positions of each frame's focus slots; an empty slot (id 0) gets instance 1's, never read."""
+    key = keys.GT_OBJECT_POSITIONS
+    column = source.all_columns([key])[key]
+    out = []
+    starts = np.flatnonzero(np.r_[True, episode_of[1:] != episode_of[:-1], True])
+    for lo, hi in zip(starts[:-1], starts[1:], strict=True):
+        ep, n = int(episode_of[lo]), int(hi - lo)
+        start, stop = source.episode_range(ep)
+        rows = column[start:stop]
+        if rows.size % (n * 3):
+            raise DatasetError(
+                f"{source.root}: episode {ep}: '{key}' has {rows.size} values for {n} frames, not (N, 3) per frame"
+            )
+        rows = rows.reshape(n, -1, 3)
+        ids = np.asarray([objects[j] for j in sub_of[lo:hi]]).reshape(n, 2)
+        if ids.max() > rows.shape[1]:
+            raise DatasetError(
+                f"{source.root}: episode {ep}: '{key}' holds {rows.shape[1]} objects, its sub-tasks name instance "
+                f"{int(ids.max())}"
+            )
+        out.append(rows[np.arange(n)[:, None], np.maximum(ids - 1, 0)].astype(np.float32))
+    return np.concatenate(out)
+
+
+def mask_cameras(segment_root: Path, episodes: list[int], cameras: list[str], dataset_root: Path) -> list[str]:
+    """Cameras whose masked / crop views (and focus masks) come from the segment masks: those of `cameras` the
+    first episode's masks hold. Raises DatasetError where an episode's masks file is missing."""
+    for ep in episodes:
+        if not masks_path(segment_root, ep).is_file():
+            raise DatasetError(
+                f"{masks_path(segment_root, ep)}: no masks for episode {ep} of {dataset_root} (stage=segment's output "
+                "is incomplete; run it again)"
+            )
+    with np.load(masks_path(segment_root, episodes[0])) as first:
+        return [c for c in cameras if c in first.files]
+
+
+def load_instances(
+    segment_root: Path,
+    episodes: list[int],
+    starts: list[int],
+    n_frames: int,
+    cameras: list[str],
+    image_hw: dict[str, tuple[int, int]],
+) -> dict[str, np.ndarray]:
+    """camera -> (N, H, W) uint8 instance ids of every frame of the set (small: no colour). starts: each episode's
+    first row; image_hw: camera -> the (H, W) its masks must have (its images')."""
+    out: dict[str, np.ndarray] = {}
+    ends = [*starts[1:], n_frames]
+    for ep, start, end in zip(episodes, starts, ends, strict=True):
+        path = masks_path(segment_root, ep)
+        masks = read_episode_masks(segment_root, ep)
+        length = end - start
+        for cam in cameras:
+            if cam not in masks:
+                raise DatasetError(f"{path}: episode {ep} has no masks for camera '{cam}'; it has: {', '.join(masks)}")
+            m = masks[cam]
+            if m.ndim != 3 or m.shape[0] != length or m.shape[1:] != image_hw[cam]:
+                raise DatasetError(
+                    f"{path}: episode {ep}: masks for '{cam}' have shape {m.shape}, expected ({length}, "
+                    f"{image_hw[cam][0]}, {image_hw[cam][1]}) (its frames and key {keys.image_key(cam)})"
+                )
+            if cam not in out:
+                out[cam] = np.empty((n_frames, *m.shape[1:]), dtype=np.uint8)
+            out[cam][start : start + length] = m
+    return out
