@@ -17,6 +17,7 @@ from data.captions import (
     seed_caption,
     validate_caption_config,
 )
+from data.errors import ConfigError
 from data.segment.layout import EpisodeSegments, Subtask
 
 CUBE = (0.045, 0.045, 0.045)
@@ -236,9 +237,11 @@ def test_refiner_hook_is_called(monkeypatch):
     assert [c for c, _ in calls] == [plain[0], plain[5]]  # once per sub-task, with its graph
     assert calls[0][1] == [1, 2, 3, 4, 5]
     module.refine = lambda caption, graph: ""
-    with pytest.raises(ValueError, match="triplets.captions.refiner"):
+    with pytest.raises(
+        ConfigError, match=r"^triplets.captions.refiner='fake_refiner_mod:refine' returned '' at episode"
+    ):
         caption_episode(ep, positions, gripper, None, CaptionConfig(refiner="fake_refiner_mod:refine"))
-    with pytest.raises(ValueError, match="triplets.captions.refiner"):
+    with pytest.raises(ConfigError, match=r"^triplets.captions.refiner='no_such_module_xyz:f' cannot be imported"):
         caption_episode(ep, positions, gripper, None, CaptionConfig(refiner="no_such_module_xyz:f"))
 
 
@@ -289,18 +292,18 @@ def test_caption_episode_from_masks_only():
 @pytest.mark.parametrize(
     "kwargs, setting",
     [
-        ({"per": "episode"}, "triplets.captions.per"),
-        ({"max_landmarks": -1}, "triplets.captions.max_landmarks"),
-        ({"near_m": float("nan")}, "triplets.captions.near_m"),
-        ({"visible_min_px": 0}, "triplets.captions.visible_min_px"),
-        ({"refiner": "no_colon"}, "triplets.captions.refiner"),
+        ({"per": "episode"}, r"triplets.captions.per='episode' is unknown; allowed values: frame, subtask"),
+        ({"max_landmarks": -1}, r"triplets.captions.max_landmarks=-1 must be an integer >= 0"),
+        ({"near_m": float("nan")}, r"triplets.captions.near_m=nan must be a finite number >= 0"),
+        ({"visible_min_px": 0}, r"triplets.captions.visible_min_px=0 must be an integer >= 1"),
+        ({"refiner": "no_colon"}, r"triplets.captions.refiner='no_colon' must be 'module:function' or null"),
     ],
 )
 def test_bad_settings_name_the_setting(kwargs, setting):
-    with pytest.raises(ValueError, match=setting):
+    with pytest.raises(ConfigError, match=f"^{setting}$"):
         validate_caption_config(CaptionConfig(**kwargs))
     ep, positions, gripper = _episode()
-    with pytest.raises(ValueError, match=setting):
+    with pytest.raises(ConfigError, match=f"^{setting}$"):
         caption_episode(ep, positions, gripper, None, CaptionConfig(**kwargs))
 
 
@@ -314,7 +317,7 @@ def test_bad_shapes_raise():
         caption_episode(ep, positions, gripper[:, :2], None, CaptionConfig())
     with pytest.raises(ValueError, match="masks"):
         caption_episode(ep, positions, gripper, {"top": np.zeros((3, 8, 8), np.uint8)}, CaptionConfig())
-    with pytest.raises(ValueError, match="triplets.captions.camera"):
+    with pytest.raises(ConfigError, match=r"^triplets.captions.camera='wrist' has no masks; cameras: top$"):
         caption_episode(ep, None, None, {"top": np.zeros((10, 8, 8), np.uint8)}, CaptionConfig(camera="wrist"))
     with pytest.raises(ValueError, match="neither"):
         caption_episode(ep, None, gripper, None, CaptionConfig())
