@@ -25,11 +25,46 @@ import numpy as np
 from tqdm import tqdm
 
 from data import keys
-from data.sim.limits import MAX_OBJECTS
+from data.errors import ConfigError
+from data.sim.config import EnvConfig
+from data.sim.limits import MAX_OBJECTS, SHIFT_PRESETS, TASK_FAMILIES
 from data.writer import create_dataset, finalize, quiet_encoders, remove_staging_images, save_episode
-from train.config import CollectConfig, EnvConfig
 
 SIDECAR = Path("meta") / "tabletop"
+
+
+@dataclass
+class CollectConfig:
+    task: str = "pick_place"
+    episodes: int = 20
+    # Scale of the expert's waypoint and action noise (0 = noiseless).
+    noise: float = 1.0
+    # Visual preset the demonstrations are rendered under (training data is normally `clean`).
+    shift: str = "clean"
+    # Simulation processes beside the main one, which writes the dataset (lerobot's writer: video
+    # encoding, stats) and is the bottleneck on 2 cores; 0 simulates in the main process.
+    workers: int = 1
+    # Failed expert episodes are dropped by default; the success rate is still reported.
+    keep_failed: bool = False
+    # Attempts allowed per requested episode before collect gives up.
+    max_attempts_per_episode: float = 2.0
+    contact_sheet: bool = True
+    repo_id: str = "local/tabletop"
+
+
+def validate_collect(cfg: CollectConfig) -> None:
+    if cfg.task not in TASK_FAMILIES:
+        raise ConfigError(f"collect.task='{cfg.task}' is not a task family; allowed: {', '.join(TASK_FAMILIES)}")
+    if cfg.episodes < 1:
+        raise ConfigError(f"collect.episodes={cfg.episodes} must be at least 1")
+    if cfg.shift not in SHIFT_PRESETS:
+        raise ConfigError(f"collect.shift='{cfg.shift}' is not a shift preset; allowed: {', '.join(SHIFT_PRESETS)}")
+    if cfg.workers < 0:
+        raise ConfigError(f"collect.workers={cfg.workers} must be >= 0")
+    if cfg.noise < 0:
+        raise ConfigError(f"collect.noise={cfg.noise} must be >= 0")
+    if cfg.max_attempts_per_episode < 1:
+        raise ConfigError(f"collect.max_attempts_per_episode={cfg.max_attempts_per_episode} must be >= 1")
 
 
 @dataclass

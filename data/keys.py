@@ -35,6 +35,11 @@ def image_key(camera: str) -> str:
     return f"{OBS_IMAGES}.{camera}"
 
 
+def view_key(camera: str, view: str) -> str:
+    """The image key of one of a triplet's VIEWS: the camera's own key for `full`, `<camera>_<view>` otherwise."""
+    return image_key(camera if view == "full" else f"{camera}_{view}")
+
+
 def mask_key(camera: str) -> str:
     """``ground_truth.masks.<camera>``: (H, W) uint8 instance ids, 0 = no object (table, gripper, sky)."""
     return f"{GT_PREFIX}.masks.{camera}"

@@ -12,8 +12,7 @@ from data.contact_sheet import label_tile
 
 def save_triplet_preview(episodes, cameras: list[str], path: Path, frames_per_episode: int = 3, scale: int = 2):
     """episodes: `EpisodeViews`; one row per sampled frame: for each camera full | masked | crop."""
-    from data.keys import VIEWS
-    from data.triplets import view_key
+    from data.keys import VIEWS, view_key
 
     rows = []
     for ep in episodes:

@@ -34,7 +34,7 @@ from tqdm import tqdm
 from data import keys
 from data.augment import AugmentConfig, validate_augment_config
 from data.captions import CaptionConfig, validate_caption_config
-from data.keys import VIEWS
+from data.keys import VIEWS, view_key
 from data.segment.layout import EpisodeSegments, read_episode_masks, read_segments, read_source
 from data.views import check_fill, crop_box, crop_view, masked_view
 from data.writer import finalize, save_episode
@@ -72,10 +72,6 @@ def validate_triplets(cfg: TripletsConfig) -> None:
         raise ValueError(f"triplets.crop_margin={cfg.crop_margin} must be >= 0")
     if cfg.crop_min_side < 1:
         raise ValueError(f"triplets.crop_min_side={cfg.crop_min_side} must be >= 1")
-
-
-def view_key(camera: str, view: str) -> str:
-    return keys.image_key(camera if view == "full" else f"{camera}_{view}")
 
 
 @dataclass

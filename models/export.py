@@ -21,11 +21,15 @@ from __future__ import annotations
 import hashlib
 import json
 import shutil
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import torch
-from safetensors.torch import load_file, save_file
+from safetensors.torch import save_file
+
+from data.errors import PipelineError
+from models.checkpoint_files import MODEL_DIR, CheckpointError, check_state_dict, load_weights, read_policy_config
 
 # 2: model.safetensors may leave out the weights listed in "weights_in_folders" (version 1 exports still load).
 FORMAT_VERSION = 2
@@ -38,8 +42,16 @@ PRETRAINED_DIRS = {"text": TEXT_DIR, "vision": "vision_tower", "language": "lang
 PICKLE_SUFFIXES = (".pkl", ".pickle", ".pt", ".pth", ".bin", ".ckpt")
 
 
-class ExportError(ValueError):
+class ExportError(PipelineError, ValueError):
     """An export folder that this code cannot (or will not) load."""
+
+
+@dataclass
+class ExportConfig:
+    # Where `checkpoints/<name>/` goes (relative to the current folder, like workdir).
+    checkpoints_dir: str = "checkpoints"
+    # Export the EMA weights instead of the raw ones (needs fit.ema_decay > 0).
+    use_ema: bool = False
 
 
 def _looks_pickled(file: Path) -> bool:
@@ -78,7 +90,10 @@ def check_export_folder(path: Path) -> dict[str, Any]:
     for file in path.rglob("*"):
         if file.is_file() and _looks_pickled(file):
             raise ExportError(f"{path}: refusing {file.relative_to(path)}: pickled files are never loaded")
-    record = json.loads((path / CONFIG).read_text())
+    try:
+        record = json.loads((path / CONFIG).read_text())
+    except (OSError, json.JSONDecodeError) as err:
+        raise ExportError(f"{path / CONFIG}: not readable JSON ({err}); export the policy again") from None
     target = _find_target(record)
     if target:
         raise ExportError(f"{path}: refusing {target}: exported configs name no classes to instantiate")
@@ -121,8 +136,6 @@ def _pretrained_sections(config: dict[str, Any]) -> list[tuple[dict[str, Any], s
 
 def export_policy(checkpoint: Path, out: Path, card: dict[str, Any], use_ema: bool = False) -> Path:
     """Turn a fit checkpoint folder (`.../checkpoints/<step>`) into an export folder `out` (must not exist)."""
-    from train.checkpoint import MODEL_DIR, read_policy_config
-
     checkpoint, out = Path(checkpoint), Path(out)
     record = read_policy_config(checkpoint)
     config = json.loads(json.dumps(record["config"]))
@@ -138,7 +151,7 @@ def export_policy(checkpoint: Path, out: Path, card: dict[str, Any], use_ema: bo
         # Relative to the export folder, so the folder can be moved or copied to a robot.
         section["name_or_path"] = folder
     weights = "ema.safetensors" if use_ema and (checkpoint / MODEL_DIR / "ema.safetensors").is_file() else WEIGHTS
-    state = load_file(checkpoint / MODEL_DIR / weights)
+    state = load_weights(checkpoint / MODEL_DIR / weights)
     in_folders = _weights_in_folders(record["policy"], config, out, state)
     save_file({k: v for k, v in state.items() if k not in in_folders}, out / WEIGHTS)
     meta = {
@@ -229,12 +242,11 @@ def _resolve_pretrained_paths(config: dict[str, Any], folder: Path) -> dict[str,
 def load_exported(path: Path, device: str = "cpu"):
     """(policy in eval mode on `device`, config.json record) from an export folder."""
     from models.policy import make_policy
-    from train.checkpoint import CheckpointError, check_state_dict
 
     path = Path(path)
     record = check_export_folder(path)
     policy = make_policy(record["policy"], _resolve_pretrained_paths(record["config"], path), stats=None)
-    state = _restore_folder_weights(policy, load_file(path / WEIGHTS), record, path)
+    state = _restore_folder_weights(policy, load_weights(path / WEIGHTS, ExportError), record, path)
     try:
         check_state_dict(policy, state, str(path))
     except CheckpointError as err:

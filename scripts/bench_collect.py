@@ -25,9 +25,13 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
 import data.writer  # noqa: E402
-from data.collect import collect_demonstrations, make_env  # noqa: E402
+from data.collect import (  # noqa: E402
+    CollectConfig,  # noqa: E402
+    collect_demonstrations,
+    make_env,
+)
 from data.sim import ScriptedExpert  # noqa: E402
-from train.config import CollectConfig, EnvConfig  # noqa: E402
+from data.sim.config import EnvConfig  # noqa: E402
 
 
 def _expert_actions(env, steps: int, seed: int) -> list[np.ndarray]:

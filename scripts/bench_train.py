@@ -28,7 +28,7 @@ ROOT = Path(__file__).resolve().parents[1]
 import torch  # noqa: E402
 from torch.utils.data import DataLoader  # noqa: E402
 
-from train.results import machine_description  # noqa: E402
+from evaluation.results import machine_description  # noqa: E402
 
 
 def demo_policy() -> dict:
@@ -159,9 +159,9 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         root, segments = args.dataset, args.segments
         if root is None:
-            from data.collect import collect_demonstrations
+            from data.collect import CollectConfig, collect_demonstrations
             from data.segment import SegmentConfig, segment_dataset
-            from train.config import CollectConfig, EnvConfig
+            from data.sim.config import EnvConfig
 
             root, segments = Path(tmp) / "collect", Path(tmp) / "segment"
             collect_demonstrations(root, CollectConfig(episodes=6, contact_sheet=False), EnvConfig(), seed=0)

@@ -21,7 +21,7 @@ from data.sim.gl import ensure_gl  # noqa: E402
 
 ensure_gl()
 
-from train.diagnose import first_chunk_check  # noqa: E402
+from evaluation.diagnose import first_chunk_check  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -26,15 +26,12 @@ def main(dict_cfg: DictConfig) -> None:
     OmegaConf.resolve(dict_cfg)
     cfg: Config = OmegaConf.to_object(dict_cfg)
 
-    from data.sim.gl import GLUnavailableError
-    from models.export import ExportError
-    from train.atomic import StageOutputError
-    from train.config import ConfigError
-    from train.evaluation import run_evaluate
+    from data.errors import PipelineError
+    from train.stages import run_evaluate
 
     try:
         run_evaluate(cfg)
-    except (ConfigError, StageOutputError, ExportError, GLUnavailableError) as err:
+    except PipelineError as err:  # expected, user-fixable (data/errors.py): one line, no traceback
         print(f"error: {err}", file=sys.stderr)
         sys.exit(2)
 

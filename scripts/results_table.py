@@ -16,7 +16,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from train.report import plot_results, update_readme  # noqa: E402
+from evaluation.report import plot_results, update_readme  # noqa: E402
 
 
 def main() -> int:

@@ -20,7 +20,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from train.report import TABLES  # noqa: E402
+from evaluation.report import TABLES  # noqa: E402
 
 
 def main() -> int:

@@ -69,11 +69,7 @@ def main(dict_cfg: DictConfig) -> None:
     OmegaConf.resolve(dict_cfg)
     cfg: Config = OmegaConf.to_object(dict_cfg)
 
-    from data.sim.gl import GLUnavailableError
-    from models.export import ExportError
-    from train.atomic import StageOutputError
-    from train.checkpoint import CheckpointError
-    from train.config import ConfigError
+    from data.errors import PipelineError
     from train.stages import run
 
     _keep_freed_memory()
@@ -87,8 +83,9 @@ def main(dict_cfg: DictConfig) -> None:
     _status("running", pid=os.getpid())
     try:
         outputs = run(cfg)
-    except (ConfigError, StageOutputError, GLUnavailableError, CheckpointError, ExportError, FloatingPointError) as err:
-        # Expected, user-fixable problems: one line, non-zero exit, no traceback.
+    except (PipelineError, FloatingPointError) as err:
+        # Expected, user-fixable problems (data/errors.py; FloatingPointError: the loss diverged): one line, exit 2,
+        # no traceback.
         _status("failed", error=str(err))
         print(f"error: {err}", file=sys.stderr)
         sys.exit(2)

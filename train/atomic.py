@@ -24,10 +24,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from data.errors import PipelineError
+
 MARKER = ".stage_complete.json"
 
 
-class StageOutputError(RuntimeError):
+class StageOutputError(PipelineError, RuntimeError):
     """The stage's output folder cannot be used or replaced as asked."""
 
 

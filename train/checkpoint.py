@@ -25,16 +25,20 @@ from typing import Any
 
 import numpy as np
 import torch
-from safetensors.torch import load_file, save_file
+from safetensors.torch import save_file
 
-FORMAT_VERSION = 1
+from models.checkpoint_files import (  # noqa: F401 - re-exported: the trainer's half of one format
+    FORMAT_VERSION,
+    MODEL_DIR,
+    CheckpointError,
+    check_state_dict,
+    load_model_state,
+    load_weights,
+    read_policy_config,
+)
+
 LAST = "last"
-MODEL_DIR = "pretrained_model"
 STATE_DIR = "training_state"
-
-
-class CheckpointError(RuntimeError):
-    """A checkpoint cannot be used for what was asked (wrong policy, shapes, format)."""
 
 
 def _contiguous(tensors: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
@@ -166,44 +170,6 @@ def last_checkpoint(run_dir: Path) -> Path | None:
     return path if (path / MODEL_DIR / "model.safetensors").is_file() else None
 
 
-def read_policy_config(checkpoint: Path) -> dict[str, Any]:
-    record = json.loads((Path(checkpoint) / MODEL_DIR / "config.json").read_text())
-    if record.get("format_version") != FORMAT_VERSION:
-        raise CheckpointError(
-            f"{checkpoint}: checkpoint format_version={record.get('format_version')!r}, "
-            f"this code reads {FORMAT_VERSION}"
-        )
-    return record
-
-
-def check_state_dict(model: torch.nn.Module, state: dict[str, torch.Tensor], where: str) -> None:
-    """Raise CheckpointError naming every missing / unexpected key and every shape mismatch."""
-    own = model.state_dict()
-    missing = sorted(set(own) - set(state))
-    unexpected = sorted(set(state) - set(own))
-    shapes = [
-        f"{k}: checkpoint {tuple(state[k].shape)} vs model {tuple(own[k].shape)}"
-        for k in sorted(set(own) & set(state))
-        if state[k].shape != own[k].shape
-    ]
-    if missing or unexpected or shapes:
-        parts = []
-        if missing:
-            parts.append(f"missing {missing[:5]}{' ...' if len(missing) > 5 else ''}")
-        if unexpected:
-            parts.append(f"unexpected {unexpected[:5]}{' ...' if len(unexpected) > 5 else ''}")
-        if shapes:
-            parts.append("shape mismatch " + "; ".join(shapes[:5]))
-        raise CheckpointError(f"{where} does not fit the model: " + ", ".join(parts))
-
-
-def load_model_state(model: torch.nn.Module, checkpoint: Path, file: str = "model.safetensors") -> None:
-    """Load weights, checking keys and shapes first and naming every mismatch."""
-    state = load_file(Path(checkpoint) / MODEL_DIR / file)
-    check_state_dict(model, state, str(checkpoint))
-    model.load_state_dict(state)
-
-
 def load_training_state(
     checkpoint: Path,
     optimizer: torch.optim.Optimizer,
@@ -211,7 +177,7 @@ def load_training_state(
 ) -> TrainingState:
     checkpoint = Path(checkpoint)
     state = json.loads((checkpoint / STATE_DIR / "state.json").read_text())
-    optimizer_from_data(optimizer, load_file(checkpoint / STATE_DIR / "optimizer.safetensors"), state["optimizer"])
+    optimizer_from_data(optimizer, load_weights(checkpoint / STATE_DIR / "optimizer.safetensors"), state["optimizer"])
     scheduler.load_state_dict(state["scheduler"])
-    rng_from_data(load_file(checkpoint / STATE_DIR / "rng.safetensors"), state["rng"])
+    rng_from_data(load_weights(checkpoint / STATE_DIR / "rng.safetensors"), state["rng"])
     return TrainingState(step=int(state["step"]), scheduler=state["scheduler"], extra=state.get("extra", {}))

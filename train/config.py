@@ -1,4 +1,5 @@
-"""Typed configs for every stage, registered in Hydra's ConfigStore.
+"""The project config: every stage's typed config (each defined beside its stage), composed and registered in
+Hydra's ConfigStore.
 
 `configs/config.yaml` lists `base_config` first in its defaults, so an override with a wrong key or a
 wrong type fails in Hydra with the key and the value. Checks that need more than a type (allowed
@@ -16,11 +17,15 @@ from typing import Any
 from hydra.core.config_store import ConfigStore
 from omegaconf import OmegaConf
 
+from data.collect import CollectConfig
+from data.errors import ConfigError
 from data.segment.config import SegmentConfig
+from data.sim.config import EnvConfig
 from data.triplets import TripletsConfig
-from train.evaluation import EvalConfig
-from train.loop import FitConfig
-from train.results import ResultsConfig
+from evaluation.config import EvalConfig
+from evaluation.results import ResultsConfig
+from models.export import ExportConfig
+from train.fit_config import FitConfig
 
 
 class Stage(Enum):
@@ -35,48 +40,6 @@ class Stage(Enum):
 
 # Pipeline order; `stage=all` runs these in turn.
 PIPELINE: tuple[str, ...] = ("collect", "segment", "triplets", "fit", "export", "evaluate")
-
-
-class ConfigError(ValueError):
-    """A setting has a value the stage cannot use; the message names the setting and what is allowed."""
-
-
-@dataclass
-class EnvConfig:
-    """The built-in tabletop, shared by collect (demonstrations) and evaluate (rollouts)."""
-
-    height: int = 96
-    width: int = 128
-    cameras: list[str] = field(default_factory=lambda: ["top", "wrist"])
-    n_distractors: int = 3
-    control_hz: int = 10
-
-
-@dataclass
-class CollectConfig:
-    task: str = "pick_place"
-    episodes: int = 20
-    # Scale of the expert's waypoint and action noise (0 = noiseless).
-    noise: float = 1.0
-    # Visual preset the demonstrations are rendered under (training data is normally `clean`).
-    shift: str = "clean"
-    # Simulation processes beside the main one, which writes the dataset (lerobot's writer: video
-    # encoding, stats) and is the bottleneck on 2 cores; 0 simulates in the main process.
-    workers: int = 1
-    # Failed expert episodes are dropped by default; the success rate is still reported.
-    keep_failed: bool = False
-    # Attempts allowed per requested episode before collect gives up.
-    max_attempts_per_episode: float = 2.0
-    contact_sheet: bool = True
-    repo_id: str = "local/tabletop"
-
-
-@dataclass
-class ExportConfig:
-    # Where `checkpoints/<name>/` goes (relative to the current folder, like workdir).
-    checkpoints_dir: str = "checkpoints"
-    # Export the EMA weights instead of the raw ones (needs fit.ema_decay > 0).
-    use_ema: bool = False
 
 
 @dataclass
@@ -151,39 +114,3 @@ def register_configs() -> None:
     OmegaConf.register_new_resolver("only_if", only_if, replace=True)
     # Cached: a config reads it more than once (the policy dict is copied), and it builds files the first time.
     OmegaConf.register_new_resolver("tiny_vision_tower", tiny_vision_tower, replace=True, use_cache=True)
-
-
-def validate_env(cfg: EnvConfig) -> None:
-    from data.sim.limits import CAMERAS, MAX_DISTRACTORS, RESOLUTION_RANGE
-
-    lo, hi = RESOLUTION_RANGE
-    for name in ("height", "width"):
-        value = getattr(cfg, name)
-        if not lo <= value <= hi:
-            raise ConfigError(f"env.{name}={value} is out of range; allowed: {lo}..{hi}")
-    if not 0 <= cfg.n_distractors <= MAX_DISTRACTORS:
-        raise ConfigError(f"env.n_distractors={cfg.n_distractors} is out of range; allowed: 0..{MAX_DISTRACTORS}")
-    unknown = [c for c in cfg.cameras if c not in CAMERAS]
-    if unknown or not cfg.cameras:
-        raise ConfigError(
-            f"env.cameras={list(cfg.cameras)} is not valid; allowed: a non-empty subset of {list(CAMERAS)}"
-        )
-    if cfg.control_hz <= 0:
-        raise ConfigError(f"env.control_hz={cfg.control_hz} must be a positive integer")
-
-
-def validate_collect(cfg: CollectConfig) -> None:
-    from data.sim.limits import SHIFT_PRESETS, TASK_FAMILIES
-
-    if cfg.task not in TASK_FAMILIES:
-        raise ConfigError(f"collect.task='{cfg.task}' is not a task family; allowed: {', '.join(TASK_FAMILIES)}")
-    if cfg.episodes < 1:
-        raise ConfigError(f"collect.episodes={cfg.episodes} must be at least 1")
-    if cfg.shift not in SHIFT_PRESETS:
-        raise ConfigError(f"collect.shift='{cfg.shift}' is not a shift preset; allowed: {', '.join(SHIFT_PRESETS)}")
-    if cfg.workers < 0:
-        raise ConfigError(f"collect.workers={cfg.workers} must be >= 0")
-    if cfg.noise < 0:
-        raise ConfigError(f"collect.noise={cfg.noise} must be >= 0")
-    if cfg.max_attempts_per_episode < 1:
-        raise ConfigError(f"collect.max_attempts_per_episode={cfg.max_attempts_per_episode} must be >= 1")

@@ -15,21 +15,19 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import math
-import os
 import time
-from collections.abc import Callable, Iterator
-from dataclasses import dataclass, field
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import torch
 import torch.distributed as dist
-from torch.utils.data import DataLoader, Dataset, Sampler
+from torch.utils.data import DataLoader
 from tqdm import tqdm
 
-from data.training_set import ChunkDataset, TrainingSetConfig, collate, train_val_datasets
+from data.errors import ConfigError
+from data.training_set import ChunkDataset, collate, train_val_datasets
 from train.checkpoint import (
     CheckpointError,
     last_checkpoint,
@@ -38,165 +36,13 @@ from train.checkpoint import (
     read_policy_config,
     save_checkpoint,
 )
-
-METRICS = "metrics.jsonl"
-
-
-@dataclass
-class FitConfig:
-    # A LeRobotDataset root; empty = DIR/triplets if it is complete, else DIR/collect.
-    dataset: str | None = None
-    repo_id: str = "local/dataset"
-    steps: int = 1500  # the main job (stage=all) sets its own sizes in configs/config.yaml
-    batch_size: int = 16
-    grad_accum: int = 1
-    lr: float = 1e-4
-    backbone_lr: float = 1e-5
-    weight_decay: float = 1e-4
-    warmup_steps: int = 100
-    min_lr_ratio: float = 0.1  # cosine decays to lr * min_lr_ratio
-    grad_clip: float = 10.0
-    # auto: bf16 on GPUs that have it, else fp16; fp32 on CPUs (so CPU runs, tests and the committed CPU
-    # results stay exact). bf16 on a CPU: autocast with bf16 convolutions and matmuls, the trunk's input
-    # channels-last; 1.24x the samples/s of the CPU ACT on an AMX CPU (README, Benchmarks).
-    amp: str = "auto"  # auto | bf16 | fp16 (GPU only) | none
-    ema_decay: float = 0.0  # 0 = off
-    val_every: int = 500
-    save_every: int = 500
-    keep_last: int = 3  # checkpoints kept on disk
-    log_every: int = 10
-    # Closed-loop progress: every `rollout_every` steps, export the checkpoint and roll it out for
-    # `rollout_episodes` clean episodes (stage=fit only; 0 = off). Training loss says little about success.
-    rollout_every: int = 0
-    rollout_episodes: int = 20
-    num_workers: int = 0
-    # Data-parallel processes on this machine for `python -m train` (gloo on CPUs; train/local_processes.py): they
-    # split `batch_size` and the cores. Under torchrun or Slurm leave it at 1 (they start the processes; there
-    # batch_size is per process).
-    processes: int = 1
-    resume: bool = True  # continue from DIR/fit/checkpoints/last when it exists
-    deterministic: bool = True  # torch.use_deterministic_algorithms (exact resume on CPU)
-    logger: str = "wandb"  # wandb | none
-    wandb_mode: str = "offline"  # offline | online (opt in to syncing)
-    wandb_project: str = "objmask"
-    device: str = "auto"  # auto | cpu | cuda
-    data: TrainingSetConfig = field(default_factory=TrainingSetConfig)
-
-
-LOGGERS = ("wandb", "none")
-AMP_MODES = ("auto", "bf16", "fp16", "none")
-
-
-def validate_fit(cfg: FitConfig) -> None:
-    for name in ("steps", "batch_size", "grad_accum", "save_every", "val_every", "log_every", "rollout_episodes"):
-        if getattr(cfg, name) < 1:
-            raise ValueError(f"fit.{name}={getattr(cfg, name)} must be >= 1")
-    if cfg.logger not in LOGGERS:
-        raise ValueError(f"fit.logger='{cfg.logger}' is not a logger; allowed: {', '.join(LOGGERS)}")
-    if cfg.amp not in AMP_MODES:
-        raise ValueError(f"fit.amp='{cfg.amp}' is not valid; allowed: {', '.join(AMP_MODES)}")
-    if cfg.amp == "fp16" and _device(cfg.device).type == "cpu":
-        raise ValueError("fit.amp=fp16 needs a GPU (float16 on a CPU is slow and needs loss scaling); use bf16 or none")
-    if not 0 <= cfg.ema_decay < 1:
-        raise ValueError(f"fit.ema_decay={cfg.ema_decay} must be in [0, 1)")
-    if cfg.processes < 1:
-        raise ValueError(f"fit.processes={cfg.processes} must be >= 1")
-    if cfg.processes > 1 and int(os.environ.get("WORLD_SIZE", "1")) > 1:
-        raise ValueError(f"fit.processes={cfg.processes} under torchrun / Slurm, which start the processes: use 1")
-    if cfg.batch_size % cfg.processes:
-        raise ValueError(f"fit.batch_size={cfg.batch_size} must split evenly over fit.processes={cfg.processes}")
-    if cfg.rollout_every < 0:
-        raise ValueError(f"fit.rollout_every={cfg.rollout_every} must be >= 0 (0 = no rollouts during training)")
-
-
-# --- distributed ----------------------------------------------------------------------------------
-@dataclass
-class Dist:
-    rank: int = 0
-    world: int = 1
-    local_rank: int = 0
-
-    @property
-    def main(self) -> bool:
-        return self.rank == 0
-
-
-def init_distributed(device: torch.device) -> Dist:
-    """torchrun sets WORLD_SIZE/RANK/LOCAL_RANK; gloo on CPUs, nccl on GPUs."""
-    world = int(os.environ.get("WORLD_SIZE", "1"))
-    if world == 1:
-        return Dist()
-    if not dist.is_initialized():
-        dist.init_process_group(backend="nccl" if device.type == "cuda" else "gloo")
-    return Dist(rank=dist.get_rank(), world=dist.get_world_size(), local_rank=int(os.environ.get("LOCAL_RANK", 0)))
-
-
-# --- sampling -------------------------------------------------------------------------------------
-class ResumableSampler(Sampler[int]):
-    """Endless stream of indices `epoch * n + i`: per epoch a permutation fixed by (seed, epoch), this
-    rank's share `perm[rank::world]` (cut to equal length), starting at sample `start` of the stream."""
-
-    def __init__(self, n: int, seed: int, rank: int = 0, world: int = 1, start: int = 0):
-        if n < world:
-            raise ValueError(f"{n} training samples cannot be split over {world} processes")
-        self.n, self.seed, self.rank, self.world, self.start = n, seed, rank, world, start
-        self.per_rank = n // world
-
-    def __iter__(self) -> Iterator[int]:
-        epoch, offset = divmod(self.start, self.per_rank)
-        while True:
-            perm = np.random.default_rng([self.seed, epoch]).permutation(self.n)[self.rank :: self.world]
-            for i in perm[offset : self.per_rank]:
-                yield epoch * self.n + int(i)
-            epoch, offset = epoch + 1, 0
-
-    def __len__(self) -> int:  # endless; DataLoader only needs a number
-        return 2**62
-
-
-class EpochIndexed(Dataset):
-    """Maps a sampler index `epoch * n + i` to sample i drawn with that epoch's view choice."""
-
-    def __init__(self, dataset: ChunkDataset):
-        self.dataset = dataset
-
-    def __len__(self) -> int:
-        return len(self.dataset)
-
-    def __getitem__(self, index: int) -> dict:
-        epoch, i = divmod(index, len(self.dataset))
-        self.dataset.set_epoch(epoch)
-        return self.dataset[i]
-
-
-# --- schedule, EMA --------------------------------------------------------------------------------
-def lr_factor(step: int, warmup: int, total: int, min_ratio: float) -> float:
-    """Linear warm-up to 1, then cosine to `min_ratio` at `total`."""
-    if step < warmup:
-        return (step + 1) / warmup
-    progress = min(1.0, (step - warmup) / max(1, total - warmup))
-    return min_ratio + (1 - min_ratio) * 0.5 * (1 + math.cos(math.pi * progress))
-
-
-class Ema:
-    """Exponential moving average of the floating-point state (weights and buffers)."""
-
-    def __init__(self, model: torch.nn.Module, decay: float):
-        self.decay = decay
-        self.state = {k: v.detach().clone() for k, v in model.state_dict().items() if v.is_floating_point()}
-
-    @torch.no_grad()
-    def update(self, model: torch.nn.Module) -> None:
-        for k, v in model.state_dict().items():
-            if k in self.state:
-                self.state[k].lerp_(v.detach(), 1 - self.decay)
-
+from train.fit_config import METRICS, FitConfig, resolve_device, validate_fit
+from train.fit_logger import FitLogger
+from train.parallel import Dist, init_distributed, mean_over_ranks
+from train.sampling import EpochIndexed, ResumableSampler
+from train.schedule import Ema, lr_factor
 
 # --- the loop ---------------------------------------------------------------------------------------
-def _device(name: str) -> torch.device:
-    if name == "auto":
-        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
-    return torch.device(name)
 
 
 def _to_device(batch: dict, device: torch.device) -> dict:
@@ -230,7 +76,7 @@ def _fill_policy_config(policy_cfg: dict[str, Any], train_set: ChunkDataset) -> 
         if filled[key] in (None, [], 0):
             filled[key] = value
         elif filled[key] != value:
-            raise ValueError(f"policy.{key}={filled[key]!r} does not match the dataset's {value!r}")
+            raise ConfigError(f"policy.{key}={filled[key]!r} does not match the dataset's {value!r}")
     if "image_size" in filled and filled["image_size"] in (None, [], 0):
         filled["image_size"] = list(train_set.image_shape[1:])  # (3, H, W) -> [H, W]
     return filled
@@ -273,7 +119,7 @@ def fit(
 
     validate_fit(cfg)
     run_dir = Path(run_dir)
-    device = _device(cfg.device)
+    device = resolve_device(cfg.device)
     world = init_distributed(device)
     if device.type == "cuda":
         device = torch.device("cuda", world.local_rank)
@@ -285,7 +131,11 @@ def fit(
 
     # Data: chunk windows follow the policy's chunk size; one place says how long a chunk is.
     data_cfg = dataclasses.replace(cfg.data, chunk_size=int(policy_cfg.get("chunk_size", cfg.data.chunk_size)))
-    train_set, val_set = train_val_datasets(dataset_root, cfg.repo_id, data_cfg, seed=seed, segments=segments)
+    # Errors about the dataset name the setting it came from: fit.dataset, else the pipeline's own stage output.
+    setting = "fit.dataset" if cfg.dataset else "dataset"
+    train_set, val_set = train_val_datasets(
+        dataset_root, cfg.repo_id, data_cfg, seed=seed, segments=segments, dataset_setting=setting
+    )
     train_eps, val_eps = list(train_set.episodes), list(val_set.episodes) if val_set is not None else []
 
     policy_cfg = _fill_policy_config(policy_cfg, train_set)
@@ -344,7 +194,7 @@ def fit(
         generator=torch.Generator().manual_seed(seed),
     )
     autocast, scaler = _autocast(cfg, device)
-    logger = _Logger(cfg, run_dir, policy_name, policy_cfg, world.main)
+    logger = FitLogger(cfg, run_dir, policy_name, policy_cfg, world.main)
     batches = iter(loader)
     history: list[dict[str, float]] = []
     wait_s = step_s = 0.0
@@ -394,7 +244,7 @@ def fit(
                 ema.update(policy)
             step_s += time.perf_counter() - started
             samples += per_step * world.world
-            record = {**_mean_over_ranks(sums, world), "grad_norm": float(grad_norm), "lr": scheduler.get_last_lr()[-1]}
+            record = {**mean_over_ranks(sums, world), "grad_norm": float(grad_norm), "lr": scheduler.get_last_lr()[-1]}
             done = step + 1
             if done % cfg.log_every == 0 or done == cfg.steps:
                 record["samples_per_s"] = samples / max(step_s, 1e-9)
@@ -455,15 +305,6 @@ def fit(
     return summary
 
 
-def _mean_over_ranks(values: dict[str, float], world: Dist) -> dict[str, float]:
-    if world.world == 1:
-        return values
-    names = sorted(values)
-    tensor = torch.tensor([values[n] for n in names], dtype=torch.float64)
-    dist.all_reduce(tensor)
-    return {n: float(v) / world.world for n, v in zip(names, tensor.tolist(), strict=True)}
-
-
 @torch.no_grad()
 def validate(model, val_set: ChunkDataset, cfg: FitConfig, device: torch.device, step: int, world: Dist) -> dict:
     """Mean validation loss (and its parts) over the held-out episodes, full views only."""
@@ -483,50 +324,3 @@ def validate(model, val_set: ChunkDataset, cfg: FitConfig, device: torch.device,
     torch.set_rng_state(rng)
     model.train()
     return {f"val/{k}": v / max(count, 1) for k, v in sums.items()}
-
-
-class _Logger:
-    """metrics.jsonl always (plots read it); wandb when asked, offline unless the user opts in."""
-
-    def __init__(self, cfg: FitConfig, run_dir: Path, policy: str, policy_cfg: dict, main: bool):
-        self.main = main
-        self.run = None
-        if not main:
-            return
-        run_dir.mkdir(parents=True, exist_ok=True)
-        self.file = open(run_dir / METRICS, "a")
-        if cfg.logger == "wandb":
-            import wandb
-
-            self.run = wandb.init(
-                project=cfg.wandb_project,
-                dir=str(run_dir),
-                mode=cfg.wandb_mode,
-                config={"fit": dataclasses.asdict(cfg), "policy": policy, "policy_config": policy_cfg},
-                resume="allow",
-                id=_wandb_id(run_dir),
-            )
-
-    def log(self, step: int, values: dict[str, float]) -> None:
-        if not self.main:
-            return
-        self.file.write(json.dumps({"step": step, **values}) + "\n")
-        self.file.flush()
-        if self.run is not None:
-            self.run.log(values, step=step)
-
-    def close(self) -> None:
-        if self.main:
-            self.file.close()
-            if self.run is not None:
-                self.run.finish()
-
-
-def _wandb_id(run_dir: Path) -> str:
-    """One wandb run per fit folder, so a resumed fit continues the same run."""
-    path = run_dir / "wandb_id"
-    if not path.exists():
-        import uuid
-
-        path.write_text(uuid.uuid4().hex[:12])
-    return path.read_text().strip()

@@ -7,11 +7,11 @@ independent streams of the reset seed, compiles a fresh MJCF model, and lets it 
 import math
 
 import gymnasium as gym
-import mujoco
 import numpy as np
 
 from data.keys import OBS_STATE, image_key
 from data.sim.limits import CAMERAS, RESOLUTION_RANGE
+from data.sim.mujoco_gl import mujoco
 from data.sim.render import SceneRenderer
 from data.sim.scene import EE_Z_MIN, FINGER_OPEN, TIMESTEP, body_name, build_scene_xml
 from data.sim.shifts import check_preset, sample_appearance

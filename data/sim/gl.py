@@ -12,6 +12,8 @@ import logging
 import os
 from pathlib import Path
 
+from data.errors import PipelineError
+
 _LIBRARIES = {"osmesa": "OSMesa", "egl": "EGL"}
 _INSTALL_HINT = {
     "osmesa": "install Debian's libosmesa6 (bash scripts/setup.sh does)",
@@ -19,7 +21,7 @@ _INSTALL_HINT = {
 }
 
 
-class GLUnavailableError(RuntimeError):
+class GLUnavailableError(PipelineError, RuntimeError):
     """The selected MuJoCo GL backend cannot be loaded."""
 
 

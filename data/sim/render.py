@@ -11,8 +11,9 @@ free-under-current-context sequence ``mujoco.Renderer.close`` uses.
 import atexit
 import weakref
 
-import mujoco
 import numpy as np
+
+from data.sim.mujoco_gl import mujoco
 
 _SEGMENT_FLAGS = (mujoco.mjtRndFlag.mjRND_SEGMENT, mujoco.mjtRndFlag.mjRND_IDCOLOR)
 

@@ -3,9 +3,9 @@
 Nothing here reads the expert's phase: a success label means the world is in that state.
 """
 
-import mujoco
 import numpy as np
 
+from data.sim.mujoco_gl import mujoco
 from data.sim.palette import RECEPTACLES
 from data.sim.tasks import SceneObject, SubTask
 

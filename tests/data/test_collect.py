@@ -10,8 +10,8 @@ import torch
 from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
 from data import keys
-from data.collect import SIDECAR, collect_demonstrations, make_env
-from train.config import CollectConfig, EnvConfig
+from data.collect import SIDECAR, CollectConfig, collect_demonstrations, make_env
+from data.sim.config import EnvConfig
 
 ENV = EnvConfig()
 

@@ -8,10 +8,11 @@ from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
 from data import keys
 from data.augment import AugmentConfig
-from data.collect import collect_demonstrations
+from data.collect import CollectConfig, collect_demonstrations
 from data.segment import SegmentConfig, segment_dataset
 from data.segment.layout import read_episode_masks, read_segments, read_source
 from data.segment.source import SourceDataset
+from data.sim.config import EnvConfig
 from data.triplets import (
     AUGMENTED,
     CAPTION,
@@ -24,7 +25,6 @@ from data.triplets import (
     view_key,
 )
 from data.views import crop_box
-from train.config import CollectConfig, EnvConfig
 
 CAMERAS = ["top", "wrist"]
 

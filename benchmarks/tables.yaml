@@ -1,0 +1,229 @@
+# The README's result tables (evaluation/report.py renders them from benchmarks/results/<name>.json).
+# Per table: name (its JSON file), title, source (the paper table it reproduces), rows (the label keys shown as the
+# first columns), columns (header, metric: success | steps | jump | within | jerk | plan_done | subtask:<i>, preset),
+# order (per label key, the order rows appear in; others follow, sorted), planned (every cell the reproduce
+# commands make, as its row labels: a planned cell missing from the JSON shows as "not run"; tests/train/
+# test_experiments.py composes the commands and checks this list), reproduce (the commands), notes (prose).
+
+- name: ladder
+  title: '0. The ladder: true object positions, then pixels with localisation supervision, then pixels alone'
+  source: 'issue 17: is a failure in the pipeline or in perception?'
+  rows: [rung, backbone, localisation, views, shift, teacher, state, lr, demos, steps, distractors]
+  columns:
+    - {header: success (clean), metric: success, preset: clean}
+    - {header: grasp sub-task (clean), metric: subtask:0, preset: clean}
+    - {header: steps to success, metric: steps, preset: clean}
+    - {header: distractors, metric: success, preset: distractors}
+    - {header: table, metric: success, preset: table}
+    - {header: lighting, metric: success, preset: lighting}
+    - {header: camera, metric: success, preset: camera}
+    - {header: all, metric: success, preset: all}
+  order:
+    rung: [oracle, pixels+loc, pixels, pi pixels+loc]
+  planned:
+    - [oracle, oracle, false, none, none, none, none, 0.0003, 400, 6000, 3]
+    - [pixels+loc, focus, true, full, 4, 0.0, false, 0.0003, 400, 6000, 3]
+    - [pixels+loc, focus, true, full, 0, 0.5, false, 0.0003, 400, 6000, 3]
+    - [pixels+loc, focus, true, full, 0, 0.5, false, 0.0003, 400, 3000, 3]
+    - [pixels, focus, false, full, 0, 0.0, false, 0.0003, 400, 3000, 3]
+    - [pixels+loc, focus, true, full, 0, 0.5, true, 0.0003, 400, 3000, 3]
+    - [pixels+loc, focus, true, full, 0, 0.5, true, 0.001, 400, 3000, 3]
+    - [pixels+loc, focus, true, full, 0, 0.5, true, 0.001, 400, 6000, 3]
+    - [pixels+loc, focus, true, full, 0, 0.5, true, 0.001, 600, 3000, 3]
+    - [pixels+loc, focus, true, full, 0, 0.5, true, 0.001, 1000, 6000, 3]
+    - [pi pixels+loc, focus, true, full, 0, none, none, 0.001, 600, 3000, 3]
+  reproduce:
+    - .venv/bin/python -m train -m +experiment=ladder_oracle,ladder_pixels_loc collect.episodes=400 fit.steps=6000 fit.lr=0.0003 policy.vision.position_state=false
+    - .venv/bin/python -m train -m +experiment=ladder_pixels_loc collect.episodes=400 fit.steps=6000 fit.data.shift_pad=4 policy.vision.position_teacher=0.0 fit.lr=0.0003 policy.vision.position_state=false
+    - .venv/bin/python -m train -m +experiment=ladder_pixels_loc,ladder_pixels collect.episodes=400 fit.steps=3000 fit.lr=0.0003 policy.vision.position_state=false
+    - .venv/bin/python -m train -m +experiment=ladder_pixels_loc collect.episodes=400 fit.steps=3000 fit.lr=0.0003
+    - .venv/bin/python -m train -m +experiment=ladder_pixels_loc collect.episodes=400 fit.steps=3000
+    - .venv/bin/python -m train -m +experiment=ladder_recipe collect.episodes=400
+    - .venv/bin/python -m train -m +experiment=ladder_pixels_loc collect.episodes=600 fit.steps=3000
+    - .venv/bin/python -m train -m +experiment=ladder_recipe collect.episodes=1000
+    - .venv/bin/python -m train -m +experiment=ladder_pi collect.episodes=600
+  notes: >-
+    The CPU ACT (configs/policy/act.yaml: dim 128, no VAE, frozen MiniLM, mask head; batch 32) on `pick_place` among
+    3 distractors, 400 to 1000 demonstrations (`demos`), evaluated on 50 `clean` layouts it never saw. `oracle`: the
+    policy reads the sub-task's true object positions (no pixels); if it fails, the bug is in the data, actions,
+    chunking or evaluation. `pixels+loc`: the focus backbone (a GroupNorm conv net with FiLM from the instruction,
+    heat maps, keypoints and position tokens; models/common/focus.py) whose heat maps learn the segment masks and
+    whose position head learns `ground_truth.object_positions` in training; nothing privileged at run time.
+    `pixels`: the same network without that supervision. `pi pixels+loc`: the π-style policy (policy=pi) with the
+    focus backbone as its prefix's vision tower and the same supervision (no position teacher or state input:
+    `none`). `views`: the training views (full frames; `none`: no pixels). `shift`: the random shift of the training
+    images in pixels. `teacher`: the share of training samples whose position tokens are made from the true
+    positions instead of the estimate (`policy.vision.position_teacher`). `state`: the position head also reads the
+    robot state, which places the wrist camera (`policy.vision.position_state`). `lr`: `fit.lr` (warm-up 200 steps,
+    then cosine). Closed-loop success on 20 of the same layouts every 1000 steps is in each run's fit/rollouts.jsonl
+    (and the issue notes). The 6000-step cells ran two at a time with one thread each (hence ~70-80 samples/s; alone
+    with 2 threads the focus ACT trained at 100-155).
+
+- name: tuning
+  title: 0b. The ResNet-18 ACT, in distribution
+  source: 'issue 7''s first rule: pick_place on `clean` should reach 90 %'
+  rows: [demos, steps, backbone_lr, features, norm, distractors, image, cameras]
+  columns:
+    - {header: success (clean), metric: success, preset: clean}
+    - {header: grasp sub-task (clean), metric: subtask:0, preset: clean}
+    - {header: steps to success, metric: steps, preset: clean}
+  planned:
+    - [75, 3000, 0.0001, layer4, frozen_bn, 3, 96x128, top+wrist]
+    - [300, 3000, 0.0001, layer4, frozen_bn, 3, 96x128, top+wrist]
+    - [75, 3000, 0.0001, layer4, frozen_bn, 0, 96x128, top+wrist]
+    - [75, 3000, 0.0001, layer4, group, 3, 96x128, top+wrist]
+    - [300, 6000, 0.0001, layer3, frozen_bn, 3, 48x64, top+wrist]
+  reproduce:
+    - .venv/bin/python -m train -m +experiment=tuning fit.steps=3000 collect.episodes=75,300
+    - .venv/bin/python -m train -m +experiment=tuning fit.steps=3000 env.n_distractors=0 data_workdir=runs/ablations/data/pick_place_d75_aug0.0_s0_x0 workdir=runs/ablations/act/tuning_d75_s3000_blr0.0001_l4_x0
+    - .venv/bin/python -m train -m +experiment=tuning fit.steps=3000 policy.vision.norm=group workdir=runs/ablations/act/tuning_d75_s3000_blr0.0001_l4_gn
+    - .venv/bin/python -m train -m +experiment=tuning collect.episodes=300 fit.steps=6000 env.height=48 env.width=64 policy.vision.feature_layer=3 triplets.captions.visible_min_px=1 segment.min_area_for_jump=5 data_workdir=runs/ablations/data/pick_place_d300_aug0.0_s0_48x64 workdir=runs/ablations/act/tuning_d300_s6000_blr0.0001_l3_48x64
+  notes: >-
+    ACT (CPU size: dim 256, ResNet-18 from random weights, MiniLM text encoder with DoRA, TSA, BCA) trained on the
+    triplets of `pick_place` demonstrations, evaluated on `clean` (the training distribution). `features`: the image
+    tokens come from ResNet-18's layer4 (stride 32: 3×4 tokens per camera at 96×128, ACT's choice) or layer3 (stride
+    16: 6×8). `norm`: the trunk's normalisation, frozen BatchNorm (ACT's, which with random weights is no
+    normalisation at all) or GroupNorm (diffusion_policy's for a trunk trained from scratch). `distractors`: clutter
+    objects besides the target and the receptacle, in training and evaluation alike (3 is the benchmark; 0 asks only
+    where the two objects are). `image`: the cameras' resolution in collection and evaluation alike; at 48×64 layer3
+    gives the same 3×4 tokens per camera as layer4 at 96×128 for a quarter of the trunk's pixels (36.0 against 18.5
+    samples/s in the two 300-demonstration rows), so its 6000 steps took the time of the other's 3000.
+
+- name: views
+  title: 1. Object-centric views
+  source: paper 002, Table 2
+  rows: [demos, views]
+  columns:
+    - {header: clean, metric: success, preset: clean}
+    - {header: distractors, metric: success, preset: distractors}
+    - {header: table, metric: success, preset: table}
+    - {header: lighting, metric: success, preset: lighting}
+    - {header: camera, metric: success, preset: camera}
+    - {header: all, metric: success, preset: all}
+  order:
+    views: [full, +masked, +crop, triplets, triplets+aug]
+  planned:
+    - [25, full]
+    - [25, +masked]
+    - [25, +crop]
+    - [25, triplets]
+    - [25, triplets+aug]
+    - [75, full]
+    - [75, +masked]
+    - [75, +crop]
+    - [75, triplets]
+    - [75, triplets+aug]
+  reproduce:
+    - .venv/bin/python -m train -m +experiment=views_full,views_masked,views_crop,views_triplets,views_triplets_aug collect.episodes=25,75
+  notes: >-
+    ACT (CPU size, both cameras) trained on the full views only, full + masked, full + crop, all three views
+    (`fit.data.views=sample`), and the triplets with appearance augmentation; evaluated with `execution=align`,
+    offset 2, mask-head switching.
+
+- name: chunking
+  title: 2. Chunk execution
+  source: paper 002, Table 3
+  rows: [execution, offset]
+  columns:
+    - {header: success (clean), metric: success, preset: clean}
+    - {header: grasp sub-task, metric: subtask:0, preset: clean}
+    - {header: boundary jump (m), metric: jump, preset: clean}
+    - {header: within-chunk jump (m), metric: within, preset: clean}
+    - {header: jerk RMS (m/s³), metric: jerk, preset: clean}
+  order:
+    execution: [naive, ensemble, align]
+  planned:
+    - [naive, —]
+    - [ensemble, —]
+    - [align, 1]
+    - [align, 2]
+    - [align, 5]
+    - [align, 10]
+  reproduce:
+    - .venv/bin/python -m train -m +experiment=chunking_baselines eval.execution=naive,ensemble
+    - .venv/bin/python -m train -m +experiment=chunking eval.offset=1,2,5,10
+  notes: >-
+    One trained policy rolled out with each execution mode on paired layouts (the presets' default is table 1's
+    triplets run at 75 demonstrations; a cell whose command sets `workdir=` used that run instead:
+    `runs/ablations/act/tuning_d75_s3000_blr0.0001` is table 0's 3000-step layer4 run, a folder `+experiment=tuning
+    fit.steps=3000` now names `..._l4`). Boundary jump: mean change of the commanded end-effector target at the
+    steps where a new chunk takes over; within-chunk: the same between consecutive steps of one chunk (temporal
+    ensembling re-plans at every step, so every step is a boundary and it has no within-chunk figure).
+
+- name: switching
+  title: 3. Sub-task switching
+  source: paper 003, Table 2d
+  rows: [policy, switching]
+  columns:
+    - {header: success (clean), metric: success, preset: clean}
+    - {header: steps to success, metric: steps, preset: clean}
+    - {header: sub-task 1, metric: subtask:0, preset: clean}
+    - {header: sub-task 2, metric: subtask:1, preset: clean}
+    - {header: sub-task 3, metric: subtask:2, preset: clean}
+    - {header: sub-task 4, metric: subtask:3, preset: clean}
+    - {header: plan finished, metric: plan_done, preset: clean}
+  order:
+    policy: [act, pi]
+    switching: [mask, fixed]
+  planned:
+    - [act, mask]
+    - [act, fixed]
+    - [pi, mask]
+    - [pi, fixed]
+  reproduce:
+    - .venv/bin/python -m train -m +experiment=switching eval.switching=mask,fixed
+    - .venv/bin/python -m train -m +experiment=switching policy=pi eval.switching=mask,fixed
+  notes: >-
+    `two_pick_place` (4 sub-tasks). `mask`: the completion checker switches the instruction after 3 consecutive
+    executed actions with invalid probability > 0.75; `fixed`: after the expert's mean sub-task length
+    (`eval.policy_opts.steps_per_subtask`). Sub-task columns: the env's per-sub-task success rate.
+
+- name: encoders
+  title: 4. Encoders and fusion
+  source: paper 003, Table 2b/c
+  rows: [text, tsa, bca]
+  columns:
+    - {header: clean, metric: success, preset: clean}
+    - {header: all, metric: success, preset: all}
+  order:
+    text: [dora, frozen, none]
+    tsa: [true, false]
+    bca: [true, false]
+  planned:
+    - [dora, true, true]
+    - [frozen, true, true]
+    - [none, true, false]
+    - [dora, false, true]
+    - [dora, true, false]
+  reproduce:
+    - .venv/bin/python -m train -m +experiment=encoders_dora,encoders_frozen,encoders_none,encoders_no_tsa,encoders_no_bca
+  notes: >-
+    ACT on table 1's 75-demonstration triplets: the text encoder fine-tuned with DoRA, frozen, or absent (no
+    instruction); temperature-scaled spatial attention (TSA) off; bidirectional cross-attention (BCA) off.
+
+- name: pi
+  title: 5. π-style policy beside ACT
+  source: settings of tables 1 and 3
+  rows: [task, policy]
+  columns:
+    - {header: clean, metric: success, preset: clean}
+    - {header: distractors, metric: success, preset: distractors}
+    - {header: table, metric: success, preset: table}
+    - {header: lighting, metric: success, preset: lighting}
+    - {header: camera, metric: success, preset: camera}
+    - {header: all, metric: success, preset: all}
+    - {header: steps to success, metric: steps, preset: clean}
+  order:
+    task: [pick_place, two_pick_place]
+    policy: [act, pi]
+  planned:
+    - [pick_place, act]
+    - [pick_place, pi]
+    - [two_pick_place, act]
+    - [two_pick_place, pi]
+  reproduce:
+    - .venv/bin/python -m train -m +experiment=pi_pick_place policy=act_resnet,pi
+    - .venv/bin/python -m train -m +experiment=pi_two_pick_place policy=act_resnet,pi
+  notes: >-
+    The CPU-demo π policy (tiny SigLIP tower, MiniLM with DoRA, 3-layer expert, 10 Euler steps) and ACT, same data,
+    same training budget, same evaluation.

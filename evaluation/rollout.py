@@ -1,0 +1,154 @@
+"""One evaluation episode (`rollout` -> EpisodeResult) and the per-step records every metric is computed from."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from data.keys import OBS_STATE
+from evaluation.envs import camera_frame, env_fps, plan_objects, subtask_plan, with_object_positions
+from evaluation.metrics import latency_stats, smoothness
+
+
+@dataclass
+class EpisodeResult:
+    """One rollout. Per-step arrays: index t is control step t (T steps); `ee` has T + 1 rows (the reset
+    observation first). actions (T, D); replanned, success (T,) bool; subtask (T,) int (sub-task of the action);
+    latency, forward_latency (T,) s (forward 0 where the policy did not run)."""
+
+    preset: str
+    episode: int
+    seed: int
+    plan: list[str]
+    kinds: list[str]
+    fps: float
+    success: bool  # the env reported success at some step
+    success_at_end: bool
+    steps_to_success: int | None
+    subtask_success: list[bool]
+    plan_done: bool  # the wrapper finished its plan
+    switches: dict[str, int]
+    ee: np.ndarray
+    actions: np.ndarray
+    replanned: np.ndarray
+    subtask: np.ndarray
+    success_steps: np.ndarray
+    latency: np.ndarray
+    forward_latency: np.ndarray
+    # Video episodes: (top-camera RGB (H, W, 3) uint8, overlay lines, success so far) per frame; the overlay is
+    # drawn (upscaled) only when the video is written, so results stay small to send between processes.
+    frames: list[tuple[np.ndarray, list[str], bool]] | None = None
+
+    @property
+    def steps(self) -> int:
+        return len(self.actions)
+
+    def summary(self) -> dict[str, Any]:
+        return {
+            "preset": self.preset,
+            "episode": self.episode,
+            "seed": self.seed,
+            "plan": self.plan,
+            "success": self.success,
+            "success_at_end": self.success_at_end,
+            "steps": self.steps,
+            "steps_to_success": self.steps_to_success,
+            "subtask_success": self.subtask_success,
+            "plan_done": self.plan_done,
+            "switches": self.switches,
+            **smoothness(self.actions, self.replanned, self.ee, self.fps),
+            "latency_s": latency_stats(self.latency),
+        }
+
+
+def rollout(
+    env,
+    policy,
+    seed: int,
+    budget: int,
+    preset: str = "",
+    episode: int = 0,
+    video: bool = False,
+    stop_when_done: bool = True,
+    default_fps: float = 10.0,
+) -> EpisodeResult:
+    """One episode: reset(seed), reset(plan), step until the env reports success AND the wrapper finished its
+    plan, or the env truncates, or `budget` steps (`stop_when_done=False`: only the last two)."""
+    obs, info = env.reset(seed=seed)
+    plan, kinds = subtask_plan(env, info)
+    # The oracle rung reads the true positions of the sub-task's objects (simulator state, tabletop only).
+    privileged = bool(getattr(policy, "privileged", False))
+    if privileged:
+        policy.reset(plan=plan, plan_objects=plan_objects(env))
+    else:
+        policy.reset(plan=plan)
+    fps = env_fps(env, default_fps)
+    ee = [np.asarray(obs[OBS_STATE], dtype=np.float64)[:3]]
+    actions, replanned, subtask, success, latency, forward = [], [], [], [], [], []
+    switches: dict[str, int] = {}
+    frames: list[tuple[np.ndarray, list[str], bool]] | None = [] if video else None
+    first_success = None
+    subtask_success = [False] * len(plan)
+    for t in range(budget):
+        started = time.perf_counter()
+        action = policy(with_object_positions(obs, info) if privileged else obs)
+        latency.append(time.perf_counter() - started)
+        last = policy.last_info
+        index = int(last.get("subtask_index", policy.subtask_index))
+        if frames is not None:
+            text = plan[min(index, len(plan) - 1)] or "(no instruction)"
+            lines = [f"{preset} ep {episode} t={t}", text]
+            frames.append((camera_frame(env, obs).copy(), lines, bool(first_success)))
+        obs, _, terminated, truncated, info = env.step(action)
+        ok = bool(info.get("success", terminated))
+        actions.append(np.asarray(action, dtype=np.float64))
+        replanned.append(bool(last.get("replanned", False)))
+        subtask.append(index)
+        success.append(ok)
+        forward.append(float(last.get("policy_latency_s", 0.0)))
+        if last.get("switched"):
+            switches[last["switched"]] = switches.get(last["switched"], 0) + 1
+        ee.append(np.asarray(obs[OBS_STATE], dtype=np.float64)[:3])
+        subtask_success = list(info.get("subtask_success", [ok]))
+        if ok and first_success is None:
+            first_success = t + 1
+        if truncated or (stop_when_done and ok and policy.done):
+            break
+    if frames is not None:
+        status = "SUCCESS" if first_success else "no success"
+        frames.append((camera_frame(env, obs).copy(), [f"{preset} ep {episode}: {status}"], bool(first_success)))
+    return EpisodeResult(
+        preset=preset,
+        episode=episode,
+        seed=seed,
+        plan=plan,
+        kinds=kinds,
+        fps=fps,
+        success=first_success is not None,
+        success_at_end=bool(success[-1]) if success else False,
+        steps_to_success=first_success,
+        subtask_success=[bool(s) for s in subtask_success],
+        plan_done=bool(policy.done),
+        switches=switches,
+        ee=np.stack(ee),
+        actions=np.stack(actions) if actions else np.zeros((0, 4)),
+        replanned=np.array(replanned, bool),
+        subtask=np.array(subtask, np.int64),
+        success_steps=np.array(success, bool),
+        latency=np.array(latency),
+        forward_latency=np.array(forward),
+        frames=frames,
+    )
+
+
+def save_rollouts(results: list[EpisodeResult], path: Path) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    arrays = {}
+    for r in results:
+        for name in ("ee", "actions", "replanned", "subtask", "success_steps", "latency", "forward_latency"):
+            arrays[f"ep{r.episode:03d}/{name}"] = getattr(r, name)
+    np.savez_compressed(path, **arrays)

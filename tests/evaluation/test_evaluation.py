@@ -1,0 +1,274 @@
+"""`stage=evaluate`: the metric functions on hand-made numbers, and a tiny exported ACT rolled out end to end."""
+
+import dataclasses
+import json
+import math
+from pathlib import Path
+
+import av
+import numpy as np
+import pytest
+
+from data.collect import CollectConfig, collect_demonstrations, episode_seed
+from data.errors import ConfigError
+from data.sim.config import EnvConfig
+from evaluation.config import METRICS, TRAJECTORY_PNG, EvalConfig, validate_eval
+from evaluation.envs import episode_env_seed
+from evaluation.metrics import squared_jerk, target_jumps, wilson_interval
+from evaluation.run import evaluate_policy
+from models.act.configuration_act import FROM_DATASET, TINY_SIZE
+from models.export import export_policy
+from train.checkpoint import last_checkpoint
+from train.config import Config
+from train.loop import FitConfig, fit
+from train.stages import run_evaluate
+
+TINY = {**TINY_SIZE, **FROM_DATASET, "text": {"mode": "none"}}
+PRESET_KEYS = {
+    "episodes",
+    "successes",
+    "success_rate",
+    "success_ci95",
+    "success_at_end_rate",
+    "plan_done_rate",
+    "subtask_success",
+    "steps_to_success",
+    "seconds_to_success",
+    "episode_steps",
+    "boundary_jump",
+    "jerk",
+    "latency_s",
+    "forward_latency_s",
+    "switches",
+    "seeds",
+    "video",
+}
+Z = 1.96
+
+
+def _wilson_by_formula(k: int, n: int) -> tuple[float, float]:
+    p = k / n
+    centre = (p + Z**2 / (2 * n)) / (1 + Z**2 / n)
+    half = Z / (1 + Z**2 / n) * math.sqrt(p * (1 - p) / n + Z**2 / (4 * n**2))
+    return centre - half, centre + half
+
+
+def test_default_presets_are_the_simulators():
+    from data.sim.limits import SHIFT_PRESETS
+
+    assert tuple(EvalConfig().presets) == SHIFT_PRESETS
+
+
+# Published 95 % Wilson limits for n = 10 (4 decimals).
+@pytest.mark.parametrize("k, expected", [(0, (0.0, 0.2775)), (10, (0.7225, 1.0)), (5, (0.2366, 0.7634))])
+def test_wilson_interval_known_values(k, expected):
+    lo, hi = wilson_interval(k, 10)
+    assert lo == pytest.approx(expected[0], abs=5e-5) and hi == pytest.approx(expected[1], abs=5e-5)
+    ref = _wilson_by_formula(k, 10)
+    assert lo == pytest.approx(max(ref[0], 0.0), abs=1e-12) and hi == pytest.approx(min(ref[1], 1.0), abs=1e-12)
+
+
+def test_wilson_interval_bad_input():
+    for k, n in ((1, 0), (-1, 5), (6, 5)):
+        with pytest.raises(ValueError, match="wilson_interval needs"):
+            wilson_interval(k, n)
+    assert wilson_interval(7, 20, z=0.0) == pytest.approx((0.35, 0.35))
+
+
+def test_target_jumps_split_boundaries_from_chunk_interiors():
+    # Two chunks of 3 steps moving +1 cm in x per step; the second starts 5 cm away (a boundary jump).
+    actions = np.zeros((6, 4))
+    actions[:, 0] = [0.00, 0.01, 0.02, 0.07, 0.08, 0.09]
+    actions[:, 3] = [0, 1, 0, 1, 0, 1]  # the gripper is not a pose dim
+    replanned = np.array([True, False, False, True, False, False])
+    boundary, within = target_jumps(actions, replanned)
+    np.testing.assert_allclose(boundary, [0.05])
+    np.testing.assert_allclose(within, [0.01] * 4)
+    # The first step's chunk start has no predecessor: not a jump.
+    assert target_jumps(actions[:1], replanned[:1])[0].size == 0
+    with pytest.raises(ValueError, match="actions must be"):
+        target_jumps(actions, replanned[:3])
+
+
+def test_squared_jerk_of_cubic_motion():
+    fps = 10.0
+    t = np.arange(12) / fps
+    # x = t³ m: jerk 6 m/s³ exactly; y quadratic and z linear contribute nothing.
+    positions = np.stack([t**3, 2 * t**2, 0.5 * t], axis=1)
+    np.testing.assert_allclose(squared_jerk(positions, fps), np.full(9, 36.0), rtol=1e-9)
+    # At twice the rate the same motion has the same jerk (the fps³ scaling).
+    t2 = np.arange(12) / 20.0
+    np.testing.assert_allclose(squared_jerk(np.stack([t2**3] * 3, axis=1), 20.0), np.full(9, 3 * 36.0), rtol=1e-9)
+    assert squared_jerk(positions[:3], fps).size == 0
+
+
+def test_evaluation_seeds_are_disjoint_from_collection_and_shared_by_presets():
+    cfg = EvalConfig()
+    collect = {int(episode_seed(0, a).generate_state(1)[0]) for a in range(200)}
+    evaluate = {episode_env_seed(0, cfg.seed_offset + e) for e in range(100)}
+    assert len(evaluate) == 100 and not collect & evaluate
+    # The same rule as collect, on indices collect never reaches.
+    assert episode_env_seed(0, 3) == int(episode_seed(0, 3).generate_state(1)[0])
+
+
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        ({"episodes": 0}, "eval.episodes=0"),
+        ({"presets": ["clean", "fog"]}, "eval.presets="),
+        ({"presets": []}, "eval.presets="),
+        ({"execution": "fast"}, "eval.execution='fast'"),
+        ({"switching": "never"}, "eval.switching='never'"),
+        ({"max_steps": 0}, "eval.max_steps=0"),
+        ({"policy_opts": {"offset": 3}}, "eval.policy_opts sets"),
+    ],
+)
+def test_validate_eval_names_the_setting(change, message):
+    with pytest.raises(ConfigError, match=message):
+        validate_eval(dataclasses.replace(EvalConfig(), **change))
+
+
+@pytest.fixture(scope="module")
+def exported(tmp_path_factory) -> Path:
+    """A random-ish ACT (1 fit step on 1 expert episode, no text, mask head on) exported like stage=export."""
+    base = tmp_path_factory.mktemp("evaluate")
+    collect_demonstrations(
+        base / "collect", CollectConfig(episodes=1, workers=0, contact_sheet=False), EnvConfig(), seed=2
+    )
+    cfg = FitConfig(
+        repo_id="local/tabletop", steps=1, batch_size=2, save_every=1, val_every=10, warmup_steps=1, logger="none"
+    )
+    fit(cfg, "act", TINY, base / "fit", base / "collect")
+    return export_policy(last_checkpoint(base / "fit"), base / "demo", {"name": "demo"})
+
+
+SMALL = dict(episodes=2, presets=["clean", "all"], max_steps=25, videos=1, trajectory_steps=16)
+
+
+@pytest.fixture(scope="module")
+def evaluated(exported, tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("eval_out") / "evaluate"
+    return evaluate_policy(exported, EvalConfig(**SMALL, workers=2), EnvConfig(), out, seed=0)
+
+
+def test_evaluate_policy_writes_every_metric(evaluated, exported):
+    out = evaluated.parent
+    metrics = json.loads(evaluated.read_text())
+    assert metrics["checkpoint"] == str(exported.resolve()) and metrics["policy"] == "act"
+    assert metrics["policy_config"]["chunk_size"] == 8 and metrics["eval"]["presets"] == ["clean", "all"]
+    assert set(metrics["presets"]) == {"clean", "all"} and metrics["video_codec"] in ("libx264", "mpeg4")
+    for preset, m in metrics["presets"].items():
+        assert PRESET_KEYS <= set(m), f"{preset}: missing {PRESET_KEYS - set(m)}"
+        assert m["episodes"] == 2 and 0.0 <= m["success_ci95"][0] <= m["success_rate"] <= m["success_ci95"][1]
+        assert m["success_ci95"] == pytest.approx(list(wilson_interval(m["successes"], 2)))
+        assert [s["kind"] for s in m["subtask_success"]] == ["grasp", "place"]
+        assert (m["steps_to_success"] is None) == (m["successes"] == 0)
+        for part in ("boundary", "within"):
+            assert set(m["boundary_jump"][part]) == {"mean", "max", "n"}
+        # Naive-style chunks of 4 in 25 steps: there are boundaries and interiors, and jumps are finite metres.
+        assert m["boundary_jump"]["boundary"]["n"] > 0 and m["boundary_jump"]["within"]["n"] > 0
+        assert 0 <= m["boundary_jump"]["boundary"]["mean"] <= m["boundary_jump"]["boundary"]["max"] < 1.0
+        jerk = m["jerk"]
+        assert jerk["mean_squared"] >= 0 and jerk["rms"] == pytest.approx(math.sqrt(jerk["mean_squared"]))
+        assert 0 < m["latency_s"]["mean"] <= m["latency_s"]["max"] and m["latency_s"]["p95"] <= m["latency_s"]["max"]
+        assert m["seeds"] == metrics["presets"]["clean"]["seeds"]  # paired layouts across presets
+        assert (out / "rollouts" / f"{preset}.npz").is_file()
+    for mode in ("naive", "align"):
+        assert set(metrics["trajectory"][mode]) == {"boundary_jump", "jerk"}
+    episodes = [json.loads(line) for line in (out / "episodes.jsonl").read_text().splitlines()]
+    assert len(episodes) == 4 and {e["preset"] for e in episodes} == {"clean", "all"}
+
+
+def test_evaluate_policy_writes_a_decodable_video_and_the_plot(evaluated):
+    out = evaluated.parent
+    metrics = json.loads(evaluated.read_text())
+    episodes = [json.loads(line) for line in (out / "episodes.jsonl").read_text().splitlines()]
+    for preset in ("clean", "all"):
+        video = out / metrics["presets"][preset]["video"]
+        with av.open(str(video)) as container:
+            frames = sum(1 for _ in container.decode(video=0))
+        first = next(e for e in episodes if e["preset"] == preset and e["episode"] == 0)
+        assert frames == first["steps"] + 1  # one frame per action and the final state (videos=1)
+    png = out / TRAJECTORY_PNG
+    assert png.is_file() and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_run_evaluate_prints_the_metrics_path_last_and_matches_parallel_rollouts(exported, evaluated, tmp_path, capsys):
+    cfg = Config(workdir=str(tmp_path))
+    # The lead adds these two fields to Config; set as attributes until then.
+    cfg.checkpoint = str(exported)
+    cfg.eval = EvalConfig(**{**SMALL, "presets": ["clean"]}, workers=1)
+    out = run_evaluate(cfg)
+    printed = capsys.readouterr().out.strip().splitlines()
+    assert printed[-1] == str(tmp_path / "evaluate" / METRICS) and out.path == tmp_path / "evaluate"
+    assert (out.path / ".stage_complete.json").is_file()
+    # Episodes are seeded by index: one in-process worker reproduces the two spawned ones exactly.
+    here, there = np.load(out.path / "rollouts" / "clean.npz"), np.load(evaluated.parent / "rollouts" / "clean.npz")
+    for key in here.files:
+        if "latency" not in key:
+            np.testing.assert_array_equal(here[key], there[key], err_msg=key)
+    # Same settings (the worker count aside): reused, and the path is still the last line.
+    cfg.eval = dataclasses.replace(cfg.eval, workers=2)
+    assert run_evaluate(cfg).reused
+    assert capsys.readouterr().out.strip().splitlines()[-1] == str(out.path / METRICS)
+
+
+def test_any_gymnasium_env_id(exported, tmp_path):
+    import gymnasium
+
+    env_id = "objmask-test/Tabletop-v0"
+    if env_id not in gymnasium.registry:
+        gymnasium.register(env_id, entry_point="data.sim.env:TabletopEnv", kwargs={"render_masks": False})
+    cfg = EvalConfig(episodes=1, env_id=env_id, max_steps=12, videos=1, trajectory_steps=0, workers=1)
+    metrics = json.loads(evaluate_policy(exported, cfg, EnvConfig(), tmp_path / "gym").read_text())
+    assert list(metrics["presets"]) == [env_id] and metrics["presets"][env_id]["episode_steps"] == 12
+    assert (tmp_path / "gym" / metrics["presets"][env_id]["video"]).is_file() and "trajectory" not in metrics
+
+
+def test_parallel_rollouts_with_a_bad_policy_option_fail_instead_of_hanging(exported, tmp_path):
+    # A multiprocessing Pool respawns a worker whose initializer raises, forever: the stage must raise first.
+    cfg = EvalConfig(**{**SMALL, "presets": ["clean"]}, workers=2, policy_opts={"steps_per_subtask": [3, 3]})
+    with pytest.raises(ValueError, match="steps_per_subtask=\\[3, 3\\] is only used with switching='fixed'"):
+        evaluate_policy(exported, cfg, EnvConfig(), tmp_path / "bad")
+
+
+class ExpertAsPolicy:
+    """The scripted expert behind InferencePolicy's interface, with a 'chunk' starting every 4 steps."""
+
+    def __init__(self, env):
+        self.env = env
+
+    def reset(self, plan):
+        from data.sim import ScriptedExpert
+
+        self.plan, self.done, self.subtask_index, self.t = plan, False, 0, 0
+        self.expert = ScriptedExpert(self.env, rng=np.random.default_rng(0), noise=0.0)
+        self.expert.reset()
+
+    def __call__(self, obs):
+        action, index, done = self.expert.act()
+        replanned = self.t % 4 == 0
+        self.last_info = {"replanned": replanned, "subtask_index": index, "policy_latency_s": 1e-3 * replanned}
+        self.t += 1
+        self.done = self.done or done
+        self.subtask_index = len(self.plan) if self.done else index
+        return action
+
+
+def test_a_successful_rollout_stops_when_the_env_succeeds_and_the_plan_is_done():
+    from data.sim import TabletopEnv
+    from evaluation.metrics import preset_metrics
+    from evaluation.rollout import rollout
+
+    env = TabletopEnv(render_masks=False, cameras=("top",))
+    seed = episode_env_seed(0, 10_000)
+    result = rollout(env, ExpertAsPolicy(env), seed, budget=env.max_steps, preset="clean")
+    assert result.success and result.plan_done and result.subtask_success == [True, True]
+    # It ran on past the first success until the plan was done too, and stopped right there.
+    assert result.steps_to_success <= result.steps < env.max_steps and result.success_steps[-1]
+    m = preset_metrics([result])
+    assert m["success_rate"] == 1.0 and m["steps_to_success"] == result.steps_to_success
+    assert m["seconds_to_success"] == pytest.approx(result.steps_to_success / env.fps)
+    assert [s["success_rate"] for s in m["subtask_success"]] == [1.0, 1.0]
+    assert m["forward_latency_s"]["n"] == math.ceil(result.steps / 4) and m["latency_s"]["n"] == result.steps
+    assert len(result.ee) == result.steps + 1 and m["jerk"]["n"] == result.steps - 2

@@ -1,0 +1,262 @@
+"""`stage=fit`: the fit's settings and their checks against the dataset (before any work), then the training loop
+(train/loop.py) in this process or in `fit.processes` local data-parallel ones, with closed-loop progress rollouts.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import json
+import os
+import shutil
+import time
+from pathlib import Path
+
+from data.errors import ConfigError
+from train.atomic import StageOutput, StageOutputError
+from train.config import Config, data_root
+from train.fit_config import FitConfig
+
+# `debug=true`: policies this small train a few steps in seconds on 2 cores. Nested dicts are merged key by key.
+DEBUG_POLICY = {
+    "act": {
+        "dim_model": 64,
+        "n_heads": 4,
+        "dim_feedforward": 128,
+        "n_encoder_layers": 1,
+        "n_vae_encoder_layers": 1,
+        "n_decoder_layers": 1,
+    },
+    "pi": {
+        "expert": {"dim": 64, "n_layers": 1, "n_heads": 4, "dim_feedforward": 128},
+        "language": {"max_length": 16},
+        "flow": {"num_steps": 3},
+    },
+}
+
+
+def _merged(base: dict, change: dict) -> dict:
+    out = dict(base)
+    for key, value in change.items():
+        out[key] = _merged(dict(out[key]), value) if isinstance(value, dict) and key in out else value
+    return out
+
+
+def _fit_dataset(cfg: Config) -> tuple[Path, str, Path | None]:
+    """(dataset root, repo id, segment output or None) of the fit: fit.dataset if given; else DIR/triplets when
+    complete (a views dataset on disk); else DIR/segment when complete (its source dataset, with the views and
+    localisation targets derived in memory from its sub-tasks and masks); else DIR/collect."""
+    from data.segment.layout import read_source
+    from train.atomic import is_complete
+
+    if cfg.fit.dataset:
+        root = Path(cfg.fit.dataset).expanduser().resolve()
+        if not (root / "meta" / "info.json").is_file():
+            raise ConfigError(f"fit.dataset={cfg.fit.dataset} is not a LeRobotDataset (no meta/info.json)")
+        return root, cfg.fit.repo_id, None
+    triplets, segment, collect = (data_root(cfg) / name for name in ("triplets", "segment", "collect"))
+    if is_complete(triplets):
+        return triplets.resolve(), cfg.triplets.repo_id, None
+    if is_complete(segment):
+        source = read_source(segment)
+        return Path(source["root"]).resolve(), source.get("repo_id", cfg.collect.repo_id), segment.resolve()
+    if is_complete(collect):
+        return collect.resolve(), cfg.collect.repo_id, None
+    raise ConfigError(
+        f"stage=fit needs fit.dataset=PATH or a completed {data_root(cfg) / 'segment'}, triplets or collect"
+    )
+
+
+def fit_settings(cfg: Config) -> tuple[FitConfig, dict]:
+    """The fit and policy settings a run uses, after `debug=true` shrinks them."""
+    fit_cfg, policy = cfg.fit, dict(cfg.policy)
+    if cfg.debug:
+        fit_cfg = dataclasses.replace(
+            fit_cfg,
+            steps=min(fit_cfg.steps, 6),
+            batch_size=min(fit_cfg.batch_size, 4),
+            save_every=3,
+            val_every=3,
+            log_every=1,
+            warmup_steps=1,
+            processes=1,
+        )
+        policy = _merged(policy, DEBUG_POLICY.get(policy.get("name"), {}))
+        policy["chunk_size"] = min(int(policy.get("chunk_size", 10)), 10)
+        policy["n_action_steps"] = min(int(policy.get("n_action_steps", 10)), policy["chunk_size"])
+    return fit_cfg, policy
+
+
+def check_fit_settings(cfg: Config) -> None:
+    """Everything of `stage=fit`'s settings that can be checked without its data, so that `stage=all` stops with
+    one line before it collects anything: fit.*, fit.data.* and the policy's own fields."""
+    import dataclasses as dc
+
+    from data.sample_views import check_shift_pad
+    from data.training_set import validate_training_set
+    from models.policy import POLICIES, available_policies
+    from train.fit_config import validate_fit
+
+    fit_cfg, policy = fit_settings(cfg)
+    name = policy.pop("name", None)
+    if name not in available_policies():
+        raise ConfigError(f"policy.name={name!r} is not a policy; allowed: {', '.join(available_policies())}")
+    # The fields fit takes from the dataset get stand-ins; everything else is checked by the config class.
+    stand_in = {"cameras": ["camera"], "state_dim": 1, "action_dim": 1, "image_size": [96, 128]}
+    known = {f.name for f in dc.fields(POLICIES[name].config_class)}
+    unknown = sorted(set(policy) - known)
+    try:
+        validate_fit(fit_cfg)
+        validate_training_set(fit_cfg.data)
+        if not cfg.fit.dataset:  # the tabletop's frames, as collect will write them
+            check_shift_pad(fit_cfg.data.shift_pad, (cfg.env.height, cfg.env.width), "fit.data.shift_pad")
+        if unknown:
+            raise ValueError(f"unknown keys {unknown}; known keys are {sorted(known)}")
+        POLICIES[name].config_class(**{**policy, **{k: v for k, v in stand_in.items() if policy.get(k) in ([], 0)}})
+    except ValueError as err:
+        # fit.* messages name their setting; a policy config's name its field under `policy.`.
+        raise ConfigError(f"policy: {err}" if "Config" in str(err) or unknown else str(err)) from None
+
+
+def _check_localisation_data(policy: dict, dataset_root: Path, segments: Path | None) -> None:
+    """A policy that learns (or reads) where the sub-task's objects are needs data that says so."""
+    vision = policy.get("vision") or {}
+    localization = policy.get("localization") or {}
+    if vision.get("backbone") == "oracle" and segments is None:
+        raise ConfigError(
+            "policy.vision.backbone=oracle reads the true object positions: it needs stage=segment's output for the "
+            f"fit dataset ({dataset_root}) and ground_truth.object_positions in it (the tabletop's collect writes both)"
+        )
+    if localization.get("enabled") and segments is None:
+        raise ConfigError(
+            f"policy.localization.enabled=true needs localisation targets, and the fit dataset {dataset_root} comes "
+            "without stage=segment's output (its masks, and 3-D positions where the dataset has "
+            "ground_truth.object_positions); run stage=segment first, or set policy.localization.enabled=false"
+        )
+    if vision.get("backbone") == "focus" and float(vision.get("position_teacher") or 0) > 0 and segments is None:
+        raise ConfigError(
+            f"policy.vision.position_teacher={vision['position_teacher']} needs the true object positions, and the fit "
+            f"dataset {dataset_root} comes without stage=segment's output; run stage=segment first, or set "
+            "policy.vision.position_teacher=0"
+        )
+
+
+def _check_shift_against_images(pad: int, dataset_root: Path) -> None:
+    """fit.data.shift_pad against the dataset's smallest camera image (one line, before the data loads)."""
+    from data.sample_views import check_shift_pad
+
+    features = json.loads((dataset_root / "meta" / "info.json").read_text()).get("features", {})
+    sizes = [f["shape"][:2] for f in features.values() if f.get("dtype") in ("video", "image")]
+    if sizes:
+        try:
+            check_shift_pad(pad, (min(h for h, _ in sizes), min(w for _, w in sizes)), "fit.data.shift_pad")
+        except ValueError as err:
+            raise ConfigError(f"{err}; the images of {dataset_root} are {sizes[0][0]} x {sizes[0][1]}") from None
+
+
+def run_fit(cfg: Config) -> StageOutput:
+    """Train into DIR/fit. Not built by rename: a fit is long, so it resumes from its last checkpoint
+    instead (and the completion marker is written when it ends)."""
+    from train.atomic import MARKER, read_marker
+
+    check_fit_settings(cfg)
+    fit_cfg, policy = fit_settings(cfg)
+    name = policy.pop("name", None)
+    dataset_root, repo_id, segments = _fit_dataset(cfg)
+    _check_localisation_data(policy, dataset_root, segments)
+    _check_shift_against_images(fit_cfg.data.shift_pad, dataset_root)
+    fit_cfg = dataclasses.replace(fit_cfg, repo_id=repo_id)
+    run_dir = Path(cfg.workdir) / "fit"
+    settings = {
+        "seed": cfg.seed,
+        "debug": cfg.debug,
+        "dataset": str(dataset_root),
+        "segments": str(segments) if segments else None,
+        "policy": {"name": name, **policy},
+        "fit": {
+            k: v for k, v in dataclasses.asdict(fit_cfg).items() if k not in ("resume", "num_workers", "processes")
+        },
+    }
+    settings = json.loads(json.dumps(settings, default=str))
+    rank = int(os.environ.get("RANK", "0"))
+    record = read_marker(run_dir) if run_dir.exists() else None
+    if cfg.overwrite and run_dir.exists() and rank == 0:
+        shutil.rmtree(run_dir)
+        record = None
+    elif record is not None:
+        if record["settings"] == settings:
+            print(f"[fit] reusing the completed run in {run_dir} (overwrite=true to train again)")
+            return StageOutput(run_dir, reused=True, summary=record.get("summary", {}))
+        raise StageOutputError(
+            f"{run_dir} holds a completed fit with other settings; pass overwrite=true to replace it"
+        )
+    elif (
+        run_dir.exists()
+        and any(run_dir.iterdir())
+        and not (run_dir / "checkpoints").exists()
+        and not (run_dir / "settings.json").exists()
+    ):
+        raise StageOutputError(f"{run_dir} exists but is not a fit run; move it away or choose another workdir=")
+    run_dir.mkdir(parents=True, exist_ok=True)
+    if rank == 0:
+        (run_dir / "settings.json").write_text(json.dumps(settings, indent=2))
+    if fit_cfg.processes > 1:
+        from train.local_processes import run_local_processes
+
+        per_process = dataclasses.replace(fit_cfg, batch_size=fit_cfg.batch_size // fit_cfg.processes, processes=1)
+        print(f"[fit] {fit_cfg.processes} data-parallel processes, batch {per_process.batch_size} each")
+        job = functools.partial(_fit_job, cfg, per_process, name, policy, run_dir, dataset_root, segments)
+        run_local_processes(fit_cfg.processes, job)
+        summary = json.loads((run_dir / "summary.json").read_text())  # rank 0 wrote it
+    else:
+        summary = _fit_job(cfg, fit_cfg, name, policy, run_dir, dataset_root, segments)
+    if rank == 0:
+        (run_dir / MARKER).write_text(
+            json.dumps({"stage": "fit", "settings": settings, "summary": summary}, indent=2, default=str)
+        )
+    return StageOutput(run_dir, reused=False, summary=summary)
+
+
+def _fit_job(
+    cfg: Config, fit_cfg: FitConfig, name: str, policy: dict, run_dir: Path, dataset_root: Path, segments: Path | None
+) -> dict:
+    """One process's fit (module level, so that `fit.processes` can hand it to spawned processes)."""
+    from train.loop import fit
+
+    rollouts = _progress_rollouts(cfg, run_dir) if fit_cfg.rollout_every else None
+    return fit(fit_cfg, name, policy, run_dir, dataset_root, seed=cfg.seed, segments=segments, rollouts=rollouts)
+
+
+def _progress_rollouts(cfg: Config, run_dir: Path):
+    """fit's closed-loop progress check: export a checkpoint to run_dir/rollouts/<step>/policy and roll it out
+    on `fit.rollout_episodes` clean episodes with the evaluation settings (one process, no videos); the
+    success rate and its Wilson interval go to the fit log, and a line to run_dir/rollouts.jsonl."""
+    from evaluation.run import evaluate_policy
+    from models.export import export_policy
+
+    eval_cfg = dataclasses.replace(
+        cfg.eval, episodes=cfg.fit.rollout_episodes, presets=["clean"], workers=1, videos=0, trajectory_steps=0
+    )
+
+    def rollouts(step: int, checkpoint: Path) -> dict[str, float]:
+        out = run_dir / "rollouts" / str(step)
+        if out.exists():
+            shutil.rmtree(out)
+        # The same weights stage=export will publish (the EMA's when export.use_ema is on).
+        export_policy(checkpoint, out / "policy", {"name": f"fit step {step}"}, use_ema=cfg.export.use_ema)
+        started = time.time()
+        metrics = json.loads(evaluate_policy(out / "policy", eval_cfg, cfg.env, out, seed=cfg.seed).read_text())
+        clean = metrics["presets"]["clean"]
+        line = {
+            "step": step,
+            "successes": clean["successes"],
+            "episodes": clean["episodes"],
+            "success_ci95": clean["success_ci95"],
+            "seconds": round(time.time() - started, 1),
+        }
+        with open(run_dir / "rollouts.jsonl", "a") as f:
+            f.write(json.dumps(line) + "\n")
+        shutil.rmtree(out / "policy")  # the weights are in the fit checkpoint already
+        return {"rollout_success": clean["success_rate"], "rollout_ci_low": clean["success_ci95"][0]}
+
+    return rollouts
