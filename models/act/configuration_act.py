@@ -14,6 +14,7 @@ from models.common.mask_head import MaskHeadConfig
 from models.common.nested import from_mapping
 from models.common.text import TEXT_MODES, TextEncoderConfig
 from models.common.vision import NORMS
+from models.tiny import FROM_DATASET, TINY_ACT  # noqa: F401 (re-exported)
 
 # `vision.backbone`: "resnet18" (ACT's / paper 003's trunk) or "focus" (models/common/focus.py: a small GroupNorm
 # conv net with instruction-conditioned object heat maps, keypoints and a visibility bit per object slot).
@@ -231,17 +232,6 @@ def _from_dict(cls: type, value: Any, name: str) -> Any:
     return from_mapping(cls, value, f"ActConfig.{name}")
 
 
-# The smallest ACT that still exercises every part (tests, benchmarks): a step takes well under a second on 2 cores.
-TINY_SIZE: dict[str, Any] = {
-    "dim_model": 32,
-    "n_heads": 2,
-    "dim_feedforward": 64,
-    "n_encoder_layers": 1,
-    "n_decoder_layers": 1,
-    "n_vae_encoder_layers": 1,
-    "chunk_size": 8,
-    "n_action_steps": 4,
-    "latent_dim": 8,
-}
-# Empty shape fields: `stage=fit` fills cameras, state/action dims and image size in from the dataset.
-FROM_DATASET: dict[str, Any] = {"cameras": [], "state_dim": 0, "action_dim": 0, "image_size": []}
+# The smallest ACT that still exercises every part: now in the one table of tiny sizes (models/tiny.py); these names
+# stay for the callers that import them from here (tests/train, scripts/bench_inference.py).
+TINY_SIZE = TINY_ACT

@@ -18,6 +18,7 @@ from models.common.adapters import ADAPTER_MODES
 from models.common.focus import LocalizationConfig
 from models.common.mask_head import MaskHeadConfig
 from models.common.nested import from_mapping
+from models.tiny import TINY_PI_EXPERT
 
 
 @dataclass
@@ -249,5 +250,5 @@ def _from_dict(cls: type, value: Any, name: str) -> Any:
     return from_mapping(cls, value, f"PiConfig.{name}")
 
 
-# Smallest sizes that still exercise every part (tests, benchmarks, `debug=true`).
-TINY_EXPERT: dict[str, Any] = {"dim": 32, "n_layers": 1, "n_heads": 2, "dim_feedforward": 64}
+# The smallest action expert: now in the one table of tiny sizes (models/tiny.py); the name stays for its callers.
+TINY_EXPERT = TINY_PI_EXPERT

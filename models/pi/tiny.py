@@ -16,15 +16,10 @@ from pathlib import Path
 
 import torch
 
-# The CPU demo's tower: 96 x 96 input (the env's 96 x 128 images fit with padding), 16-pixel patches = 36 tokens.
-DEMO_VISION = {
-    "image_size": 96,
-    "patch_size": 16,
-    "hidden_size": 128,
-    "intermediate_size": 256,
-    "num_hidden_layers": 2,
-    "num_attention_heads": 4,
-}
+from models.tiny import DEMO_SIGLIP_VISION
+
+# The CPU demo's tower (96 x 96 input, 36 tokens); its sizes are in the one table of tiny sizes, models/tiny.py.
+DEMO_VISION = DEMO_SIGLIP_VISION
 TINY_MARKER = "objmask_tiny.json"
 
 

@@ -10,14 +10,14 @@ import pytest
 import torch
 
 from data.collect import collect_demonstrations
-from models.act.configuration_act import FROM_DATASET, TINY_SIZE
 from models.export import ExportError, export_policy, load_exported
 from models.policy import make_policy
+from models.tiny import FROM_DATASET, tiny_policy
 from train.checkpoint import last_checkpoint, load_model_state, read_policy_config
 from train.config import CollectConfig, EnvConfig, package_dir
 from train.loop import FitConfig, fit
 
-TINY = {**TINY_SIZE, **FROM_DATASET, "use_bca": True}
+TINY = {**tiny_policy("act"), **FROM_DATASET, "use_bca": True}
 
 
 @pytest.fixture(scope="module")

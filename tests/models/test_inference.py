@@ -14,28 +14,21 @@ from data.keys import ACTION, OBS_STATE, TASK, image_key
 from models.chunking import ensemble_weights
 from models.inference import InferencePolicy
 from models.policy import make_policy
+from models.tiny import tiny_policy
 
 H = W = 32
-K = 8  # chunk_size
-N_STEPS = 4  # n_action_steps
-TINY = dict(
-    cameras=["top"],
-    state_dim=4,
-    action_dim=4,
-    image_size=[H, W],
-    chunk_size=K,
-    n_action_steps=N_STEPS,
-    dim_model=32,
-    n_heads=2,
-    dim_feedforward=64,
-    n_encoder_layers=1,
-    n_decoder_layers=1,
-    n_vae_encoder_layers=1,
-    latent_dim=8,
-    dropout=0.0,
-    text={"mode": "none"},
-    use_bca=False,
-)
+TINY = {
+    **tiny_policy("act"),
+    "cameras": ["top"],
+    "state_dim": 4,
+    "action_dim": 4,
+    "image_size": [H, W],
+    "dropout": 0.0,
+    "text": {"mode": "none"},
+    "use_bca": False,
+}
+K = TINY["chunk_size"]  # 8
+N_STEPS = TINY["n_action_steps"]  # 4
 STATS = {
     OBS_STATE: {"mean": [0.0] * 4, "std": [1.0] * 4},
     ACTION: {"mean": [0.0, 0.0, 0.1, 0.5], "std": [0.1, 0.1, 0.05, 0.5]},

@@ -5,6 +5,8 @@ from __future__ import annotations
 import pytest
 import torch
 
+from models.tiny import TINY_SIGLIP_TEXT, tiny_policy
+
 TASKS = ["pick the red cube", "push the blue block", "open the box"]
 VOCAB = sorted({w for t in TASKS for w in t.split()} | {"place", "green", "ball"})
 
@@ -19,17 +21,9 @@ def _save_tiny_text_model(folder) -> str:
     tok.pre_tokenizer = pre_tokenizers.Whitespace()
     fast = PreTrainedTokenizerFast(tokenizer_object=tok, pad_token="[PAD]", unk_token="[UNK]", eos_token="[PAD]")
     torch.manual_seed(0)
-    cfg = SiglipTextConfig(
-        vocab_size=100,
-        hidden_size=32,
-        num_hidden_layers=1,
-        num_attention_heads=2,
-        intermediate_size=64,
-        max_position_embeddings=32,
-        pad_token_id=0,
-        bos_token_id=0,
-        eos_token_id=0,
-    )
+    # One layer and 32 positions, a size below the table's: the bounds of test_training_act were measured with it.
+    sizes = {**TINY_SIGLIP_TEXT, "num_hidden_layers": 1, "max_position_embeddings": 32}
+    cfg = SiglipTextConfig(vocab_size=100, pad_token_id=0, bos_token_id=0, eos_token_id=0, **sizes)
     SiglipTextModel(cfg).save_pretrained(folder)
     fast.save_pretrained(folder)
     return str(folder)
@@ -42,7 +36,8 @@ def tiny_text_path(tmp_path_factory) -> str:
 
 @pytest.fixture
 def make_config(tiny_text_path):
-    """make_config(text=False | True | "<mode>", **overrides) -> ActConfig at test size (dim 32, 1+1 layers, k=8).
+    """make_config(text=False | True | "<mode>", **overrides) -> ActConfig at the tiny size (models/tiny.py: dim 32,
+    1+1 layers, k=8), executing whole chunks.
 
     text=True means the paper's setting: the tiny SigLIP text model with DoRA, fused by BCA.
     """
@@ -50,24 +45,17 @@ def make_config(tiny_text_path):
 
     def make(text: bool | str = False, **overrides):
         base = dict(
+            **tiny_policy("act"),
             cameras=["top"],
             state_dim=4,
             action_dim=3,
             image_size=(64, 64),
-            chunk_size=8,
-            n_action_steps=8,
-            dim_model=32,
-            n_heads=2,
-            dim_feedforward=64,
-            n_encoder_layers=1,
-            n_decoder_layers=1,
-            n_vae_encoder_layers=1,
             dropout=0.0,
-            latent_dim=8,
             kl_weight=1.0,
             use_bca=bool(text),
             mask=dict(lambda_start=1.0, lambda_end=0.5, decay_steps=200, schedule="cosine"),
         )
+        base["n_action_steps"] = base["chunk_size"]
         if text:
             mode = text if isinstance(text, str) else "dora"
             base["text"] = dict(name_or_path=tiny_text_path, mode=mode, lora_r=4, lora_alpha=8, max_length=16)

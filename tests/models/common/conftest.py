@@ -1,4 +1,5 @@
-"""Tiny offline text models: a WordLevel tokenizer + random SigLIP / BERT weights saved with save_pretrained."""
+"""Tiny offline text models (sizes: models/tiny.py): a WordLevel tokenizer + random SigLIP / BERT weights saved with
+save_pretrained."""
 
 import pytest
 import torch
@@ -12,6 +13,8 @@ from transformers import (
     SiglipTextConfig,
     SiglipTextModel,
 )
+
+from models.tiny import TINY_BERT, TINY_SIGLIP_TEXT, TINY_SIGLIP_VISION
 
 WORDS = "pick place open close the a red blue green cube balance drawer on in to of up".split()
 PAD, UNK = "[PAD]", "[UNK]"
@@ -34,15 +37,7 @@ def save_tokenizer():
 
 def tiny_siglip_text_config(vocab_size: int) -> SiglipTextConfig:
     return SiglipTextConfig(
-        vocab_size=vocab_size,
-        hidden_size=32,
-        num_hidden_layers=2,
-        num_attention_heads=2,
-        intermediate_size=64,
-        max_position_embeddings=64,
-        pad_token_id=0,
-        bos_token_id=None,
-        eos_token_id=None,
+        vocab_size=vocab_size, pad_token_id=0, bos_token_id=None, eos_token_id=None, **TINY_SIGLIP_TEXT
     )
 
 
@@ -61,9 +56,7 @@ def siglip_full_folder(tmp_path_factory):
     folder = tmp_path_factory.mktemp("tiny_siglip_full")
     vocab_size = _save_tokenizer(folder)
     text = tiny_siglip_text_config(vocab_size).to_dict()
-    vision = dict(
-        hidden_size=32, num_hidden_layers=1, num_attention_heads=2, intermediate_size=64, image_size=32, patch_size=16
-    )
+    vision = {**TINY_SIGLIP_VISION, "patch_size": 16}
     torch.manual_seed(0)
     SiglipModel(SiglipConfig(text_config=text, vision_config=vision)).save_pretrained(folder)
     return str(folder)
@@ -75,14 +68,6 @@ def bert_folder(tmp_path_factory):
     folder = tmp_path_factory.mktemp("tiny_bert")
     vocab_size = _save_tokenizer(folder)
     torch.manual_seed(0)
-    config = BertConfig(
-        vocab_size=vocab_size,
-        hidden_size=32,
-        num_hidden_layers=2,
-        num_attention_heads=2,
-        intermediate_size=64,
-        max_position_embeddings=64,
-        pad_token_id=0,
-    )
+    config = BertConfig(vocab_size=vocab_size, pad_token_id=0, **TINY_BERT)
     BertModel(config).save_pretrained(folder)
     return str(folder)

@@ -5,14 +5,14 @@ from __future__ import annotations
 import pytest
 import torch
 
+from models.tiny import TINY_BERT, TINY_LLAMA, TINY_SIGLIP_VISION, tiny_policy
+
 TASKS = ["pick the red cube", "push the blue block", "open the box"]
 VOCAB = sorted({w for t in TASKS for w in t.split()} | {"place", "green", "ball", "on", "a"})
 
-# The tiny SigLIP vision tower: 32 x 32 input, 8-pixel patches -> 16 tokens per camera.
-VISION_SIZES = dict(
-    image_size=32, patch_size=8, hidden_size=32, intermediate_size=64, num_hidden_layers=1, num_attention_heads=2
-)
-IMAGE_TOKENS = 16
+# The tiny SigLIP vision tower (models/tiny.py): 32 x 32 input, 8-pixel patches -> 16 tokens per camera.
+VISION_SIZES = TINY_SIGLIP_VISION
+IMAGE_TOKENS = (VISION_SIZES["image_size"] // VISION_SIZES["patch_size"]) ** 2
 
 
 def _save_tokenizer(folder) -> int:
@@ -33,16 +33,8 @@ def _save_llama(folder, tokenizer: bool = True, max_position_embeddings: int = 1
 
     vocab_size = _save_tokenizer(folder) if tokenizer else len(VOCAB) + 2
     torch.manual_seed(0)
-    config = LlamaConfig(
-        hidden_size=32,
-        intermediate_size=64,
-        num_hidden_layers=2,
-        num_attention_heads=2,
-        num_key_value_heads=1,
-        vocab_size=vocab_size,
-        max_position_embeddings=max_position_embeddings,
-        pad_token_id=0,
-    )
+    sizes = {**TINY_LLAMA, "max_position_embeddings": max_position_embeddings}
+    config = LlamaConfig(vocab_size=vocab_size, pad_token_id=0, **sizes)
     LlamaModel(config).save_pretrained(folder)
     return str(folder)
 
@@ -78,41 +70,32 @@ def tiny_bert_path(tmp_path_factory) -> str:
     folder = tmp_path_factory.mktemp("tiny_bert")
     vocab_size = _save_tokenizer(folder)
     torch.manual_seed(0)
-    config = BertConfig(
-        vocab_size=vocab_size,
-        hidden_size=32,
-        num_hidden_layers=2,
-        num_attention_heads=2,
-        intermediate_size=64,
-        max_position_embeddings=64,
-        pad_token_id=0,
-    )
+    config = BertConfig(vocab_size=vocab_size, pad_token_id=0, **TINY_BERT)
     BertModel(config).save_pretrained(folder)
     return str(folder)
 
 
 @pytest.fixture
 def make_config(tiny_vision_path, tiny_llama_path):
-    """make_config(**overrides) -> PiConfig at test size (1 camera, k = 8, expert dim 32, 4 Euler steps).
+    """make_config(**overrides) -> PiConfig at the tiny size (models/tiny.py: k = 8, expert dim 32, 4 Euler steps),
+    1 camera, executing whole chunks.
 
     A dict override of vision / language / expert / flow / mask is merged into the test-size dict, not replacing it.
     """
     from models.pi import PiConfig
 
     def make(**overrides):
-        base = dict(
+        base = tiny_policy("pi")
+        base.update(
             cameras=["top"],
             state_dim=4,
             action_dim=3,
             image_size=[64, 64],
-            chunk_size=8,
-            n_action_steps=8,
+            n_action_steps=base["chunk_size"],
             max_state_dim=8,
             max_action_dim=8,
             vision=dict(name_or_path=tiny_vision_path, mode="full"),
-            language=dict(name_or_path=tiny_llama_path, mode="dora", lora_r=4, lora_alpha=8, max_length=16),
-            expert=dict(dim=32, n_layers=1, n_heads=2, dim_feedforward=64),
-            flow=dict(num_steps=4),
+            language=dict(name_or_path=tiny_llama_path, mode="dora", **base["language"]),
             mask=dict(lambda_start=1.0, lambda_end=0.5, decay_steps=200),
         )
         for key, value in overrides.items():
