@@ -9,7 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-from models.common.focus import LocalizationConfig
+from models.common.localization import LocalizationConfig
 from models.common.mask_head import MaskHeadConfig
 from models.common.nested import from_mapping
 from models.common.text import TEXT_MODES, TextEncoderConfig

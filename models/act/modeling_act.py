@@ -22,8 +22,9 @@ from torch import Tensor, nn
 from data.keys import ACTION, ACTION_IS_PAD, FOCUS_POSITIONS, FOCUS_PRESENT, OBS_STATE, TASK, image_key
 from models.act.configuration_act import ActConfig
 from models.act.processor import ActProcessor
-from models.common.focus import FocusEncoder, PositionTokens, localization_terms, masked_mean
+from models.common.focus import FocusEncoder, PositionTokens, masked_mean
 from models.common.fusion import BidirectionalCrossAttention
+from models.common.localization import localization_terms
 from models.common.mask_head import mask_loss
 from models.common.text import TextEncoder
 from models.common.vision import VisionBackbone

@@ -12,9 +12,9 @@ learned, supervised part of the network that runs on full views:
       └─ TSA (optional) ─ average pool ─ 1x1 conv ─ coarse map tokens (with 2-D sine positions)
 
 Tokens per image: K keypoint tokens (Linear of [x, y, visibility, pooled features]) and the coarse map tokens.
-The heat maps are trained with the relevant-object masks when the batch has them (`localization_loss`), so "where is
-the target" is learned from every pixel of every frame instead of from the action loss alone; at inference they cost
-one 1x1 convolution.
+The heat maps are trained with the relevant-object masks when the batch has them (models/common/localization.py),
+so "where is the target" is learned from every pixel of every frame instead of from the action loss alone; at
+inference they cost one 1x1 convolution.
 
 Choices: GroupNorm (per-sample statistics; diffusion_policy's choice for trunks trained from scratch); FiLM from the
 pooled instruction features on the last two convolutions (Perez et al. 2018), zero-initialised so it starts as the
@@ -23,23 +23,10 @@ identity; the stem's 2x2 stride-2 "patchify" costs a tenth of a 3x3 conv at full
 
 from __future__ import annotations
 
-import math
-from collections.abc import Mapping
-from dataclasses import dataclass
-from typing import Any
-
 import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 
-from data.keys import (
-    FOCUS_OBJECT_CROP,
-    FOCUS_OBJECT_CROP_VALID,
-    FOCUS_OBJECT_NAME,
-    FOCUS_POSITIONS,
-    FOCUS_PRESENT,
-    focus_mask_key,
-)
 from models.common.vision import TemperatureScaledSpatialAttention, shared_or_new_tsa, sinusoidal_positions_2d
 
 # The two object slots every sub-task fills: the object it acts on and the one it relates it to (receptacle or base of
@@ -198,38 +185,6 @@ class FocusBackbone(nn.Module):
         }
 
 
-@dataclass
-class LocalizationConfig:
-    """Object-localisation supervision (issue 17, beyond both papers; focus backbone only): from the visual features,
-    where the current sub-task's objects are. Per camera the heat maps learn the relevant-object masks (cross-entropy),
-    their soft-argmax the mask centroid (L1) and a visibility bit (BCE); with `position_weight > 0` a linear head on
-    every camera's object-slot tokens regresses the objects' 3-D positions (L1 in units of `POSITION_SCALE` m) where
-    the batch has them. Training only: inference skips nothing and computes nothing extra (the heat maps are part
-    of the forward pass anyway). Batches without the targets (no masks in the dataset) train without these terms.
-
-    enabled=False, or weight 0, turns the mask terms off; checkpoints written before the field existed read as off.
-    """
-
-    enabled: bool = False
-    weight: float = 1.0
-    position_weight: float = 1.0
-    # Paper 002 §3.2's object embedding, as a training signal: an encoder of the target's own crop (training only)
-    # and the target slot's features of the full / masked / crop view are pulled together, apart from other objects'
-    # crops in the batch (supervised contrastive, crops of the same named object are positives). 0 = off (no
-    # encoder is built). See README, results table 0, for whether it helps.
-    object_embedding_weight: float = 0.0
-
-    def errors(self) -> list[str]:
-        out = []
-        weights = (self.weight, self.position_weight, self.object_embedding_weight)
-        if not all(w >= 0 for w in weights):
-            out.append(
-                "localization.weight, position_weight and object_embedding_weight must be >= 0, got "
-                + ", ".join(str(w) for w in weights)
-            )
-        return out
-
-
 # Object positions enter and leave the networks in units of this many metres (a tabletop spans a few of them).
 POSITION_SCALE = 0.1
 
@@ -267,21 +222,6 @@ class ObjectEmbedding(nn.Module):
     def forward(self, crops: Tensor) -> Tensor:
         """crops: (B, 3, S, S) normalised -> (B, dim), unit norm."""
         return F.normalize(self.proj(self.net(crops).mean((2, 3))), dim=-1)
-
-
-def object_embedding_loss(slot: Tensor, crop: Tensor, names: Tensor, valid: Tensor, temperature: float = 0.1):
-    """Supervised contrastive loss (Khosla et al. 2020) between the target slots' embeddings (B, E) and the crops'
-    (B, E), both unit norm: row i's positives are the crops of samples showing the same named object (names (B,),
-    -1 = unnamed: only itself); rows and columns without a crop (valid False) are left out. Returns a scalar."""
-    keep = valid.bool()
-    if keep.sum() < 2:
-        return slot.new_zeros(())
-    slot, crop, names = slot[keep].float(), crop[keep].float(), names[keep]
-    logits = slot @ crop.T / temperature  # (n, n)
-    same = (names[:, None] == names[None, :]) & (names[:, None] >= 0)
-    positive = same | torch.eye(len(names), dtype=torch.bool, device=names.device)
-    log_p = logits.log_softmax(-1)
-    return -((log_p * positive).sum(-1) / positive.sum(-1)).mean()
 
 
 class FocusEncoder(nn.Module):
@@ -377,114 +317,21 @@ class FocusEncoder(nn.Module):
         return tokens, pos, aux
 
 
-def position_loss(predicted: Tensor, target: Tensor, present: Tensor) -> Tensor:
-    """L1 over xyz in POSITION_SCALE units, mean over present slots. predicted / target (B, K, 3) m, present (B, K)."""
-    err = (predicted.float() - target.float()).abs().sum(-1) / POSITION_SCALE
-    weight = present.float()
-    return (err * weight).sum() / weight.sum().clamp_min(1.0)
-
-
 def masked_mean(tokens: Tensor, pad: Tensor) -> Tensor:
     """tokens (B, L, D), pad (B, L) True = padding -> (B, D) mean over the real tokens."""
     keep = (~pad).to(tokens.dtype)[..., None]
     return (tokens * keep).sum(1) / keep.sum(1).clamp_min(1.0)
 
 
-def mask_targets(masks: Tensor, cells: tuple[int, int]) -> tuple[Tensor, Tensor, Tensor]:
-    """Relevant-object masks (N, K, H, W) {0, 1} -> per slot the target distribution over the (h, w) heat-map cells
-    (the fraction of each cell the object covers, normalised), its centroid (N, K, 2) in [-1, 1] keypoint coordinates
-    and visibility (N, K) bool (at least one pixel)."""
-    n, k, height, width = masks.shape
-    m = masks.float()
-    area = m.flatten(2).sum(-1)  # (N, K) pixels
-    visible = area >= 1
-    xs = (torch.arange(width, device=m.device, dtype=m.dtype) + 0.5) / width * 2 - 1
-    ys = (torch.arange(height, device=m.device, dtype=m.dtype) + 0.5) / height * 2 - 1
-    safe = area.clamp_min(1.0)
-    centroid = torch.stack([(m.sum(2) * xs).sum(-1) / safe, (m.sum(3) * ys).sum(-1) / safe], dim=-1)
-    h, w = cells
-    cover = F.adaptive_avg_pool2d(m, (h, w)) if (height, width) != (h, w) else m
-    dist = cover / cover.flatten(2).sum(-1).clamp_min(1e-8)[..., None, None]
-    return dist, centroid, visible
-
-
-def localization_loss(out: dict[str, Tensor], masks: Tensor) -> tuple[Tensor, dict[str, float]]:
-    """Heat-map cross-entropy + keypoint L1 to the mask centroid (visible slots) + visibility BCE (all slots).
-
-    out: a FocusBackbone output over N images; masks: (N, K, H, W) {0, 1} relevant-object masks of those images.
-    Returns the loss and metrics: the three parts and the mean keypoint error in pixels of the visible slots.
-    """
-    heat = out["heat_logits"].float()
-    n, k, h, w = heat.shape
-    height, width = masks.shape[-2:]
-    dist, centroid, visible = mask_targets(masks, (h, w))
-    log_p = heat.flatten(2).log_softmax(-1).view(n, k, h, w)
-    weight = visible.float()
-    n_visible = weight.sum().clamp_min(1.0)
-    ce = (-(dist * log_p).flatten(2).sum(-1) * weight).sum() / n_visible
-    err = (out["keypoints"].float() - centroid).abs().sum(-1)  # (N, K) in keypoint units
-    l1 = (err * weight).sum() / n_visible
-    vis = F.binary_cross_entropy_with_logits(out["visibility_logits"].float(), weight)
-    pixels = pixel_coordinates(out["keypoints"].float(), height, width) - pixel_coordinates(centroid, height, width)
-    px_err = (pixels.norm(dim=-1) * weight).sum() / n_visible
-    loss = ce + l1 + vis
-    metrics = {"loc_ce": ce.item(), "loc_l1": l1.item(), "loc_vis": vis.item(), "loc_px": px_err.item()}
-    if not math.isfinite(metrics["loc_px"]):
-        metrics["loc_px"] = float("nan")
-    return loss, metrics
-
-
-def localization_terms(
-    cfg: LocalizationConfig,
-    batch: Mapping[str, Any],
-    aux: dict,
-    cameras: list[str],
-    device,
-    encoder: FocusEncoder | None = None,
-    normalize_image=None,
-) -> tuple[Tensor, dict[str, float]]:
-    """The localisation loss of a policy with a FocusEncoder on whatever targets the batch carries: the mask terms
-    where every camera has `focus.masks.<cam>`, the position term where it has `focus.positions` / `focus.present`,
-    the object-embedding term where it has `focus.object_crop` (`encoder` and the policy's `normalize_image`)."""
-    loss = aux["positions"].new_zeros(())
-    metrics: dict[str, float] = {}
-    mask_keys = [focus_mask_key(cam) for cam in cameras]
-    if cfg.weight > 0 and all(k in batch for k in mask_keys):
-        masks = torch.cat([batch[k].to(device) for k in mask_keys], dim=0)  # camera-major, like the images
-        loc, metrics = localization_loss(aux["focus"], masks)
-        loss = loss + cfg.weight * loc
-    if cfg.position_weight > 0 and FOCUS_POSITIONS in batch and FOCUS_PRESENT in batch:
-        pos_l1 = position_loss(aux["positions"], batch[FOCUS_POSITIONS].to(device), batch[FOCUS_PRESENT].to(device))
-        loss = loss + cfg.position_weight * pos_l1
-        metrics["loc_pos"] = pos_l1.item()
-    if cfg.object_embedding_weight > 0 and "slot_embedding" in aux and FOCUS_OBJECT_CROP in batch:
-        crops = normalize_image(batch[FOCUS_OBJECT_CROP].to(device))
-        emb = object_embedding_loss(
-            aux["slot_embedding"],
-            encoder.object_embedding(crops),
-            batch[FOCUS_OBJECT_NAME].to(device),
-            batch[FOCUS_OBJECT_CROP_VALID].to(device),
-        )
-        loss = loss + cfg.object_embedding_weight * emb
-        metrics["loc_obj"] = emb.item()
-    return loss, metrics
-
-
 __all__ = [
     "FOCUS_SLOTS",
-    "LocalizationConfig",
-    "ObjectEmbedding",
-    "object_embedding_loss",
-    "localization_terms",
     "POSITION_SCALE",
     "FiLM",
     "FocusBackbone",
     "FocusEncoder",
+    "ObjectEmbedding",
     "PositionTokens",
-    "localization_loss",
     "masked_mean",
-    "position_loss",
-    "mask_targets",
     "pixel_coordinates",
     "soft_argmax",
 ]

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from models.common.adapters import ADAPTER_MODES
-from models.common.focus import LocalizationConfig
+from models.common.localization import LocalizationConfig
 from models.common.mask_head import MaskHeadConfig
 from models.common.nested import from_mapping
 from models.tiny import TINY_PI_EXPERT

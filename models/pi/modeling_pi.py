@@ -21,7 +21,7 @@ from torch import Tensor, nn
 
 from data.keys import ACTION, ACTION_IS_PAD, OBS_STATE, TASK, image_key
 from models.act.processor import ActProcessor
-from models.common.focus import localization_terms
+from models.common.localization import localization_terms
 from models.common.mask_head import mask_loss
 from models.pi.configuration_pi import PiConfig
 from models.pi.expert import ActionExpert

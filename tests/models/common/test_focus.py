@@ -4,15 +4,8 @@ import numpy as np
 import pytest
 import torch
 
-from models.common.focus import (
-    FOCUS_SLOTS,
-    FocusBackbone,
-    FocusEncoder,
-    localization_loss,
-    mask_targets,
-    pixel_coordinates,
-    soft_argmax,
-)
+from models.common.focus import FOCUS_SLOTS, FocusBackbone, FocusEncoder, pixel_coordinates, soft_argmax
+from models.common.localization import localization_loss, mask_targets
 
 K = len(FOCUS_SLOTS)
 
