@@ -2,19 +2,20 @@
 
 Plain dataclasses, so `dataclasses.asdict(cfg)` is the JSON stored in a checkpoint and
 `ActConfig(**that_json)` rebuilds the same model (nested dicts are turned back into their dataclasses).
+The fields every policy has (cameras, dims, image size, chunk) and their checks are `models.base.PolicyConfig`'s.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import ClassVar
 
+from models.base import PolicyConfig
 from models.common.localization import LocalizationConfig
 from models.common.mask_head import MaskHeadConfig
-from models.common.nested import from_mapping
 from models.common.text import TEXT_MODES, TextEncoderConfig
 from models.common.vision import NORMS
-from models.tiny import FROM_DATASET, TINY_ACT  # noqa: F401 (re-exported)
+from models.tiny import FROM_DATASET, TINY_ACT
 
 # `vision.backbone`: "resnet18" (ACT's / paper 003's trunk) or "focus" (models/common/focus.py: a small GroupNorm
 # conv net with instruction-conditioned object heat maps, keypoints and a visibility bit per object slot).
@@ -74,7 +75,7 @@ def _default_text() -> TextEncoderConfig:
 
 
 @dataclass
-class ActConfig:
+class ActConfig(PolicyConfig):
     """ACT + mask head. Defaults are the paper's GPU setting (dim 512, chunk 100, A.6); the CPU demo shrinks them.
 
     Shapes the model expects (keys from data/keys.py):
@@ -84,14 +85,7 @@ class ActConfig:
       task: list[str] of length B (only read when text.mode != "none")
     """
 
-    cameras: list[str] = field(default_factory=lambda: ["top", "wrist"])
-    state_dim: int = 14
-    action_dim: int = 14
-    # (H, W). A list, not a tuple, so asdict() equals the config read back from its JSON (resume compares them).
-    image_size: list[int] = field(default_factory=lambda: [240, 320])
-
-    chunk_size: int = 100  # k
-    n_action_steps: int = 100  # actions executed from one chunk before predicting again
+    # cameras, state_dim, action_dim, image_size, chunk_size (k = 100), n_action_steps (100): PolicyConfig's.
 
     dim_model: int = 512
     n_heads: int = 8
@@ -113,41 +107,22 @@ class ActConfig:
     mask: MaskHeadConfig = field(default_factory=MaskHeadConfig)
     localization: LocalizationConfig = field(default_factory=LocalizationConfig)
 
-    def __post_init__(self) -> None:
-        # Rebuild nested dataclasses from the plain dicts of a checkpoint's JSON / a Hydra DictConfig.
-        if not isinstance(self.vision, VisionConfig):
-            self.vision = _from_dict(VisionConfig, self.vision, "vision")
-        if not isinstance(self.text, TextEncoderConfig):
-            self.text = _from_dict(TextEncoderConfig, self.text, "text")
-        if not isinstance(self.mask, MaskHeadConfig):
-            self.mask = _from_dict(MaskHeadConfig, self.mask, "mask")
-        if not isinstance(self.localization, LocalizationConfig):
-            self.localization = _from_dict(LocalizationConfig, self.localization, "localization")
-        self.cameras = list(self.cameras)
-        self.image_size = [int(s) for s in self.image_size]
-        self.validate()
+    NESTED: ClassVar[dict[str, type]] = {
+        "vision": VisionConfig,
+        "text": TextEncoderConfig,
+        "mask": MaskHeadConfig,
+        "localization": LocalizationConfig,
+    }
 
-    def validate(self) -> None:
-        """Raise ValueError naming every offending field and its value."""
-        errors: list[str] = []
+    def errors(self) -> list[str]:
+        errors = super().errors()
 
         def need(ok: bool, msg: str) -> None:
             if not ok:
                 errors.append(msg)
 
-        need(len(self.cameras) >= 1, f"cameras must name at least one camera, got {self.cameras!r}")
-        need(len(set(self.cameras)) == len(self.cameras), f"cameras has duplicates: {self.cameras!r}")
         need(self.state_dim >= 1, f"state_dim must be >= 1, got {self.state_dim}")
         need(self.action_dim >= 1, f"action_dim must be >= 1, got {self.action_dim}")
-        need(
-            len(self.image_size) == 2 and all(s >= 1 for s in self.image_size),
-            f"image_size must be (H, W) with H, W >= 1, got {self.image_size!r}",
-        )
-        need(self.chunk_size >= 1, f"chunk_size must be >= 1, got {self.chunk_size}")
-        need(
-            1 <= self.n_action_steps <= self.chunk_size,
-            f"n_action_steps must be in [1, chunk_size={self.chunk_size}], got {self.n_action_steps}",
-        )
         need(self.dim_model >= 1, f"dim_model must be >= 1, got {self.dim_model}")
         need(
             self.n_heads >= 1 and self.dim_model % self.n_heads == 0,
@@ -192,7 +167,6 @@ class ActConfig:
             f"localization.enabled needs vision.backbone='focus' or 'oracle' (the heads it trains), got "
             f"{self.vision.backbone!r}",
         )
-        errors.extend(self.localization.errors())
         need(self.text.mode in TEXT_MODES, f"text.mode must be one of {TEXT_MODES}, got {self.text.mode!r}")
         need(
             self.text.mode == "none" or bool(self.text.name_or_path),
@@ -204,19 +178,7 @@ class ActConfig:
             not (self.use_bca and self.text.mode == "none"),
             "use_bca=True needs text (text.mode != 'none'); set use_bca=False for a text-free policy",
         )
-        errors.extend(self.mask.errors())
-        if errors:
-            raise ValueError("invalid ActConfig: " + "; ".join(errors))
-
-    @property
-    def action_delta_indices(self) -> list[int]:
-        """Frame offsets of the action targets the dataset must deliver: the next k actions, t .. t+k-1."""
-        return list(range(self.chunk_size))
-
-    @property
-    def observation_delta_indices(self) -> None:
-        """Observations are the current frame only."""
-        return None
+        return errors
 
     @property
     def use_text(self) -> bool:
@@ -228,10 +190,8 @@ class ActConfig:
         return self.vision.backbone == "oracle"
 
 
-def _from_dict(cls: type, value: Any, name: str) -> Any:
-    return from_mapping(cls, value, f"ActConfig.{name}")
-
-
 # The smallest ACT that still exercises every part: now in the one table of tiny sizes (models/tiny.py); these names
-# stay for the callers that import them from here (tests/train, scripts/bench_inference.py).
+# stay for the callers that import them from here.
 TINY_SIZE = TINY_ACT
+
+__all__ = ["BACKBONES", "FROM_DATASET", "TINY_SIZE", "ActConfig", "MaskHeadConfig", "VisionConfig"]

@@ -1,6 +1,7 @@
 """ACT with an action-validity mask head, text conditioning, TSA and BCA (paper 003 §4.2–4.3, A.4).
 
-`ActPolicy` is the thin `Policy` wrapper (batch checks, normalisation, loss); `ActModel` is the network:
+`ActPolicy` is the thin `Policy` wrapper (ACT's inputs and loss; the batch check, normalisation, mask term and
+parameter groups are `models.base.Policy`'s); `ActModel` is the network:
 
     images ─ VisionBackbone (shared ResNet-18 + shared TSA) ─ + camera embedding ─┐
     task ── TextEncoder (DoRA / frozen / full / none) ────────────────────────────┤ BCA (optional)
@@ -19,16 +20,13 @@ from typing import Any
 import torch
 from torch import Tensor, nn
 
-from data.keys import ACTION, ACTION_IS_PAD, FOCUS_POSITIONS, FOCUS_PRESENT, OBS_STATE, TASK, image_key
+from data.keys import FOCUS_POSITIONS, FOCUS_PRESENT
 from models.act.configuration_act import ActConfig
-from models.act.processor import ActProcessor
+from models.base import Policy
 from models.common.focus import FocusEncoder, PositionTokens, masked_mean
 from models.common.fusion import BidirectionalCrossAttention
-from models.common.localization import localization_terms
-from models.common.mask_head import mask_loss
 from models.common.text import TextEncoder
 from models.common.vision import VisionBackbone
-from models.policy import Policy, check_batch, register_policy
 
 
 def sinusoidal_positions(n: int, dim: int) -> Tensor:
@@ -285,30 +283,20 @@ def _true_slots(batch: Mapping[str, Any], device: torch.device) -> Tensor:
     return torch.cat([positions * present, present], dim=-1)
 
 
-@register_policy
 class ActPolicy(Policy):
-    """ACT + action-validity mask head behind the `Policy` contract (see models/policy.py)."""
+    """ACT + action-validity mask head behind the `Policy` contract (see models/base.py)."""
 
     name = "act"
     config_class = ActConfig
+    config: ActConfig
 
     def __init__(self, config: ActConfig, stats: Mapping[str, Any] | None = None):
-        super().__init__()
-        config.validate()
-        self.config = config
-        self.processor = ActProcessor(config.state_dim, config.action_dim, stats)
+        super().__init__(config, stats)
         self.model = ActModel(config)
-        self.reset()
-
-    # ---- inputs ---------------------------------------------------------------------------------------------
-
-    def _check_batch(self, batch: Mapping[str, Any], training: bool) -> int:
-        return check_batch(self.config, batch, training)
 
     def _inputs(self, batch: Mapping[str, Any]) -> tuple[list[Tensor], Tensor, list[str] | None, Tensor | None]:
-        device = self.processor.state_mean.device
-        state = self.processor.normalize_state(batch[OBS_STATE].to(device))
-        texts = list(batch[TASK]) if self.config.use_text else None
+        """(images, normalised state, texts, true slots (B, K, 4) for the oracle else None)."""
+        state, texts = self.state_input(batch), self.texts_input(batch)
         if self.config.privileged:
             for key in (FOCUS_POSITIONS, FOCUS_PRESENT):
                 if key not in batch:
@@ -317,11 +305,8 @@ class ActPolicy(Policy):
                         f"train it on segment output of a dataset with ground_truth.object_positions); "
                         f"batch has keys {sorted(batch)}"
                     )
-            return [], state, texts, _true_slots(batch, device)
-        images = [self.processor.normalize_image(batch[image_key(cam)].to(device)) for cam in self.config.cameras]
-        return images, state, texts, None
-
-    # ---- Policy contract ------------------------------------------------------------------------------------
+            return [], state, texts, _true_slots(batch, self.device)
+        return self.camera_images(batch, normalize=True), state, texts, None
 
     def forward(self, batch: dict, step: int) -> tuple[Tensor, dict[str, float]]:
         """Loss = L1 (valid steps) + λ(step)·BCE (all k steps) + kl_weight·KL; metrics as floats.
@@ -329,11 +314,9 @@ class ActPolicy(Policy):
         batch: see the class docstring of `Policy`; needs action (B, k, D) and action_is_pad (B, k).
         """
         c = self.config
-        self._check_batch(batch, training=True)
+        self.check_batch(batch, training=True)
         images, state, texts, privileged = self._inputs(batch)
-        device = state.device
-        is_pad = batch[ACTION_IS_PAD].to(device=device, dtype=torch.bool)
-        target = self.processor.normalize_action(batch[ACTION].to(device))
+        target, is_pad = self.action_targets(batch)
         aux: dict = {}
         teacher = None
         if c.vision.backbone == "focus" and c.vision.position_teacher > 0:
@@ -342,7 +325,7 @@ class ActPolicy(Policy):
                     f"vision.position_teacher={c.vision.position_teacher} needs the true object positions "
                     f"(focus.positions, focus.present: segment output of a dataset with ground_truth.object_positions)"
                 )
-            teacher = _true_slots(batch, device)
+            teacher = _true_slots(batch, self.device)
         pred, mask_logits, posterior = self.model(
             images, state, texts, target, is_pad, aux=aux, privileged=privileged, teacher=teacher
         )
@@ -352,17 +335,8 @@ class ActPolicy(Policy):
         valid = (~is_pad).to(pred.dtype)
         n_valid = valid.sum() * c.action_dim
         l1 = ((pred - target).abs() * valid[..., None]).sum() / n_valid.clamp_min(1.0)
-        loss = l1
         metrics = {"l1": l1.item()}
-
-        lam = c.mask.weight(step) if mask_logits is not None else 0.0
-        if mask_logits is not None:
-            # Target 1 = a real step, 0 = padded past the episode end; over all k steps (A.4).
-            bce, acc = mask_loss(mask_logits, is_pad)
-            loss = loss + lam * bce
-            metrics.update(bce=bce.item(), mask_acc=acc.item())
-        else:
-            metrics["bce"] = 0.0
+        loss = self.add_mask_loss(l1, mask_logits, is_pad, step, metrics)
         if posterior is not None:
             mu, logvar = posterior
             kl = (-0.5 * (1 + logvar - mu.pow(2) - logvar.exp())).sum(-1).mean()
@@ -370,33 +344,18 @@ class ActPolicy(Policy):
             metrics["kl"] = kl.item()
         else:
             metrics["kl"] = 0.0
-        if c.localization.enabled and "focus" in aux:
-            loc, loc_metrics = localization_terms(
-                c.localization, batch, aux, c.cameras, device, self.model.vision, self.processor.normalize_image
-            )
-            loss = loss + loc
-            metrics.update(loc_metrics)
-        metrics["lambda"] = float(lam)
+        loss = self.add_localization_loss(loss, batch, aux, self.model.vision, self.processor.normalize_image, metrics)
         metrics["loss"] = loss.item()
         return loss, metrics
 
     @torch.no_grad()
     def predict_action_chunk(self, batch: dict) -> dict[str, Tensor]:
-        """{"action": (B, k, D) unnormalised, "valid_prob": (B, k)} with z = 0. Call `eval()` first.
-
-        Without a mask head every step is reported valid (valid_prob = 1), so callers need no special case.
-        """
-        self._check_batch(batch, training=False)
+        """{"action": (B, k, D) unnormalised, "valid_prob": (B, k)} with z = 0. Call `eval()` first."""
+        self.check_batch(batch, training=False)
         images, state, texts, privileged = self._inputs(batch)
         pred, mask_logits, _ = self.model(images, state, texts, privileged=privileged)
-        action = self.processor.unnormalize_action(pred)
-        valid_prob = torch.sigmoid(mask_logits) if mask_logits is not None else torch.ones_like(pred[..., 0])
-        return {"action": action, "valid_prob": valid_prob}
+        return self.chunk_output(self.processor.unnormalize_action(pred), mask_logits)
 
-    def parameter_groups(self) -> dict[str, list[nn.Parameter]]:
-        """{"backbone": trainable ResNet trunk parameters, "other": every other trainable parameter}."""
-        trunk = self.model.vision.backbone_parameters() if self.model.vision is not None else []
-        backbone = [p for p in trunk if p.requires_grad]
-        ids = {id(p) for p in backbone}
-        other = [p for p in self.parameters() if p.requires_grad and id(p) not in ids]
-        return {"backbone": backbone, "other": other}
+    def backbone_parameters(self) -> list[nn.Parameter]:
+        """The ResNet trunk (none for the focus and oracle backbones, which train at the policy's rate)."""
+        return self.model.vision.backbone_parameters() if self.model.vision is not None else []

@@ -6,18 +6,19 @@ transformer "action expert" turns k noisy action tokens into a velocity field by
 its output tokens says which of the k steps are still valid (paper 003 §4.3, carried over from ACT).
 
 Plain dataclasses, so `dataclasses.asdict(cfg)` is the JSON stored in a checkpoint and `PiConfig(**that_json)`
-rebuilds the same model (nested dicts are turned back into their dataclasses).
+rebuilds the same model (nested dicts are turned back into their dataclasses). The fields every policy has (cameras,
+dims, image size, chunk) and their checks are `models.base.PolicyConfig`'s.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import ClassVar
 
+from models.base import PolicyConfig
 from models.common.adapters import ADAPTER_MODES
 from models.common.localization import LocalizationConfig
 from models.common.mask_head import MaskHeadConfig
-from models.common.nested import from_mapping
 from models.tiny import TINY_PI_EXPERT
 
 
@@ -114,7 +115,7 @@ def _default_language() -> LanguageModelConfig:
 
 
 @dataclass
-class PiConfig:
+class PiConfig(PolicyConfig):
     """π-style flow-matching policy + mask head. Defaults are a GPU-sized setting; configs/policy/pi.yaml shrinks it.
 
     Shapes the policy expects (keys from data/keys.py): as ActConfig — observation.images.<cam> (B, 3, H, W) uint8
@@ -125,11 +126,7 @@ class PiConfig:
     one expert shape serves robots of different dimensions; a larger dimension is an error, not a silent cut.
     """
 
-    cameras: list[str] = field(default_factory=lambda: ["top", "wrist"])
-    state_dim: int = 14
-    action_dim: int = 14
-    image_size: list[int] = field(default_factory=lambda: [240, 320])  # (H, W) of the dataset's camera images
-
+    # cameras, state_dim, action_dim, image_size: PolicyConfig's; a re-declared default keeps its field's place.
     chunk_size: int = 50  # k
     n_action_steps: int = 50
     max_state_dim: int = 32
@@ -143,37 +140,30 @@ class PiConfig:
     # Object-localisation supervision of the focus backbone (as ActConfig.localization; off by default).
     localization: LocalizationConfig = field(default_factory=LocalizationConfig)
 
-    def __post_init__(self) -> None:
-        for name, cls in (
-            ("vision", VisionTowerConfig),
-            ("language", LanguageModelConfig),
-            ("expert", ExpertConfig),
-            ("flow", FlowConfig),
-            ("mask", MaskHeadConfig),
-            ("localization", LocalizationConfig),
-        ):
-            value = getattr(self, name)
-            if not isinstance(value, cls):
-                setattr(self, name, _from_dict(cls, value, name))
-        self.cameras = list(self.cameras)
-        self.image_size = [int(s) for s in self.image_size]
+    NESTED: ClassVar[dict[str, type]] = {
+        "vision": VisionTowerConfig,
+        "language": LanguageModelConfig,
+        "expert": ExpertConfig,
+        "flow": FlowConfig,
+        "mask": MaskHeadConfig,
+        "localization": LocalizationConfig,
+    }
+
+    def _coerce(self) -> None:
+        super()._coerce()
         for part in (self.vision, self.language):
             if part.target_modules is not None:
                 part.target_modules = list(part.target_modules)
         self.vision.image_mean = [float(v) for v in self.vision.image_mean]
         self.vision.image_std = [float(v) for v in self.vision.image_std]
-        self.validate()
 
-    def validate(self) -> None:
-        """Raise ValueError naming every offending field and its value."""
-        errors: list[str] = []
+    def errors(self) -> list[str]:
+        errors = super().errors()
 
         def need(ok: bool, msg: str) -> None:
             if not ok:
                 errors.append(msg)
 
-        need(len(self.cameras) >= 1, f"cameras must name at least one camera, got {self.cameras!r}")
-        need(len(set(self.cameras)) == len(self.cameras), f"cameras has duplicates: {self.cameras!r}")
         need(
             1 <= self.state_dim <= self.max_state_dim,
             f"state_dim={self.state_dim} must be in [1, max_state_dim={self.max_state_dim}]",
@@ -181,15 +171,6 @@ class PiConfig:
         need(
             1 <= self.action_dim <= self.max_action_dim,
             f"action_dim={self.action_dim} must be in [1, max_action_dim={self.max_action_dim}]",
-        )
-        need(
-            len(self.image_size) == 2 and all(s >= 1 for s in self.image_size),
-            f"image_size must be (H, W) with H, W >= 1, got {self.image_size!r}",
-        )
-        need(self.chunk_size >= 1, f"chunk_size must be >= 1, got {self.chunk_size}")
-        need(
-            1 <= self.n_action_steps <= self.chunk_size,
-            f"n_action_steps must be in [1, chunk_size={self.chunk_size}], got {self.n_action_steps}",
         )
         v = self.vision
         need(v.backbone in PI_BACKBONES, f"vision.backbone must be one of {list(PI_BACKBONES)}, got {v.backbone!r}")
@@ -200,7 +181,6 @@ class PiConfig:
             not (self.localization.enabled and v.backbone != "focus"),
             f"localization.enabled needs vision.backbone='focus' (the heat maps it trains), got {v.backbone!r}",
         )
-        errors.extend(self.localization.errors())
         for name, part in (("vision", self.vision), ("language", self.language)):
             if name == "vision" and v.backbone == "focus":
                 continue  # trained from scratch: no checkpoint, no adapter mode
@@ -227,27 +207,9 @@ class PiConfig:
             f"flow.time_beta_alpha/beta must be > 0, got {f.time_beta_alpha}, {f.time_beta_beta}",
         )
         need(0.0 <= f.time_min < 1.0, f"flow.time_min must be in [0, 1), got {f.time_min}")
-        errors.extend(self.mask.errors())
-        if errors:
-            raise ValueError("invalid PiConfig: " + "; ".join(errors))
+        return errors
 
-    @property
-    def action_delta_indices(self) -> list[int]:
-        """Frame offsets of the action targets the dataset must deliver: the next k actions, t .. t+k-1."""
-        return list(range(self.chunk_size))
-
-    @property
-    def observation_delta_indices(self) -> None:
-        return None
-
-    @property
-    def use_text(self) -> bool:
-        """The instruction is part of the prefix, always."""
-        return True
-
-
-def _from_dict(cls: type, value: Any, name: str) -> Any:
-    return from_mapping(cls, value, f"PiConfig.{name}")
+    # use_text: PolicyConfig's True (the instruction is part of the prefix, always).
 
 
 # The smallest action expert: now in the one table of tiny sizes (models/tiny.py); the name stays for its callers.

@@ -19,15 +19,11 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 
-from data.keys import ACTION, ACTION_IS_PAD, OBS_STATE, TASK, image_key
-from models.act.processor import ActProcessor
-from models.common.localization import localization_terms
-from models.common.mask_head import mask_loss
+from models.base import Policy
 from models.pi.configuration_pi import PiConfig
 from models.pi.expert import ActionExpert
 from models.pi.flow import euler, interpolate, sample_time
 from models.pi.prefix import PrefixEncoder
-from models.policy import Policy, check_batch, register_policy
 
 
 class PiModel(nn.Module):
@@ -53,42 +49,33 @@ class PiModel(nn.Module):
         return actions, logits
 
 
-@register_policy
 class PiPolicy(Policy):
-    """π-style flow-matching policy + action-validity mask head (see models/pi/configuration_pi.py)."""
+    """π-style flow-matching policy + action-validity mask head (see models/pi/configuration_pi.py, models/base.py)."""
 
     name = "pi"
     config_class = PiConfig
+    config: PiConfig
 
     def __init__(self, config: PiConfig, stats: Mapping[str, Any] | None = None):
-        super().__init__()
-        config.validate()
-        self.config = config
-        self.processor = ActProcessor(config.state_dim, config.action_dim, stats)
+        super().__init__(config, stats)
         self.model = PiModel(config)
-        self.reset()
-
-    def _check_batch(self, batch: Mapping[str, Any], training: bool) -> int:
-        return check_batch(self.config, batch, training)
 
     def _inputs(self, batch: Mapping[str, Any]) -> tuple[list[Tensor], Tensor, list[str]]:
-        device = self.processor.state_mean.device
-        images = [batch[image_key(cam)].to(device) for cam in self.config.cameras]
-        return images, self.processor.normalize_state(batch[OBS_STATE].to(device)), list(batch[TASK])
+        # Images stay uint8: the prefix normalises them with its vision tower's own statistics.
+        return self.camera_images(batch, normalize=False), self.state_input(batch), self.texts_input(batch)
 
     def forward(self, batch: dict, step: int) -> tuple[Tensor, dict[str, float]]:
         """Loss = flow MSE over real steps and action dims + λ(step)·BCE over all k steps; metrics as floats."""
         c = self.config
-        b = self._check_batch(batch, training=True)
+        b = self.check_batch(batch, training=True)
         images, state, texts = self._inputs(batch)
-        device = state.device
-        is_pad = batch[ACTION_IS_PAD].to(device=device, dtype=torch.bool)
-        target = F.pad(self.processor.normalize_action(batch[ACTION].to(device)), (0, c.max_action_dim - c.action_dim))
+        target, is_pad = self.action_targets(batch)
+        target = F.pad(target, (0, c.max_action_dim - c.action_dim))
         # Padded steps carry no flow loss, and their made-up targets must not reach the real steps either: the
         # expert's self-attention would carry them over. Zero (the mean action) is a neutral stand-in.
         target = target.masked_fill(is_pad[..., None], 0.0)
         noise = torch.randn_like(target)
-        t = sample_time(b, c.flow.time_beta_alpha, c.flow.time_beta_beta, c.flow.time_min, device)
+        t = sample_time(b, c.flow.time_beta_alpha, c.flow.time_beta_beta, c.flow.time_min, self.device)
         x_t, u = interpolate(target, noise, t)
         m = self.model
         aux: dict = {}
@@ -97,44 +84,25 @@ class PiPolicy(Policy):
         valid = (~is_pad).to(velocity.dtype)
         err = (velocity - u)[..., : c.action_dim].pow(2) * valid[..., None]
         flow = err.sum() / (valid.sum() * c.action_dim).clamp_min(1.0)
-        loss = flow
         metrics = {"flow": flow.item()}
-        lam = c.mask.weight(step) if logits is not None else 0.0
-        if logits is not None:
-            bce, acc = mask_loss(logits, is_pad)
-            loss = loss + lam * bce
-            metrics.update(bce=bce.item(), mask_acc=acc.item())
-        else:
-            metrics["bce"] = 0.0
-        if c.localization.enabled and "focus" in aux:
-            prefix = self.model.prefix
-            normalize = lambda x: (prefix._unit(x) - prefix.image_mean) / prefix.image_std  # noqa: E731
-            loc, loc_metrics = localization_terms(
-                c.localization, batch, aux, c.cameras, device, prefix.vision, normalize
-            )
-            loss = loss + loc
-            metrics.update(loc_metrics)
-        metrics.update(loss=loss.item(), **{"lambda": float(lam)})
+        loss = self.add_mask_loss(flow, logits, is_pad, step, metrics)
+        prefix = m.prefix
+        normalize = lambda x: (prefix._unit(x) - prefix.image_mean) / prefix.image_std  # noqa: E731
+        loss = self.add_localization_loss(loss, batch, aux, prefix.vision, normalize, metrics)
+        metrics["loss"] = loss.item()
         return loss, metrics
 
     @torch.no_grad()
     def predict_action_chunk(self, batch: dict, noise: Tensor | None = None) -> dict[str, Tensor]:
-        """{"action": (B, k, D) unnormalised, "valid_prob": (B, k)}. noise: (B, k, max_action_dim) to fix the draw.
-
-        Without a mask head every step is reported valid (valid_prob = 1), so callers need no special case.
-        """
-        self._check_batch(batch, training=False)
+        """{"action": (B, k, D) unnormalised, "valid_prob": (B, k)}. noise: (B, k, max_action_dim) to fix the draw."""
+        self.check_batch(batch, training=False)
         images, state, texts = self._inputs(batch)
         actions, logits = self.model.sample(images, state, texts, noise)
-        action = self.processor.unnormalize_action(actions[..., : self.config.action_dim])
-        valid_prob = torch.sigmoid(logits) if logits is not None else torch.ones_like(action[..., 0])
-        return {"action": action, "valid_prob": valid_prob}
+        return self.chunk_output(self.processor.unnormalize_action(actions[..., : self.config.action_dim]), logits)
 
-    def parameter_groups(self) -> dict[str, list[nn.Parameter]]:
-        """{"backbone": fully fine-tuned pretrained weights (backbone_lr), "other": DoRA adapters and the rest}."""
-        backbone = self.model.prefix.pretrained_parameters("full")
-        ids = {id(p) for p in backbone}
-        return {"backbone": backbone, "other": [p for p in self.parameters() if p.requires_grad and id(p) not in ids]}
+    def backbone_parameters(self) -> list[nn.Parameter]:
+        """Fully fine-tuned pretrained weights (backbone_lr); DoRA adapters train with the rest ("other")."""
+        return self.model.prefix.pretrained_parameters("full")
 
 
 __all__ = ["PiModel", "PiPolicy"]

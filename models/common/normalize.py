@@ -1,4 +1,5 @@
-"""Normalisation for ACT as an nn.Module, so the dataset statistics travel in the policy's state dict.
+"""`Normalizer`: every policy's state/action normalisation, as an nn.Module so the dataset statistics travel in the
+policy's state dict (under `processor.`: the attribute name a policy gives it, unchanged since the first checkpoints).
 
 Saving the policy's `state_dict()` as safetensors therefore stores weights and statistics together; a
 policy rebuilt from its config (stats=None) gets the statistics back from `load_state_dict`.
@@ -15,7 +16,7 @@ from torch import Tensor, nn
 
 from data.keys import ACTION, OBS_STATE
 
-# ImageNet statistics: the ResNet-18 trunk is ImageNet-pretrained in the paper (§4.2.1), so images are
+# ImageNet statistics: ACT's ResNet-18 trunk is ImageNet-pretrained in the paper (§4.2.1), so images are
 # normalised the way it was trained, whatever the dataset's own image statistics say.
 IMAGENET_MEAN = (0.485, 0.456, 0.406)
 IMAGENET_STD = (0.229, 0.224, 0.225)
@@ -44,8 +45,9 @@ def _stat(stats: Mapping[str, Any] | None, key: str, name: str, dim: int) -> tup
     return mean, std
 
 
-class ActProcessor(nn.Module):
-    """State/action mean-std normalisation and ImageNet image normalisation.
+class Normalizer(nn.Module):
+    """State/action mean-std normalisation and ImageNet image normalisation (ACT's ResNet reads the latter; the π
+    prefix normalises images its own way).
 
     stats: lerobot's meta/stats.json layout, {"observation.state": {"mean", "std"}, "action": {...}};
     None builds identity statistics that a checkpoint's state dict then overwrites.
@@ -82,3 +84,6 @@ class ActProcessor(nn.Module):
         else:
             image = image.to(self.image_mean.dtype)
         return (image - self.image_mean) / self.image_std
+
+
+__all__ = ["IMAGENET_MEAN", "IMAGENET_STD", "MIN_STD", "Normalizer"]
