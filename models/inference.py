@@ -7,9 +7,10 @@
         obs, reward, terminated, truncated, info = env.step(policy(obs))
         ...
 
-The wrapper owns batching (HWC uint8 → (1, 3, H, W) uint8 tensors, state → (1, S) float32), the device, the
-instruction of the current sub-task (`task` = plan[subtask_index]), how chunks are executed, and when a sub-task
-is over; normalisation lives inside the policy. Execution modes (`execution=`):
+The wrapper owns batching (HWC uint8 → (1, 3, H, W) uint8 tensors, state → (1, S) float32; the checks and
+conversions are in models/observation.py), the device, the instruction of the current sub-task (`task` =
+plan[subtask_index]), how chunks are executed, and when a sub-task is over; normalisation lives inside the policy.
+Execution modes (`execution=`):
 
 - ``naive``: execute the first `n_action_steps` actions of each chunk, then predict the next one.
 - ``ensemble``: predict every step and execute ACT's temporal ensemble of all chunks covering the step
@@ -49,9 +50,10 @@ from typing import Any
 import numpy as np
 import torch
 
-from data.keys import FOCUS_POSITIONS, FOCUS_PRESENT, GT_OBJECT_POSITIONS, OBS_STATE, TASK, image_key
+from data.keys import OBS_STATE
+from models.base import Policy
 from models.chunking import CompletionChecker, TemporalEnsembler, align_index, aligned_start, shift_chunk
-from models.policy import Policy
+from models.observation import check_observation, chunk_arrays, observation_batch, privileged_inputs
 
 EXECUTIONS = ("naive", "ensemble", "align", "shift")
 SWITCHINGS = ("mask", "fixed")
@@ -387,87 +389,25 @@ class InferencePolicy:
             self._start_subtask()
         return reason
 
-    # ---- policy I/O -------------------------------------------------------------------------------------------
+    # ---- policy I/O (the conversions: models/observation.py) -------------------------------------------------
 
     def _check_obs(self, obs: Mapping[str, np.ndarray]) -> np.ndarray:
         """Raise ValueError naming the key, expected vs got; returns observation.state as (S,) float32."""
-        if not isinstance(obs, Mapping):
-            raise ValueError(f"observation must be a dict of numpy arrays, got {type(obs).__name__}")
-        keys = sorted(obs)
-        h, w = self.image_size
-        for cam in self.cameras:
-            key = image_key(cam)
-            if key not in obs:
-                raise ValueError(
-                    f"observation is missing key '{key}' (policy cameras={self.cameras}); observation has keys {keys}"
-                )
-            img = np.asarray(obs[key])
-            if img.shape != (h, w, 3) or img.dtype != np.uint8:
-                raise ValueError(
-                    f"'{key}': expected shape ({h}, {w}, 3) (H, W, 3) dtype uint8, "
-                    f"got shape {img.shape} dtype {img.dtype}"
-                )
-        if OBS_STATE not in obs:
-            raise ValueError(f"observation is missing key '{OBS_STATE}'; observation has keys {keys}")
-        state = np.asarray(obs[OBS_STATE])
-        # Any float width is accepted (float64 from another env is lossless enough); ints/bools mean a wrong array.
-        if state.shape != (self.state_dim,) or not np.issubdtype(state.dtype, np.floating):
-            raise ValueError(
-                f"'{OBS_STATE}': expected shape ({self.state_dim},) (S,) of a float dtype, "
-                f"got shape {state.shape} dtype {state.dtype}"
-            )
-        return state.astype(np.float32)
-
-    def _privileged_inputs(self, obs: Mapping[str, np.ndarray]) -> dict[str, torch.Tensor]:
-        if GT_OBJECT_POSITIONS not in obs:
-            raise ValueError(
-                f"observation is missing key '{GT_OBJECT_POSITIONS}' (the oracle policy reads the true object "
-                f"positions); observation has keys {sorted(obs)}"
-            )
-        positions = np.asarray(obs[GT_OBJECT_POSITIONS], dtype=np.float32).reshape(-1, 3)
-        rows, present = _privileged_rows(positions, self.plan_objects[self.subtask_index])
-        return {
-            FOCUS_POSITIONS: torch.from_numpy(rows).unsqueeze(0).to(self.device),
-            FOCUS_PRESENT: torch.from_numpy(present).unsqueeze(0).to(self.device),
-        }
+        return check_observation(obs, self.cameras, self.image_size, self.state_dim)
 
     @torch.inference_mode()
     def _predict(self, obs: Mapping[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray, float]:
         """One policy call on a batch of 1. Returns actions (k, D) float32, valid_prob (k,) float32, seconds."""
-        batch: dict[str, Any] = {
-            # HWC -> CHW is a view; contiguous so the copy to the device is one block.
-            image_key(cam): torch.from_numpy(np.ascontiguousarray(np.asarray(obs[image_key(cam)]).transpose(2, 0, 1)))
-            .unsqueeze(0)
-            .to(self.device)
-            for cam in self.cameras
-        }
-        state = np.asarray(obs[OBS_STATE], dtype=np.float32)
-        batch[OBS_STATE] = torch.from_numpy(state.copy()).unsqueeze(0).to(self.device)
-        batch[TASK] = [self.plan[self.subtask_index]]
+        task = self.plan[self.subtask_index]
+        batch = observation_batch(obs, self.cameras, task, self.device)
         if self.privileged:
-            batch.update(self._privileged_inputs(obs))
+            batch.update(privileged_inputs(obs, self.plan_objects[self.subtask_index], self.device))
         t0 = time.perf_counter()
         out = self.policy.predict_action_chunk(batch)
-        actions = out["action"].detach().float().cpu().numpy()
-        valid = out["valid_prob"].detach().float().cpu().numpy()
-        seconds = time.perf_counter() - t0  # includes the device -> host copy, i.e. the wait for the device
         self.n_predictions += 1
-        if actions.ndim != 3 or actions.shape[0] != 1 or actions.shape[2] != self.action_dim:
-            raise RuntimeError(f"policy returned 'action' of shape {actions.shape}, expected (1, k, {self.action_dim})")
-        if valid.shape != actions.shape[:2]:
-            raise RuntimeError(f"policy returned 'valid_prob' of shape {valid.shape}, expected {actions.shape[:2]}")
-        if not (np.isfinite(actions).all() and np.isfinite(valid).all()):
-            # A broken model, not bad input: holding would hide it.
-            raise RuntimeError(f"policy returned non-finite actions or valid_prob for task {batch[TASK][0]!r}")
-        return actions[0], valid[0], seconds
-
-
-def _privileged_rows(positions: np.ndarray, ids: Sequence[int]) -> tuple[np.ndarray, np.ndarray]:
-    """Rows of (N, 3) instance positions for slot ids (1-based, 0 = empty) -> positions (K, 3), present (K,)."""
-    ids = np.asarray(ids, dtype=np.int64)
-    present = (ids > 0) & (ids <= len(positions))
-    rows = np.where(present[:, None], positions[np.clip(ids - 1, 0, len(positions) - 1)], 0.0)
-    return rows.astype(np.float32), present
+        actions, valid = chunk_arrays(out, self.action_dim, task)
+        seconds = time.perf_counter() - t0  # includes the device -> host copy, i.e. the wait for the device
+        return actions, valid, seconds
 
 
 def _is_int(x: Any) -> bool:
