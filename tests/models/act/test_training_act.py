@@ -1,12 +1,12 @@
-"""ACT learns: it overfits a tiny synthetic set (L1 and mask BCE), learns termination, and trains with each part off.
+"""ACT learns: it overfits a tiny synthetic set (L1 and mask BCE) and learns termination, with every part on.
 
-Sizes are tiny (dim 64, 1+1 layers, 48x48 images -> 2x2 tokens, k = 8) so each test runs in seconds on 2 cores.
-Measurements are in eval mode (z = 0, no dropout) on fresh noise, not the training-step metrics.
+This is ACT's one convergence test; what each ablation switch changes is checked without training in
+test_switches_act.py. Sizes are tiny (dim 64, 1+1 layers, 48x48 images -> 2x2 tokens, k = 8) so it runs in seconds
+on 2 cores. Measurements are in eval mode (z = 0, no dropout) on fresh noise, not the training-step metrics.
 """
 
 from __future__ import annotations
 
-import pytest
 import torch
 
 # Bounds. Measured on the dev machine (2 CPU cores, seed 0, 300 steps, DoRA text + BCA + TSA + CVAE): L1 0.94 -> 0.064
@@ -14,7 +14,6 @@ import torch
 L1_FACTOR = 5.0
 BCE_FACTOR = 5.0
 HELD_OUT_MASK_ACCURACY = 0.9
-ABLATION_FACTOR = 2.0
 
 TRAIN_FRAMES = [(e, t) for e in range(3) for t in range(0, 12, 2)]  # even frames of 3 episodes of length 12
 HELD_OUT_FRAMES = [(e, t) for e in range(3) for t in range(1, 12, 2)]  # the odd frames, never trained on
@@ -56,31 +55,3 @@ def test_overfits_tiny_dataset_and_learns_termination(make_config, helpers, make
     assert is_pad.any() and (~is_pad).any()
     assert accuracy >= HELD_OUT_MASK_ACCURACY, prob
     assert tail_accuracy >= 0.8 and head_accuracy >= 0.8, prob
-
-
-@pytest.mark.parametrize(
-    "text, overrides",
-    [
-        pytest.param(False, {"vision": {"use_tsa": False}}, id="no-tsa"),
-        pytest.param(True, {"use_bca": False}, id="text-without-bca"),
-        pytest.param(False, {}, id="no-text"),
-        pytest.param(False, {"use_vae": False}, id="no-vae"),
-        pytest.param(False, {"mask": {"enabled": False}}, id="no-mask-head"),
-        pytest.param("frozen", {}, id="frozen-text"),
-    ],
-)
-def test_each_part_can_be_switched_off(make_config, helpers, make_episodes, text, overrides):
-    episodes = make_episodes(size=48)
-    # 120 steps, not fewer: at 80 the no-VAE variant reached 1.92x on an AMD EPYC (2.0x needed) where it
-    # passed on an Intel Xeon, the CPU's kernels alone moving the trajectory; at 120 no-VAE reached 4.4x and
-    # the default variant 4.0x there.
-    policy, before, after = _fit(make_config, helpers, episodes, steps=120, text=text, **overrides)
-    model, config = policy.model, policy.config
-    assert (model.vision.tsa is None) == (not config.vision.use_tsa)
-    assert (model.text is None) == (config.text.mode == "none") and (model.bca is None) == (not config.use_bca)
-    assert hasattr(model, "vae_encoder") == config.use_vae
-    assert after["l1"] * ABLATION_FACTOR <= before["l1"], (before, after)
-    if policy.config.mask.enabled:
-        assert after["bce"] < before["bce"], (before, after)
-    else:
-        assert policy.model.mask_head is None and after["bce"] == 0.0
