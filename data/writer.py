@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import os
 import shutil
+import warnings
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -16,6 +17,9 @@ def quiet_encoders() -> None:
     and datasets' map bars off the console, where they would bury the stage's own progress bar."""
     os.environ.setdefault("SVT_LOG", "1")
     os.environ.setdefault("HF_DATASETS_DISABLE_PROGRESS_BARS", "1")
+    # The variable is what keeps them off: lerobot re-enables datasets' bars after each load, and datasets refuses
+    # with this warning, which would otherwise land in the middle of the stage's output.
+    warnings.filterwarnings("ignore", message="Cannot enable progress bars", category=UserWarning)
     import av
     import datasets
 

@@ -32,13 +32,13 @@ import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
 from data.keys import ACTION, OBS_STATE, TASK, image_key  # noqa: E402
-from models.act.configuration_act import TINY_SIZE  # noqa: E402
 from models.inference import EXECUTIONS, InferencePolicy  # noqa: E402
 from models.policy import make_policy  # noqa: E402
+from models.tiny import TINY_ACT  # noqa: E402
 
 NO_TEXT = {"text": {"mode": "none"}, "use_bca": False, "dropout": 0.0}
 SIZES = {
-    "tiny": {"cameras": ["top"], "image_size": [32, 32], **TINY_SIZE},
+    "tiny": {"cameras": ["top"], "image_size": [32, 32], **TINY_ACT},
     # configs/policy/act.yaml (the CPU demo) at the env's default 96×128 resolution, both cameras.
     "demo": {
         "cameras": ["top", "wrist"],

@@ -1,4 +1,4 @@
-"""Has a trained policy learned to find the object, or memorised its training layouts? (train/diagnose.py)
+"""Has a trained policy learned to find the object, or memorised its training layouts? (evaluation/diagnose.py)
 
     .venv/bin/python scripts/diagnose_layouts.py RUN_DIR [--layouts 20] [--export DIR] [--collect DIR] [--task T]
 

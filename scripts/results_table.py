@@ -4,7 +4,7 @@
     .venv/bin/python scripts/results_table.py --check    # exit 1 if README.md disagrees with the JSON
 
 The JSON files are written by the experiments themselves (`python -m train +experiment=...`, see
-configs/experiment/); this script only formats them (train/report.py).
+configs/experiment/); this script only formats them (evaluation/report.py).
 """
 
 from __future__ import annotations

@@ -4,9 +4,10 @@
     .venv/bin/python scripts/run_ablations.py --tables views,chunking     # some tables
     .venv/bin/python scripts/run_ablations.py -- fit.steps=20000          # extra overrides for every cell
 
-The commands are the ones the README lists under each table (train/report.py: TABLES), in table order,
-which is also the order their reuse needs (tables 2, 4 and 5 reuse table 1's triplets run; table 5 reuses
-table 3's runs). Each cell records itself in benchmarks/results/<table>.json when its evaluation ends.
+The commands are the ones the README lists under each table (benchmarks/tables.yaml, loaded by
+evaluation/report.py), in table order, which is also the order their reuse needs (tables 2, 4 and 5 reuse
+table 1's triplets run; table 5 reuses table 3's runs). Each cell records itself in
+benchmarks/results/<table>.json when its evaluation ends.
 """
 
 from __future__ import annotations

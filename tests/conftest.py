@@ -26,7 +26,10 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def _train(*overrides: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
     """`python -m train <overrides>` in a subprocess, as a user types it; returns the finished process."""
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    # Without what this test process's own in-process stages left in its environment (data/writer.py:
+    # quiet_encoders), which a user's fresh shell does not have.
+    leftovers = ("HF_DATASETS_DISABLE_PROGRESS_BARS", "SVT_LOG")
+    env = {**{k: v for k, v in os.environ.items() if k not in leftovers}, "PYTHONPATH": str(ROOT)}
     return subprocess.run(
         [sys.executable, "-m", "train", *overrides], cwd=cwd, env=env, capture_output=True, text=True, timeout=600
     )

@@ -13,33 +13,10 @@ import time
 from pathlib import Path
 
 from data.errors import ConfigError
+from models.tiny import TINY_POLICIES, with_tiny_sizes
 from train.atomic import StageOutput, StageOutputError
 from train.config import Config, data_root
 from train.fit_config import FitConfig
-
-# `debug=true`: policies this small train a few steps in seconds on 2 cores. Nested dicts are merged key by key.
-DEBUG_POLICY = {
-    "act": {
-        "dim_model": 64,
-        "n_heads": 4,
-        "dim_feedforward": 128,
-        "n_encoder_layers": 1,
-        "n_vae_encoder_layers": 1,
-        "n_decoder_layers": 1,
-    },
-    "pi": {
-        "expert": {"dim": 64, "n_layers": 1, "n_heads": 4, "dim_feedforward": 128},
-        "language": {"max_length": 16},
-        "flow": {"num_steps": 3},
-    },
-}
-
-
-def _merged(base: dict, change: dict) -> dict:
-    out = dict(base)
-    for key, value in change.items():
-        out[key] = _merged(dict(out[key]), value) if isinstance(value, dict) and key in out else value
-    return out
 
 
 def _fit_dataset(cfg: Config) -> tuple[Path, str, Path | None]:
@@ -81,9 +58,9 @@ def fit_settings(cfg: Config) -> tuple[FitConfig, dict]:
             warmup_steps=1,
             processes=1,
         )
-        policy = _merged(policy, DEBUG_POLICY.get(policy.get("name"), {}))
-        policy["chunk_size"] = min(int(policy.get("chunk_size", 10)), 10)
-        policy["n_action_steps"] = min(int(policy.get("n_action_steps", 10)), policy["chunk_size"])
+        # The tests' tiny sizes (models/tiny.py), so a debug run trains in seconds; a policy without them keeps its own.
+        if policy.get("name") in TINY_POLICIES:
+            policy = with_tiny_sizes(policy)
     return fit_cfg, policy
 
 

@@ -260,13 +260,33 @@ def run(cfg: Config) -> list[StageOutput]:
     if stage != "all":
         return [run_stage(stage, cfg)]
     started = time.time()
-    check_fit_settings(cfg)  # before collecting: a bad fit setting would otherwise surface minutes later
+    check_all_settings(cfg)  # before collecting: a bad later setting would otherwise surface minutes later
     # The views dataset only where asked for: fit derives the views from DIR/segment in memory (TripletsConfig.write).
     names = [n for n in PIPELINE if n != "triplets" or cfg.triplets.write]
     outputs = [run_stage(name, cfg) for name in names]
     _print_where_things_are(cfg)
     print(summary_line(evaluate_root(cfg) / "metrics.json", time.time() - started), flush=True)
     return outputs
+
+
+def check_all_settings(cfg: Config) -> None:
+    """stage=all: every stage's settings, before the first stage starts (each stage checks its own again)."""
+    from data.segment.config import validate_segment
+    from data.triplets import validate_triplets
+    from evaluation.config import debug_eval, validate_eval
+
+    validate_env(cfg.env)
+    validate_collect(debug_collect(cfg.collect) if cfg.debug else cfg.collect)
+    validate_segment(cfg.segment)
+    if cfg.triplets.write:
+        try:
+            validate_triplets(cfg.triplets)
+        except ConfigError:
+            raise
+        except ValueError as err:  # its helpers' messages name the triplets.* setting
+            raise ConfigError(str(err)) from None
+    check_fit_settings(cfg)
+    validate_eval(debug_eval(cfg.eval) if cfg.debug else cfg.eval)
 
 
 def summary_line(metrics_path: Path, seconds: float) -> str:

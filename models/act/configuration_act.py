@@ -15,7 +15,7 @@ from models.common.localization import LocalizationConfig
 from models.common.mask_head import MaskHeadConfig
 from models.common.text import TEXT_MODES, TextEncoderConfig
 from models.common.vision import NORMS
-from models.tiny import FROM_DATASET, TINY_ACT
+from models.tiny import FROM_DATASET
 
 # `vision.backbone`: "resnet18" (ACT's / paper 003's trunk) or "focus" (models/common/focus.py: a small GroupNorm
 # conv net with instruction-conditioned object heat maps, keypoints and a visibility bit per object slot).
@@ -190,8 +190,4 @@ class ActConfig(PolicyConfig):
         return self.vision.backbone == "oracle"
 
 
-# The smallest ACT that still exercises every part: now in the one table of tiny sizes (models/tiny.py); these names
-# stay for the callers that import them from here.
-TINY_SIZE = TINY_ACT
-
-__all__ = ["BACKBONES", "FROM_DATASET", "TINY_SIZE", "ActConfig", "MaskHeadConfig", "VisionConfig"]
+__all__ = ["BACKBONES", "FROM_DATASET", "ActConfig", "MaskHeadConfig", "VisionConfig"]

@@ -19,7 +19,6 @@ from models.base import PolicyConfig
 from models.common.adapters import ADAPTER_MODES
 from models.common.localization import LocalizationConfig
 from models.common.mask_head import MaskHeadConfig
-from models.tiny import TINY_PI_EXPERT
 
 
 @dataclass
@@ -211,6 +210,3 @@ class PiConfig(PolicyConfig):
 
     # use_text: PolicyConfig's True (the instruction is part of the prefix, always).
 
-
-# The smallest action expert: now in the one table of tiny sizes (models/tiny.py); the name stays for its callers.
-TINY_EXPERT = TINY_PI_EXPERT

@@ -4,10 +4,9 @@ import shutil
 from pathlib import Path
 
 import numpy as np
-import pyarrow as pa
-import pyarrow.parquet as pq
 import pytest
 import torch
+from helpers.datasets import put_nan_in_action
 
 from data import keys
 from data.collect import collect_demonstrations
@@ -270,14 +269,7 @@ def test_bad_input_is_named(source, overrides, episodes, error, match):
 def test_nan_in_action_is_named(roots, tmp_path):
     root = tmp_path / "nan"
     shutil.copytree(roots["collect"], root)
-    path = next((root / "data").rglob("*.parquet"))
-    table = pq.read_table(path)
-    rows = table.column(keys.ACTION).to_pylist()
-    episode = table.column("episode_index").to_pylist()
-    row = episode.index(1) + 5  # episode 1, frame 5
-    rows[row][2] = float("nan")
-    column = pa.array(rows, type=table.schema.field(keys.ACTION).type)
-    pq.write_table(table.set_column(table.schema.get_field_index(keys.ACTION), keys.ACTION, column), path)
+    put_nan_in_action(root, episode=1, frame=5, dim=2)
     cfg = TrainingSetConfig(chunk_size=K, cache=False)
     ChunkDataset(root, COLLECT_ID, cfg, [0])  # episode 0 is clean
     # One line naming the dataset, episode, frame and key.

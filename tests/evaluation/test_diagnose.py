@@ -14,8 +14,8 @@ from data.sim.config import EnvConfig
 from data.sim.expert import ScriptedExpert
 from data.triplets import TripletsConfig, build_triplets
 from evaluation.diagnose import collected_env, compare_first_chunk, first_chunk_check, layout_seeds
-from models.act.configuration_act import FROM_DATASET, TINY_SIZE
 from models.export import export_policy
+from models.tiny import FROM_DATASET, TINY_ACT
 from train.checkpoint import last_checkpoint
 from train.loop import FitConfig, fit
 
@@ -59,7 +59,7 @@ def test_the_expert_itself_scores_zero_error_and_the_same_heading():
 def test_script_reports_training_held_out_and_evaluation_layouts(triplets, tmp_path):
     run = tmp_path / "run"
     cfg = FitConfig(repo_id="local/tabletop", steps=1, batch_size=2, val_every=10, warmup_steps=1, logger="none")
-    tiny = {**TINY_SIZE, **FROM_DATASET, "text": {"mode": "none"}}
+    tiny = {**TINY_ACT, **FROM_DATASET, "text": {"mode": "none"}}
     fit(cfg, "act", tiny, run / "fit", triplets)
     (run / "fit" / "settings.json").write_text(json.dumps({"dataset": str(triplets)}))
     export_policy(last_checkpoint(run / "fit"), run / "export", {"name": "demo"})
@@ -97,7 +97,7 @@ def test_layouts_are_replayed_in_the_env_the_demonstrations_were_collected_in(tm
     segment_dataset(tmp_path / "segment", SegmentConfig(), tmp_path / "collect")
     build_triplets(tmp_path / "triplets", TripletsConfig(views_as_episodes=False, preview=False), tmp_path / "segment")
     cfg = FitConfig(repo_id="local/tabletop", steps=1, batch_size=2, val_every=10, warmup_steps=1, logger="none")
-    fit(cfg, "act", {**TINY_SIZE, **FROM_DATASET, "text": {"mode": "none"}}, tmp_path / "fit", tmp_path / "triplets")
+    fit(cfg, "act", {**TINY_ACT, **FROM_DATASET, "text": {"mode": "none"}}, tmp_path / "fit", tmp_path / "triplets")
     export = export_policy(last_checkpoint(tmp_path / "fit"), tmp_path / "export", {"name": "small"})
     result = first_chunk_check(export, tmp_path / "collect", tmp_path / "fit", layouts=1)
     assert result["evaluation"]["layouts"] == 1 and result["training"]["layouts"] == 1

@@ -3,6 +3,7 @@
 import dataclasses
 import json
 import math
+import shutil
 from pathlib import Path
 
 import av
@@ -16,14 +17,14 @@ from evaluation.config import METRICS, TRAJECTORY_PNG, EvalConfig, validate_eval
 from evaluation.envs import episode_env_seed
 from evaluation.metrics import squared_jerk, target_jumps, wilson_interval
 from evaluation.run import evaluate_policy
-from models.act.configuration_act import FROM_DATASET, TINY_SIZE
 from models.export import export_policy
+from models.tiny import FROM_DATASET, TINY_ACT
 from train.checkpoint import last_checkpoint
 from train.config import Config
 from train.loop import FitConfig, fit
 from train.stages import run_evaluate
 
-TINY = {**TINY_SIZE, **FROM_DATASET, "text": {"mode": "none"}}
+TINY = {**TINY_ACT, **FROM_DATASET, "text": {"mode": "none"}}
 PRESET_KEYS = {
     "episodes",
     "successes",
@@ -272,3 +273,39 @@ def test_a_successful_rollout_stops_when_the_env_succeeds_and_the_plan_is_done()
     assert [s["success_rate"] for s in m["subtask_success"]] == [1.0, 1.0]
     assert m["forward_latency_s"]["n"] == math.ceil(result.steps / 4) and m["latency_s"]["n"] == result.steps
     assert len(result.ee) == result.steps + 1 and m["jerk"]["n"] == result.steps - 2
+
+
+def _stderr_lines(proc) -> list[str]:
+    return [line for line in proc.stderr.splitlines() if line.strip()]
+
+
+def test_stage_evaluate_in_a_process_ends_with_the_metrics_path(exported, tmp_path, train_cli):
+    """As a user runs it (two rollout processes): the last line printed, on either stream, is metrics.json's path."""
+    proc = train_cli(
+        "stage=evaluate",
+        f"checkpoint={exported}",
+        f"workdir={tmp_path / 'w'}",
+        "eval.episodes=1",
+        "eval.presets=[clean]",
+        "eval.max_steps=5",
+        "eval.workers=2",
+        "eval.videos=0",
+        "eval.trajectory_steps=0",
+        cwd=tmp_path,
+    )
+    assert proc.returncode == 0, proc.stderr
+    out = [line for line in proc.stdout.splitlines() if line.strip()]
+    assert Path(out[-1]) == tmp_path / "w" / "evaluate" / METRICS and Path(out[-1]).is_file()
+    noise = [line for line in _stderr_lines(proc) if "leaked" in line or "Warning" in line]
+    assert not noise, proc.stderr
+
+
+def test_a_truncated_weights_file_is_one_line_naming_it(exported, tmp_path, train_cli):
+    broken = tmp_path / "broken"
+    shutil.copytree(exported, broken)
+    weights = broken / "model.safetensors"
+    weights.write_bytes(weights.read_bytes()[: weights.stat().st_size // 2])
+    proc = train_cli("stage=evaluate", f"checkpoint={broken}", f"workdir={tmp_path / 'w'}", cwd=tmp_path)
+    assert proc.returncode == 2, proc.stderr
+    lines = _stderr_lines(proc)
+    assert len(lines) == 1 and lines[0].startswith(f"error: {weights}: not a readable safetensors file"), proc.stderr

@@ -16,3 +16,23 @@ def small_triplets(base: Path, episodes: int = 3, seed: int = 1) -> Path:
     segment_dataset(base / "segment", SegmentConfig(), base / "collect")
     build_triplets(base / "triplets", TripletsConfig(views_as_episodes=False, preview=False), base / "segment")
     return base / "triplets"
+
+
+def put_nan_in_action(root: Path, episode: int, frame: int, dim: int = 2) -> None:
+    """Overwrite one action value of a LeRobotDataset's parquet with NaN (a malformed dataset, as users meet them)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from data.keys import ACTION
+
+    for path in sorted((root / "data").rglob("*.parquet")):
+        table = pq.read_table(path)
+        episodes = table.column("episode_index").to_pylist()
+        if episode not in episodes:
+            continue
+        rows = table.column(ACTION).to_pylist()
+        rows[episodes.index(episode) + frame][dim] = float("nan")
+        column = pa.array(rows, type=table.schema.field(ACTION).type)
+        pq.write_table(table.set_column(table.schema.get_field_index(ACTION), ACTION, column), path)
+        return
+    raise ValueError(f"{root} has no episode {episode}")

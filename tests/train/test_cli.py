@@ -63,9 +63,13 @@ def test_bad_input_stops_with_one_line(tmp_path, train_cli, override, message):
         ("policy.localization.weight=-1", "policy: invalid ActConfig: localization.weight"),
         ("fit.rollout_every=-1", "fit.rollout_every=-1 must be >= 0"),
         ("policy.vision.peak_window=-1", "policy: invalid ActConfig: vision.peak_window must be >= 0"),
+        ("fit.steps=0", "fit.steps=0 must be >= 1"),
+        ("eval.episodes=0", "eval.episodes=0 must be at least 1"),
+        ("eval.execution=jump", "eval.execution='jump' is not valid; allowed: naive, ensemble, align, shift"),
+        ("segment.masks=magic", "segment.masks='magic' is invalid; allowed: auto, sim, dataset_key, sam"),
     ],
 )
-def test_bad_fit_settings_stop_stage_all_before_collect(tmp_path, train_cli, override, message):
+def test_bad_settings_stop_stage_all_before_collect(tmp_path, train_cli, override, message):
     proc = train_cli("stage=all", f"workdir={tmp_path / 'w'}", override, cwd=tmp_path)
     assert proc.returncode == 2, proc.stderr
     lines = [line for line in proc.stderr.splitlines() if line.strip()]
@@ -80,3 +84,22 @@ def test_foreign_output_folder_stops(tmp_path, train_cli):
     assert proc.returncode == 2
     assert "is not a completed 'collect' output" in proc.stderr
     assert (tmp_path / "w" / "collect" / "notes.txt").read_text() == "mine"
+
+
+def test_a_malformed_dataset_is_one_line_naming_episode_frame_and_key(tmp_path, train_cli):
+    from helpers.datasets import put_nan_in_action
+
+    from data.collect import CollectConfig, collect_demonstrations
+    from data.sim.config import EnvConfig
+
+    root = tmp_path / "demos"
+    collect_demonstrations(root, CollectConfig(episodes=2, workers=0, contact_sheet=False), EnvConfig(), seed=3)
+    put_nan_in_action(root, episode=1, frame=4, dim=0)
+    # A dataset without stage=segment's output: the policy trains without localisation targets.
+    no_targets = ("policy.localization.enabled=false", "policy.vision.position_teacher=0")
+    overrides = (f"workdir={tmp_path / 'w'}", f"fit.dataset={root}", "debug=true", *no_targets)
+    proc = train_cli("stage=fit", *overrides, cwd=tmp_path)
+    assert proc.returncode == 2, proc.stderr
+    lines = [line for line in proc.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1, proc.stderr
+    assert lines[0] == f"error: {root}: episode 1, frame 4: non-finite value in 'action' (dimension 0: nan)"

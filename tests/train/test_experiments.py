@@ -82,15 +82,15 @@ def test_every_cell_s_evaluation_settings_are_accepted_by_the_inference_wrapper(
     import torch
 
     from data.keys import ACTION, OBS_STATE
-    from models.act.configuration_act import TINY_SIZE
     from models.inference import InferencePolicy
     from models.policy import make_policy
+    from models.tiny import TINY_ACT
 
     stats = {key: {"mean": [0.0] * 4, "std": [1.0] * 4} for key in (OBS_STATE, ACTION)}
     for preset, overrides in SWEEPS[table]:
         cfg = _compose(preset, overrides)
         tiny = {
-            **TINY_SIZE,
+            **TINY_ACT,
             "cameras": ["top"],
             "state_dim": 4,
             "action_dim": 4,

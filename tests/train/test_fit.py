@@ -12,7 +12,7 @@ import pytest
 import torch
 from safetensors.torch import load_file
 
-from models.act.configuration_act import FROM_DATASET, TINY_SIZE
+from models.tiny import FROM_DATASET, TINY_ACT
 from train.checkpoint import last_checkpoint
 from train.local_processes import free_port
 from train.loop import FitConfig, fit
@@ -23,7 +23,7 @@ NO_LOCALISATION = ("policy.localization.enabled=false", "policy.vision.position_
 ROOT = Path(__file__).resolve().parents[2]
 # Small enough to take a step in well under a second on 2 cores; dropout and the CVAE off where a test
 # compares runs whose random draws legitimately differ (DDP ranks).
-TINY = {**TINY_SIZE, **FROM_DATASET, "text": {"mode": "none"}}
+TINY = {**TINY_ACT, **FROM_DATASET, "text": {"mode": "none"}}
 
 
 def _fit_cfg(**overrides) -> FitConfig:
