@@ -16,14 +16,22 @@ def lr_factor(step: int, warmup: int, total: int, min_ratio: float) -> float:
 
 
 class Ema:
-    """Exponential moving average of the floating-point state (weights and buffers)."""
+    """Exponential moving average of the trained weights; the rest of the state (frozen weights, buffers) is the
+    model's own, copied.
+
+    Only trained parameters are averaged: lerp of a tensor with itself is not bit-exact (-0.0 becomes +0.0), and an
+    export keeps a frozen pretrained model's weights in its folder only when they equal the pretrained ones byte
+    for byte (models/export.py: weights_in_folders), so averaged frozen weights made EMA exports unloadable."""
 
     def __init__(self, model: torch.nn.Module, decay: float):
         self.decay = decay
-        self.state = {k: v.detach().clone() for k, v in model.state_dict().items() if v.is_floating_point()}
+        self.averaged = {name for name, p in model.named_parameters() if p.requires_grad and p.is_floating_point()}
+        self.state = {k: v.detach().clone() for k, v in model.state_dict().items()}
 
     @torch.no_grad()
     def update(self, model: torch.nn.Module) -> None:
         for k, v in model.state_dict().items():
-            if k in self.state:
+            if k in self.averaged:
                 self.state[k].lerp_(v.detach(), 1 - self.decay)
+            elif k in self.state:
+                self.state[k].copy_(v.detach())
