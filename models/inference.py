@@ -338,7 +338,7 @@ class InferencePolicy:
     def predict_chunk(self, obs: Mapping[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
         """The whole chunk the policy predicts for `obs` under the current sub-task's instruction, executing none of
         it (no step is counted, nothing is ensembled): actions (k, D) float32 in the dataset's units, valid_prob (k,).
-        For diagnostics such as `train.diagnose`; a controller steps with `__call__`."""
+        For diagnostics such as `evaluation.diagnose`; a controller steps with `__call__`."""
         if self.plan is None:
             raise RuntimeError("no plan yet: call reset(plan=[...]) before predict_chunk")
         self._check_obs(obs)
