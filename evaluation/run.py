@@ -96,9 +96,10 @@ def evaluate_policy(checkpoint: Path, cfg: EvalConfig, env_cfg, out_dir: Path, s
         with mp.get_context("spawn").Pool(cfg.workers, initializer=init_worker, initargs=(*init, True)) as pool:
             for result in pool.imap_unordered(run_task, tasks):
                 collect(result)
-            # Let the workers exit on their own (the context manager would terminate them): a terminated worker
-            # leaves its semaphore to the resource tracker, whose "leaked semaphore" warning then followed the
-            # metrics path that stage=evaluate prints last.
+            # Let the workers exit on their own: the context manager terminates them, and a worker killed while it
+            # holds a semaphore leaves it to the resource tracker, which warns ("leaked semaphore") after the
+            # metrics path that stage=evaluate prints last. The CLI test of that last line passed with and without
+            # these two calls on 2026-12-18 (1 preset, 1 episode, 2 workers), so the warning's trigger is not pinned.
             pool.close()
             pool.join()
 

@@ -241,7 +241,7 @@ def fit(
                 optimizer.step()
             scheduler.step()
             if ema is not None:
-                ema.update(policy)
+                ema.update(policy, step)
             step_s += time.perf_counter() - started
             samples += per_step * world.world
             record = {**mean_over_ranks(sums, world), "grad_norm": float(grad_norm), "lr": scheduler.get_last_lr()[-1]}

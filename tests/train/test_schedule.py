@@ -22,8 +22,21 @@ def test_ema_averages_trained_weights_and_keeps_frozen_ones_byte_for_byte():
     with torch.no_grad():
         model[0].weight.add_(1.0)
         model.steps += 3
-    ema.update(model)
+    ema.update(model, step=100)
     assert torch.allclose(ema.state["0.weight"], before + 0.5)
     frozen = ema.state["1.weight"]
     assert frozen.numpy().tobytes() == model[1].weight.detach().numpy().tobytes()
     assert torch.signbit(frozen[0, 0]) and int(ema.state["steps"]) == 3
+
+
+def test_ema_decay_warms_up_so_early_averages_forget_the_initial_weights():
+    ema = Ema(torch.nn.Linear(2, 2), decay=0.999)
+    assert ema.decay_at(0) == 0.1 and abs(ema.decay_at(90) - 0.91) < 1e-12 and ema.decay_at(10**6) == 0.999
+    model = torch.nn.Linear(2, 2)
+    ema = Ema(model, decay=0.999)
+    with torch.no_grad():
+        model.weight.fill_(1.0)
+    for step in range(2000):
+        ema.update(model, step)
+    # A fixed 0.999 would still hold 0.999^2000 = 13.5 % of the initial weights here.
+    assert torch.allclose(ema.state["weight"], torch.ones(2, 2), atol=1e-3)
