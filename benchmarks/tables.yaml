@@ -31,6 +31,7 @@
     - [pixels+loc, focus, true, full, 0, 0.5, true, 0.001, 400, 6000, 3]
     - [pixels+loc, focus, true, full, 0, 0.5, true, 0.001, 600, 3000, 3]
     - [pixels+loc, focus, true, full, 0, 0.5, true, 0.001, 1000, 6000, 3]
+    - [pixels+loc, focus, true, full, 0, 0.5, true, 0.001, 2000, 8000, 3]
     - [pi pixels+loc, focus, true, full, 0, none, none, 0.001, 600, 3000, 3]
   reproduce:
     - .venv/bin/python -m train -m +experiment=ladder_oracle,ladder_pixels_loc collect.episodes=400 fit.steps=6000 fit.lr=0.0003 policy.vision.position_state=false
@@ -38,13 +39,14 @@
     - .venv/bin/python -m train -m +experiment=ladder_pixels_loc,ladder_pixels collect.episodes=400 fit.steps=3000 fit.lr=0.0003 policy.vision.position_state=false
     - .venv/bin/python -m train -m +experiment=ladder_pixels_loc collect.episodes=400 fit.steps=3000 fit.lr=0.0003
     - .venv/bin/python -m train -m +experiment=ladder_pixels_loc collect.episodes=400 fit.steps=3000
-    - .venv/bin/python -m train -m +experiment=ladder_recipe collect.episodes=400
+    - .venv/bin/python -m train -m +experiment=ladder_recipe collect.episodes=400 fit.steps=6000 fit.ema_decay=0 export.use_ema=false
     - .venv/bin/python -m train -m +experiment=ladder_pixels_loc collect.episodes=600 fit.steps=3000
-    - .venv/bin/python -m train -m +experiment=ladder_recipe collect.episodes=1000
+    - .venv/bin/python -m train -m +experiment=ladder_recipe collect.episodes=1000 fit.steps=6000 fit.ema_decay=0 export.use_ema=false
+    - .venv/bin/python -m train -m +experiment=ladder_recipe
     - .venv/bin/python -m train -m +experiment=ladder_pi collect.episodes=600
   notes: >-
     The CPU ACT (configs/policy/act.yaml: dim 128, no VAE, frozen MiniLM, mask head; batch 32) on `pick_place` among
-    3 distractors, 400 to 1000 demonstrations (`demos`), evaluated on 50 `clean` layouts it never saw. `oracle`: the
+    3 distractors, 400 to 2000 demonstrations (`demos`), evaluated on 50 `clean` layouts it never saw. `oracle`: the
     policy reads the sub-task's true object positions (no pixels); if it fails, the bug is in the data, actions,
     chunking or evaluation. `pixels+loc`: the focus backbone (a GroupNorm conv net with FiLM from the instruction,
     heat maps, keypoints and position tokens; models/common/focus.py) whose heat maps learn the segment masks and
@@ -57,7 +59,8 @@
     robot state, which places the wrist camera (`policy.vision.position_state`). `lr`: `fit.lr` (warm-up 200 steps,
     then cosine). Closed-loop success on 20 of the same layouts every 1000 steps is in each run's fit/rollouts.jsonl
     (and the issue notes). The 6000-step cells ran two at a time with one thread each (hence ~70-80 samples/s; alone
-    with 2 threads the focus ACT trained at 100-155).
+    with 2 threads the focus ACT trained at 100-155). The 2000-demonstration, 8000-step cell (`+experiment=ladder_recipe`)
+    also exports an EMA of the weights (decay 0.999); every other cell exports the raw weights.
 
 - name: tuning
   title: 0b. The ResNet-18 ACT, in distribution
