@@ -67,8 +67,12 @@ def test_the_cells_of_a_table_compose_with_distinct_labels_and_outputs(table):
                 node = cfg
                 for part in key.split("."):
                     node = node[part] if isinstance(node, dict) else getattr(node, part)  # cfg.policy is a dict
-                shown = str(node).lower() if isinstance(node, bool) else str(node)  # Hydra spells booleans false/true
-                assert shown == value, (preset, override)
+                if isinstance(node, bool):
+                    assert str(node).lower() == value, (preset, override)  # Hydra spells booleans false/true
+                elif isinstance(node, float):
+                    assert node == float(value), (preset, override)  # `fit.ema_decay=0` reaches a float field as 0.0
+                else:
+                    assert str(node) == value, (preset, override)
     assert len(set(labels)) == len(labels), labels
     assert len(set(outputs)) == len(outputs), outputs
     # The README's "not run" rows are exactly the cells these commands make.
