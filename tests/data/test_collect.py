@@ -113,6 +113,7 @@ def test_contact_sheet_written(dataset_root):
     assert sheet is not None and sheet.shape[0] > 4 * 2 * ENV.height
 
 
+@pytest.mark.slow
 def test_cli_collect_then_reuse(tmp_path, train_cli):
     args = ["stage=collect", f"workdir={tmp_path}", "collect.task=stack", "collect.episodes=4"]
     first = train_cli(*args, "seed=0")

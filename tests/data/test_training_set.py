@@ -63,6 +63,7 @@ def _samples_of(ds: ChunkDataset, episode: int) -> list[dict]:
     return [s for s in (ds[i] for i in range(len(ds))) if int(s["episode_index"]) == episode]
 
 
+@pytest.mark.slow
 def test_actions_are_the_datasets_next_k_and_the_tail_is_padded(source):
     ds = _ds(source, views="full", cache=False, pad_at="episode")  # labels need no pixels
     for ep in range(source.num_episodes):

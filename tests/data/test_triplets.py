@@ -136,6 +136,7 @@ def test_bad_fill_is_named(segment_root, tmp_path):
     assert not (tmp_path / "bad").exists()
 
 
+@pytest.mark.slow
 def test_cli_collect_segment_triplets(tmp_path, train_cli):
     def run(*args):
         proc = train_cli(*args, f"workdir={tmp_path}")

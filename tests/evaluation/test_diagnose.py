@@ -56,6 +56,7 @@ def test_the_expert_itself_scores_zero_error_and_the_same_heading():
         double.env.close()
 
 
+@pytest.mark.slow
 def test_script_reports_training_held_out_and_evaluation_layouts(triplets, tmp_path):
     run = tmp_path / "run"
     cfg = FitConfig(repo_id="local/tabletop", steps=1, batch_size=2, val_every=10, warmup_steps=1, logger="none")

@@ -152,6 +152,7 @@ def evaluated(exported, tmp_path_factory) -> Path:
     return evaluate_policy(exported, EvalConfig(**SMALL, workers=2), EnvConfig(), out, seed=0)
 
 
+@pytest.mark.slow
 def test_evaluate_policy_writes_every_metric(evaluated, exported):
     out = evaluated.parent
     metrics = json.loads(evaluated.read_text())
@@ -279,6 +280,7 @@ def _stderr_lines(proc) -> list[str]:
     return [line for line in proc.stderr.splitlines() if line.strip()]
 
 
+@pytest.mark.slow
 def test_stage_evaluate_in_a_process_ends_with_the_metrics_path(exported, tmp_path, train_cli):
     """As a user runs it (two rollout processes): the last line printed, on either stream, is metrics.json's path."""
     proc = train_cli(

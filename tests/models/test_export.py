@@ -47,6 +47,7 @@ def _batch(config: dict) -> dict:
     return batch
 
 
+@pytest.mark.slow
 def test_exported_predictions_equal_training_ones(trained, tmp_path):
     record = read_policy_config(trained)
     in_training = make_policy("act", record["config"], stats=None)
@@ -192,6 +193,7 @@ def test_shape_mismatch_is_named(trained, tmp_path):
         load_exported(out)
 
 
+@pytest.mark.slow
 def test_cli_export_writes_checkpoints_name(trained, tmp_path, train_cli):
     workdir = trained.parents[2]  # .../fit/checkpoints/<step> -> the workdir holding fit/
     proc = train_cli("stage=export", f"workdir={workdir}", "name=demo", cwd=tmp_path)

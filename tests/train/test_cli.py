@@ -45,6 +45,7 @@ def test_compose_rejects_unknown_stage_and_key():
         ("collect.shift=fog", "collect.shift='fog' is not a shift preset"),
     ],
 )
+@pytest.mark.slow
 def test_bad_input_stops_with_one_line(tmp_path, train_cli, override, message):
     proc = train_cli("stage=collect", f"workdir={tmp_path / 'w'}", override, cwd=tmp_path)
     assert proc.returncode == 2, proc.stderr
@@ -69,6 +70,7 @@ def test_bad_input_stops_with_one_line(tmp_path, train_cli, override, message):
         ("segment.masks=magic", "segment.masks='magic' is invalid; allowed: auto, sim, dataset_key, sam"),
     ],
 )
+@pytest.mark.slow
 def test_bad_settings_stop_stage_all_before_collect(tmp_path, train_cli, override, message):
     proc = train_cli("stage=all", f"workdir={tmp_path / 'w'}", override, cwd=tmp_path)
     assert proc.returncode == 2, proc.stderr
@@ -86,6 +88,7 @@ def test_foreign_output_folder_stops(tmp_path, train_cli):
     assert (tmp_path / "w" / "collect" / "notes.txt").read_text() == "mine"
 
 
+@pytest.mark.slow
 def test_a_malformed_dataset_is_one_line_naming_episode_frame_and_key(tmp_path, train_cli):
     from helpers.datasets import put_nan_in_action
 

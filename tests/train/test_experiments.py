@@ -50,6 +50,7 @@ def test_every_preset_is_in_a_reproduce_command():
     assert all(SWEEPS.values())
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("table", sorted(SWEEPS))
 def test_the_cells_of_a_table_compose_with_distinct_labels_and_outputs(table):
     spec = next(s for s in TABLES if s.name == table)
@@ -79,6 +80,7 @@ def test_the_cells_of_a_table_compose_with_distinct_labels_and_outputs(table):
     assert set(spec.planned) == set(labels) and len(spec.planned) == len(labels), (spec.planned, labels)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("table", sorted(SWEEPS))
 def test_every_cell_s_evaluation_settings_are_accepted_by_the_inference_wrapper(table):
     """What stage=evaluate hands InferencePolicy (execution, offset, switching, eval.policy_opts) is valid for
@@ -130,6 +132,7 @@ def test_cells_that_share_a_training_share_its_workdir():
     assert len({c.workdir for c in trained}) == len(trained)
 
 
+@pytest.mark.slow
 def test_an_experiment_preset_runs_end_to_end_into_its_results_file(tmp_path, train_cli):
     """`+experiment=tuning` at debug sizes: data, fit, export, evaluate, and the cell with its command."""
     results = tmp_path / "results"

@@ -42,6 +42,7 @@ def _fit_cfg(**overrides) -> FitConfig:
     return FitConfig(**{**base, **overrides})
 
 
+@pytest.mark.slow
 def test_cli_debug_fit_trains_checkpoints_and_plots(triplets, tmp_path, train_cli):
     proc = train_cli(
         "stage=fit", f"workdir={tmp_path}", "policy=act", "debug=true", f"fit.dataset={triplets}", *NO_LOCALISATION
@@ -59,6 +60,7 @@ def test_cli_debug_fit_trains_checkpoints_and_plots(triplets, tmp_path, train_cl
     assert again.returncode == 0 and "reusing the completed run" in again.stdout
 
 
+@pytest.mark.slow
 def test_killed_run_resumes_to_the_same_weights(triplets, tmp_path, train_cli):
     args = [
         "stage=fit",
@@ -114,6 +116,7 @@ def test_killed_run_resumes_to_the_same_weights(triplets, tmp_path, train_cli):
         assert torch.equal(a[key], b[key]), key
 
 
+@pytest.mark.slow
 def test_ddp_two_processes_match_one_on_the_combined_batch(triplets, tmp_path, train_cli):
     """torchrun with 2 CPU processes (gloo), batch 2 each, against one process with batch 4."""
     common = [
@@ -209,6 +212,7 @@ def test_nan_loss_stops_with_step_and_keeps_the_last_checkpoint(triplets, tmp_pa
     assert last_checkpoint(tmp_path / "run").name == "000002"
 
 
+@pytest.mark.slow
 def test_rollouts_run_on_saved_checkpoints_and_reach_the_log(triplets, tmp_path):
     calls = []
 
@@ -225,6 +229,7 @@ def test_rollouts_run_on_saved_checkpoints_and_reach_the_log(triplets, tmp_path)
     assert summary["steps"] == 6
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("amp", "autocast"), [("auto", False), ("bf16", True)])
 def test_cpu_fit_autocasts_to_bf16_only_when_asked(triplets, tmp_path, monkeypatch, amp, autocast):
     from models.act.modeling_act import ActPolicy
@@ -263,6 +268,7 @@ def test_dimension_mismatch_names_the_setting(triplets, tmp_path):
         fit(_fit_cfg(), "act", {**TINY, "state_dim": 7}, tmp_path / "run", triplets)
 
 
+@pytest.mark.slow
 def test_wandb_logger_writes_an_offline_run(triplets, tmp_path, train_cli):
     proc = train_cli(
         "stage=fit",
@@ -287,6 +293,7 @@ def test_wandb_logger_writes_an_offline_run(triplets, tmp_path, train_cli):
         (("policy.localization.enabled=false",), "policy.vision.position_teacher=0.5 needs the true object positions"),
     ],
 )
+@pytest.mark.slow
 def test_privileged_training_without_segment_output_stops_with_one_line(
     triplets, tmp_path, train_cli, overrides, message
 ):

@@ -7,6 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 import torch
 from safetensors.torch import load_file
 
@@ -19,6 +20,7 @@ from train.loop import FitConfig, fit
 ROOT = Path(__file__).resolve().parents[2]
 
 
+@pytest.mark.slow
 def test_cli_debug_fit_exports_and_evaluates_with_align_and_the_checker(triplets, tmp_path, train_cli):
     work = tmp_path / "w"
     proc = train_cli(
@@ -111,6 +113,7 @@ def _fit(run_dir: Path, dataset: Path, vision: str, steps: int) -> dict:
     return fit(cfg, "pi", policy, run_dir, dataset)
 
 
+@pytest.mark.slow
 def test_resumed_pi_fit_equals_an_uninterrupted_one(triplets, tmp_path):
     vision = str(
         save_tiny_vision_tower(tmp_path / "vision", image_size=32, patch_size=16, hidden_size=32, intermediate_size=64)

@@ -2,10 +2,13 @@
 
 import json
 
+import pytest
+
 # These fits read a triplets dataset without its segment output: no localisation targets to learn from.
 NO_LOCALISATION = ("policy.localization.enabled=false", "policy.vision.position_teacher=0")
 
 
+@pytest.mark.slow
 def test_submitit_local_multirun_of_two_tiny_fits(triplets, tmp_path, train_cli):
     tiny = {
         "dim_model": 32,
@@ -42,6 +45,7 @@ def test_submitit_local_multirun_of_two_tiny_fits(triplets, tmp_path, train_cli)
         assert (tmp_path / f"seed_{seed}" / "fit" / "checkpoints" / "last").is_file()
 
 
+@pytest.mark.slow
 def test_submitit_job_killed_mid_run_resumes_when_relaunched(triplets, tmp_path):
     import os
     import signal

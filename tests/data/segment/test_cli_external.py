@@ -1,5 +1,6 @@
 """`stage=segment source=<external LeRobotDataset> segment.masks=dataset_key`, then `stage=triplets`, via the CLI."""
 
+import pytest
 from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
 from data import keys
@@ -7,6 +8,7 @@ from data.segment.layout import read_segments, read_summary
 from data.triplets import view_key
 
 
+@pytest.mark.slow
 def test_external_dataset_through_segment_and_triplets(external, tmp_path, train_cli):
     source, _ = external
 

@@ -10,6 +10,7 @@ from .helpers import run_expert
 SEEDS = range(20)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("task", TASK_FAMILIES)
 def test_expert_solves_family(task):
     # Small single-camera images: the success rate does not depend on rendering.

@@ -7,6 +7,7 @@ on 2 cores. Measurements are in eval mode (z = 0, no dropout) on fresh noise, no
 
 from __future__ import annotations
 
+import pytest
 import torch
 
 # Bounds. Measured on the dev machine (2 CPU cores, seed 0, 300 steps, DoRA text + BCA + TSA + CVAE): L1 0.94 -> 0.064
@@ -31,6 +32,7 @@ def _fit(make_config, helpers, episodes, steps: int, text: bool | str = False, *
     return policy, before, after
 
 
+@pytest.mark.slow
 def test_overfits_tiny_dataset_and_learns_termination(make_config, helpers, make_episodes):
     """18 samples with padded tails: L1 and BCE fall >= 5x in 300 steps; the mask generalises to unseen frames."""
     episodes = make_episodes(size=48)
