@@ -234,6 +234,16 @@ def update_readme(readme: Path, results_dir: Path, check: bool = False) -> bool:
 # ---------------------------------------------------------------------------------------------------- plots
 
 
+def _save(fig, path: Path) -> Path:
+    """Lay out, write and close one figure; returns its path."""
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def plot_results(results_dir: Path, out_dir: Path) -> list[Path]:
     import matplotlib
 
@@ -261,10 +271,7 @@ def plot_results(results_dir: Path, out_dir: Path) -> list[Path]:
         ax.set_ylabel("success rate (95 % CI)")
         ax.set_title("Success vs shift preset per training variant")
         ax.legend(fontsize=7)
-        fig.tight_layout()
-        written.append(out_dir / PLOTS["views"])
-        fig.savefig(written[-1], dpi=110)
-        plt.close(fig)
+        written.append(_save(fig, out_dir / PLOTS["views"]))
     chunking = tables.get("chunking")
     if chunking:
         fig, ax = plt.subplots(figsize=(6, 3.4))
@@ -292,8 +299,5 @@ def plot_results(results_dir: Path, out_dir: Path) -> list[Path]:
         ax.set_ylabel("mean boundary jump (m)")
         ax.set_title("Chunk-boundary jump vs alignment offset (clean)")
         ax.legend(fontsize=8)
-        fig.tight_layout()
-        written.append(out_dir / PLOTS["chunking"])
-        fig.savefig(written[-1], dpi=110)
-        plt.close(fig)
+        written.append(_save(fig, out_dir / PLOTS["chunking"]))
     return written

@@ -60,6 +60,4 @@ def triplets(tmp_path_factory) -> Path:
     """A 3-episode triplets dataset made by the real stages, shared by the fit, launcher and diagnosis tests."""
     from helpers.datasets import small_triplets
 
-    path = small_triplets(tmp_path_factory.mktemp("fit"))
-    _normal_priority()  # the writer ran AV1 as this process (see _normal_priority)
-    return path
+    return small_triplets(tmp_path_factory.mktemp("fit"))
