@@ -23,6 +23,7 @@ import numpy as np
 
 from data.errors import ConfigError
 from data.hooks import load_callable
+from data.keys import object_ids
 from data.scene_graph import (
     CONTAINER_SHAPES,
     DEFAULT_SIZE,
@@ -235,7 +236,7 @@ def visible_ids(masks: Mapping[str, np.ndarray], frame: int, min_px: int) -> set
     seen: set[int] = set()
     for m in masks.values():
         counts = np.bincount(np.asarray(m[frame]).ravel().astype(np.int64))
-        seen |= {int(i) for i in np.nonzero(counts >= min_px)[0] if i > 0}
+        seen |= set(object_ids(np.nonzero(counts >= min_px)[0]))
     return seen
 
 

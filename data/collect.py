@@ -27,7 +27,7 @@ from tqdm import tqdm
 from data import keys
 from data.errors import ConfigError
 from data.sim.config import EnvConfig
-from data.sim.limits import MAX_OBJECTS, SHIFT_PRESETS, TASK_FAMILIES
+from data.sim.limits import MAX_OBJECTS, SHIFT_PRESETS, TASK_FAMILIES, TRAINING_LOOKS
 from data.writer import create_dataset, finalize, quiet_encoders, remove_staging_images, save_episode
 
 SIDECAR = Path("meta") / "tabletop"
@@ -57,8 +57,10 @@ def validate_collect(cfg: CollectConfig) -> None:
         raise ConfigError(f"collect.task='{cfg.task}' is not a task family; allowed: {', '.join(TASK_FAMILIES)}")
     if cfg.episodes < 1:
         raise ConfigError(f"collect.episodes={cfg.episodes} must be at least 1")
-    if cfg.shift not in SHIFT_PRESETS:
-        raise ConfigError(f"collect.shift='{cfg.shift}' is not a shift preset; allowed: {', '.join(SHIFT_PRESETS)}")
+    if cfg.shift not in SHIFT_PRESETS + TRAINING_LOOKS:
+        raise ConfigError(
+            f"collect.shift='{cfg.shift}' is not a shift preset; allowed: {', '.join(SHIFT_PRESETS + TRAINING_LOOKS)}"
+        )
     if cfg.workers < 0:
         raise ConfigError(f"collect.workers={cfg.workers} must be >= 0")
     if cfg.noise < 0:
@@ -269,7 +271,8 @@ def _sidecar_info(cfg: CollectConfig, env_cfg: EnvConfig, seed: int) -> dict[str
         "state": "end-effector position x, y, z (m, world frame) + gripper closure (0 open .. 1 closed)",
         "action": "absolute end-effector target x, y, z (m, world frame) + gripper command (0 open .. 1 closed)",
         "features": {
-            keys.mask_key("<camera>"): "(H, W) uint8 object instance ids; 0 = no object; id i is objects[i-1]",
+            keys.mask_key("<camera>"): "(H, W) uint8 object instance ids; 0 = no object; id i is objects[i-1]; "
+            f"{keys.ROBOT_INSTANCE} = the gripper",
             keys.GT_OBJECT_POSITIONS: "(max_objects, 3) float32 world positions; row i is instance id i+1; "
             "rows past the episode's object count are zero",
             keys.SUBTASK_INDEX: "(1,) int64 index into the episode's sub-tasks (episodes.jsonl)",

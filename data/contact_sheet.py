@@ -39,6 +39,8 @@ def overlay_mask(image: np.ndarray, mask: np.ndarray, alpha: float = 0.55) -> np
     for instance in np.unique(mask):
         if instance == 0:
             continue
+        if instance == keys.ROBOT_INSTANCE:  # the gripper: outlined, not tinted
+            continue
         colour = _PALETTE[(int(instance) - 1) % len(_PALETTE)].astype(np.float32)
         where = mask == instance
         out[where] = (1 - alpha) * out[where] + alpha * colour

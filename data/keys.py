@@ -41,8 +41,19 @@ def view_key(camera: str, view: str) -> str:
 
 
 def mask_key(camera: str) -> str:
-    """``ground_truth.masks.<camera>``: (H, W) uint8 instance ids, 0 = no object (table, gripper, sky)."""
+    """``ground_truth.masks.<camera>``: (H, W) uint8 instance ids, 0 = no object (table, sky), ROBOT_INSTANCE = the
+    gripper (datasets collected before it existed have 0 there too)."""
     return f"{GT_PREFIX}.masks.{camera}"
+
+
+# Id of the robot's own pixels in instance masks: never an object (objects are 1..MAX_OBJECTS), so no sub-task names
+# it; object-level augmentation keeps these pixels with the sub-task's objects (data/sample_augment.py).
+ROBOT_INSTANCE = 255
+
+
+def object_ids(ids) -> list[int]:
+    """The object instance ids among `ids` (0 = no object and ROBOT_INSTANCE left out), as ints."""
+    return [int(i) for i in ids if 0 < int(i) < ROBOT_INSTANCE]
 
 
 # Localisation targets a training set adds where it knows the sub-task's objects (issue 17; never a policy input):

@@ -1,6 +1,7 @@
 """`masks=sim`: the simulator's ground-truth instance masks (`ground_truth.masks.<cam>`, written by collect).
 
-Instance ids are those of the episode's objects (id i is objects[i-1]); 0 is table, gripper and sky.
+Instance ids are those of the episode's objects (id i is objects[i-1]); 0 is table and sky, ROBOT_INSTANCE (255) the
+gripper (0 in datasets collected before it was marked).
 Every instance is kept, distractors included: which ids a frame needs is the sub-task's `relevant_ids`.
 """
 

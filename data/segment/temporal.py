@@ -32,6 +32,7 @@ import numpy as np
 
 from data import keys
 from data.hooks import load_callable
+from data.keys import object_ids
 from data.segment.config import SegmentConfig, SegmentConfigError
 from data.segment.layout import Subtask
 
@@ -277,7 +278,7 @@ def refine_targets_from_masks(subtasks: list[Subtask], masks: dict[str, np.ndarr
         first, last = cam_masks[place.start], cam_masks[place.end]
         best, best_move = 0, 0.0
         for inst in np.unique(np.concatenate([np.unique(first), np.unique(last)])):
-            if inst == 0 or not (first == inst).any() or not (last == inst).any():
+            if not object_ids([inst]) or not (first == inst).any() or not (last == inst).any():
                 continue
             move = float(np.linalg.norm(_centroid(first == inst) - _centroid(last == inst)))
             if move > best_move:

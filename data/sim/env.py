@@ -9,7 +9,7 @@ import math
 import gymnasium as gym
 import numpy as np
 
-from data.keys import OBS_STATE, image_key
+from data.keys import OBS_STATE, ROBOT_INSTANCE, image_key
 from data.sim.limits import CAMERAS, RESOLUTION_RANGE
 from data.sim.mujoco_gl import mujoco
 from data.sim.render import SceneRenderer
@@ -36,7 +36,8 @@ class TabletopEnv(gym.Env):
     float32}``, state = end-effector position (m, world) + gripper closure in [0, 1] (0 open).
     Action: (4,) float32, absolute end-effector target (x, y, z) in m (clipped to the workspace
     box ``EE_LOW``..``EE_HIGH``) + gripper command in [0, 1] (0 open, 1 closed).
-    Info: ``masks`` {cam: (H, W) uint8 instance ids} if ``render_masks``, ``success`` bool,
+    Info: ``masks`` {cam: (H, W) uint8 instance ids, the gripper ``ROBOT_INSTANCE``} if
+    ``render_masks``, ``success`` bool,
     ``subtask_success`` list[bool] (latched: the sub-task's end state was reached at some step of
     this episode), ``object_positions`` (N, 3) float32 body positions of ``self.objects``."""
 
@@ -155,7 +156,7 @@ class TabletopEnv(gym.Env):
         the current state, whatever ``cameras``/``render_masks`` say."""
         if camera not in CAMERAS:
             raise ValueError(f"camera={camera!r} is unknown; allowed values: {', '.join(CAMERAS)}")
-        return self._renderer.render(self.data, camera, self._geom_instance)
+        return self._renderer.render(self.data, camera, self._geom_mask_id)
 
     def close(self):
         self._renderer.close()
@@ -191,6 +192,12 @@ class TabletopEnv(gym.Env):
         body_instance = np.zeros(m.nbody, np.uint8)
         body_instance[self._object_bodies] = [o.instance_id for o in self.objects]
         self._geom_instance = body_instance[m.geom_bodyid]
+        # The masks also mark the gripper (ROBOT_INSTANCE), so augmentation can keep it; the success checker
+        # reads objects only.
+        robot = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, b) for b in ("gripper", "finger_left", "finger_right")]
+        body_mask_id = body_instance.copy()
+        body_mask_id[robot] = ROBOT_INSTANCE
+        self._geom_mask_id = body_mask_id[m.geom_bodyid]
         pads = tuple(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, g) for g in ("pad_left", "pad_right"))
         self._checker = SuccessChecker(m, self.objects, self.task_spec.subtasks,
                                        list(self._object_bodies), self._geom_instance, pads)
@@ -199,7 +206,7 @@ class TabletopEnv(gym.Env):
         obs, masks = {}, {}
         for camera in self.cameras:
             rgb, mask = self._renderer.render(
-                self.data, camera, self._geom_instance if self.render_masks else None)
+                self.data, camera, self._geom_mask_id if self.render_masks else None)
             obs[image_key(camera)] = rgb
             if self.render_masks:
                 masks[camera] = mask

@@ -4,6 +4,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from data.keys import ROBOT_INSTANCE
 from data.sim import TabletopEnv
 
 
@@ -44,8 +45,8 @@ def test_mask_matches_drawn_object(env, camera, seed):
         assert iou > 0.95, f"{camera}: {obj.name} mask IoU {iou:.3f}"
         checked += 1
     assert checked >= (3 if camera == "top" else 1)
-    # Ids are exactly those of env.objects; everything else (table, gripper, sky) is 0.
-    assert set(np.unique(mask)) <= {0} | {o.instance_id for o in env.objects}
+    # Ids are exactly those of env.objects and the gripper's; everything else (table, sky) is 0.
+    assert set(np.unique(mask)) <= {0, ROBOT_INSTANCE} | {o.instance_id for o in env.objects}
 
 
 def test_multi_geom_receptacle_is_one_instance(env):
@@ -59,7 +60,7 @@ def test_multi_geom_receptacle_is_one_instance(env):
     assert all((mask == o.instance_id).any() for o in bowl_like)
 
 
-def test_gripper_and_table_are_background(env):
+def test_the_gripper_is_marked_and_the_table_is_background(env):
     env.reset(seed=3)
     _, mask = env.render_camera("top")
     bodies = [
@@ -74,7 +75,9 @@ def test_gripper_and_table_are_background(env):
     env.model.geom_rgba[gripper_geoms] = saved
     recoloured = np.any(before != after, axis=-1)
     assert recoloured.sum() > 20  # the gripper is in view
-    assert (mask[recoloured] == 0).mean() > 0.99
+    assert (mask[recoloured] == ROBOT_INSTANCE).mean() > 0.95  # its pixels carry the robot's id
+    assert ((mask == ROBOT_INSTANCE) & ~recoloured).sum() <= 0.05 * recoloured.sum()  # and nothing else does
+    assert (mask == 0).mean() > 0.5  # the table (most of the top camera's view): no object, no robot
 
 
 def test_closing_another_env_leaves_masks_intact():
