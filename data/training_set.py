@@ -44,6 +44,7 @@ from data.errors import ConfigError, DatasetError
 from data.focus_targets import SubtaskTargets, load_instances, mask_cameras, subtask_targets
 from data.frame_cache import FrameStore
 from data.keys import ACTION_IS_PAD, VIEWS
+from data.sample_augment import OBJECT_OPS, SampleAugmenter
 from data.sample_views import OBJECT_CROP_SIDE, focus_masks, object_crop, random_shift, view_of_frame
 from data.segment.layout import EpisodeSegments, read_segments
 from data.segment.source import SourceDataset
@@ -57,8 +58,10 @@ from data.training_set_config import (
 )
 from data.training_stats import QUANTILES, lerobot_stats
 from data.training_views import resolve_cameras, resolve_view_keys, uniform
+from data.triplets_index import read_index
 
 VIEW_INDEX = "view_index"
+AUGMENT_STREAM = 1  # the augmentation's random stream of a sample, apart from the random shift's
 EPISODE_INDEX = "episode_index"
 
 # Importable from here, as before the split into modules.
@@ -81,6 +84,12 @@ __all__ = [
     "train_val_datasets",
     "validate_training_set",
 ]
+
+
+def _source_episodes(root: Path) -> dict[int, int]:
+    """{episode: segment episode} of a written triplets dataset (data/triplets_index.py); {} for any other."""
+    index = read_index(root)
+    return index[1] if index else {}
 
 
 def _read_segment_output(segments: Path, dataset_root: Path) -> dict[int, EpisodeSegments]:
@@ -127,6 +136,11 @@ class ChunkDataset(torch.utils.data.Dataset):
         self._segments: dict[int, EpisodeSegments] = (
             _read_segment_output(self.segment_root, src.root) if self.segment_root else {}
         )
+        # A written triplets dataset: its episode e was made from segment episode source_of[e] (augmented copies
+        # share their original's); any other dataset's episodes are the segment output's own.
+        self._source_of = _source_episodes(src.root) if self.segment_root else {}
+        if self._source_of:
+            self._segments = {e: self._segments[s] for e, s in self._source_of.items() if s in self._segments}
         for key in (keys.OBS_STATE, keys.ACTION):
             src.require(key, "the training set", DatasetError)
         n_total = src.num_episodes
@@ -167,9 +181,17 @@ class ChunkDataset(torch.utils.data.Dataset):
         # Views this set draws from: full always, masked / crop where some camera has them.
         have = [v == 0 or any(self._view_keys[c][v] is not None for c in self._cameras) for v in range(3)]
         if self.segment_root is not None:
-            self._mask_cameras = mask_cameras(self.segment_root, episodes, self._cameras, src.root)
+            self._mask_cameras = mask_cameras(self.segment_root, self._mask_episodes(episodes), self._cameras, src.root)
             if self._mask_cameras:
                 have = [True, True, True]
+        if train and cfg.augment.needs_masks and not self._mask_cameras:
+            asked = [op for op in cfg.augment.ops if op in OBJECT_OPS]
+            raise ConfigError(
+                f"{KEY}.augment.ops={list(cfg.augment.ops)}: {', '.join(asked)} need instance masks (stage=segment's "
+                f"output), and the training set of {src.root} has none; allowed without masks: photometric, geometric"
+            )
+        # Training samples only: validation samples (and evaluation, inference) are never augmented.
+        self._augmenter = SampleAugmenter(cfg.augment) if train and cfg.augment.enabled else None
         mode = cfg.views if train else "full"
         self._views = [0] if mode == "full" else [v for v in range(3) if have[v]]
         probs = np.asarray([cfg.view_probs[v] for v in self._views], dtype=np.float64)
@@ -194,9 +216,15 @@ class ChunkDataset(torch.utils.data.Dataset):
         if self._mask_cameras:
             hw = {c: src.image_shape(keys.image_key(c)) for c in self._mask_cameras}
             starts = cols.episode_starts()
-            self._instances = load_instances(self.segment_root, episodes, starts, cols.n_frames, self._mask_cameras, hw)
+            self._instances = load_instances(
+                self.segment_root, self._mask_episodes(episodes), starts, cols.n_frames, self._mask_cameras, hw
+            )
 
     # ------------------------------------------------------------------ construction
+    def _mask_episodes(self, episodes: list[int]) -> list[int]:
+        """The segment output's episode (its masks file) of each of `episodes`."""
+        return [self._source_of.get(e, e) for e in episodes]
+
     def _cache_keys(self) -> list[str]:
         return [self._view_keys[c][v] for c in self._cameras for v in self._views if self._view_keys[c][v]]
 
@@ -291,6 +319,12 @@ class ChunkDataset(torch.utils.data.Dataset):
         shift = self.cfg.shift_pad if self.train else 0
         rng = np.random.default_rng([self.seed, int(self._epoch), i]) if shift else None
         sub = int(targets.sub_of[g]) if targets is not None else -1
+        augmenter = self._augmenter
+        if augmenter is not None:
+            target = targets.objects[sub][0] if targets is not None else 0
+            seen = [(self._frames.frame(self._view_keys[c][0], g), self._instances[c][g] == target)
+                    for c in self._instances] if target > 0 and augmenter.cfg.needs_masks else []
+            augmenter.begin(np.random.default_rng([self.seed, int(self._epoch), i, AUGMENT_STREAM]), seen)
         crop = None  # the target alone, from the first camera that shows it (the object embedding's input)
         for cam in self._cameras:
             key = self._view_keys[cam][view] or self._view_keys[cam][0]
@@ -298,10 +332,14 @@ class ChunkDataset(torch.utils.data.Dataset):
             focus = None
             if cam in self._instances:
                 instances = self._instances[cam][g]
+                if augmenter is not None:  # on the full frame, before a masked / crop view is cut from it
+                    pixels = augmenter.objects(pixels, instances, targets.relevant[sub])
                 focus = focus_masks(instances, targets.objects[sub]) if self.cfg.focus else None
                 if focus is not None and crop is None:
                     crop = object_crop(pixels, focus[0])
                 pixels, focus = view_of_frame(pixels, instances, targets.relevant[sub], VIEWS[view], focus)
+            if augmenter is not None:
+                pixels, focus = augmenter.camera(pixels, focus)
             arrays = random_shift([pixels] if focus is None else [pixels, focus], shift, rng)
             sample[keys.image_key(cam)] = torch.from_numpy(arrays[0])
             if focus is not None:
@@ -359,11 +397,17 @@ def train_val_datasets(
             raise DatasetError(f"{dataset_setting}={source.root} has no episodes")
         train_eps, val_eps = split_episodes(source.num_episodes, cfg.val_fraction, seed, episode_groups(source))
     else:
-        # The episodes segment wrote (all of them, unless it ran with debug=true).
+        # The episodes segment wrote (all of them, unless it ran with debug=true); on a written triplets dataset,
+        # its episodes made from those (augmented copies on their original's side of the split).
         have = sorted(_read_segment_output(Path(segments), source.root))
         if not have:
             raise DatasetError(f"{segments}: stage=segment's output for {source.root} has no episodes")
-        train_i, val_i = split_episodes(len(have), cfg.val_fraction, seed)
+        source_of = _source_episodes(source.root)
+        groups = None
+        if source_of:
+            have = sorted(e for e, s in source_of.items() if s in set(have))
+            groups = [source_of[e] for e in have]
+        train_i, val_i = split_episodes(len(have), cfg.val_fraction, seed, groups)
         train_eps, val_eps = [have[i] for i in train_i], [have[i] for i in val_i]
     opts = {"source": source, "segments": segments}
     train = ChunkDataset(root, repo_id, cfg, train_eps, seed=seed, train=True, **opts)

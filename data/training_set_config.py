@@ -6,6 +6,7 @@ import math
 from dataclasses import dataclass, field
 
 from data.errors import ConfigError
+from data.sample_augment import SampleAugmentConfig, validate_sample_augment
 from data.sample_views import check_shift_pad
 
 VIEW_MODES = ("full", "sample", "all")
@@ -40,6 +41,9 @@ class TrainingSetConfig:
     # With segment output: localisation targets per sample (focus masks per camera, object positions when the
     # dataset has ground_truth.object_positions) for policies that learn where the sub-task's objects are.
     focus: bool = True
+    # Per-sample appearance and geometry augmentation of training samples (data/sample_augment.py; issue 25): the
+    # operations in `augment.ops` (background, table, distractors need stage=segment's masks). Empty = off.
+    augment: SampleAugmentConfig = field(default_factory=SampleAugmentConfig)
 
 
 def validate_training_set(cfg: TrainingSetConfig) -> None:
@@ -61,6 +65,7 @@ def validate_training_set(cfg: TrainingSetConfig) -> None:
     if cfg.pad_at not in PAD_AT:
         raise ConfigError(f"{KEY}.pad_at='{cfg.pad_at}' is not valid; allowed: {', '.join(PAD_AT)}")
     check_shift_pad_setting(cfg.shift_pad)
+    validate_sample_augment(cfg.augment)
 
 
 def check_val_fraction(val_fraction: float) -> None:
