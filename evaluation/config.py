@@ -37,6 +37,9 @@ class EvalConfig:
     env_id: str | None = None
     seed_offset: int = 10_000  # see the module docstring
     trajectory_steps: int = 40  # length of the naive-vs-align rollout of the trajectory plot (0 = no plot)
+    # Diagnostic (evaluation/localisation.py): at every policy call, the focus backbone's keypoints and 3-D estimate
+    # against the simulator's true masks and positions (rendered for the measurement only, never a policy input).
+    localisation: bool = False
 
 
 def validate_eval(cfg: EvalConfig) -> None:

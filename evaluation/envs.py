@@ -33,7 +33,7 @@ def make_eval_env(cfg: EvalConfig, env_cfg, preset: str, policy_config: dict[str
         height=int(height),
         width=int(width),
         cameras=tuple(policy_config.get("cameras") or env_cfg.cameras),
-        render_masks=False,
+        render_masks=bool(cfg.localisation),  # the diagnostic's truth; the policy never sees it
         max_steps=cfg.max_steps,
         control_hz=env_cfg.control_hz,
     )

@@ -119,6 +119,11 @@ def preset_metrics(results: list[EpisodeResult]) -> dict[str, Any]:
             switches[k] = switches.get(k, 0) + v
     boundary, within = zip(*(target_jumps(r.actions, r.replanned) for r in results), strict=True)
     forward = np.concatenate([r.forward_latency[r.forward_latency > 0] for r in results])
+    located = {}
+    if all(r.localisation is not None for r in results):
+        from evaluation.localisation import localisation_summary  # torch: only where the diagnostic ran
+
+        located = {"localisation": localisation_summary([x for r in results for x in r.localisation])}
     return {
         "episodes": n,
         "successes": len(wins),
@@ -146,4 +151,5 @@ def preset_metrics(results: list[EpisodeResult]) -> dict[str, Any]:
         "forward_latency_s": latency_stats(forward),
         "switches": switches,
         "seeds": [r.seed for r in results],
+        **located,
     }

@@ -29,8 +29,8 @@ PLOTS = {"views": "views_success_vs_preset.png", "chunking": "chunking_jump_vs_o
 @dataclass(frozen=True)
 class Column:
     header: str
-    metric: str  # success | steps | jump | within | jerk | plan_done | subtask:<i>
-    preset: str = "clean"
+    metric: str  # success | steps | jump | within | jerk | plan_done | subtask:<i> | loc_px:<camera> | loc_cm:<slot>
+    preset: str = "clean"  # a per_preset table's columns read the row's preset instead
 
 
 @dataclass(frozen=True)
@@ -48,6 +48,17 @@ class TableSpec:
     # commands and checks this list): a planned cell missing from the JSON is a "not run" row, so a table shows
     # what is missing as well as what was measured.
     planned: tuple[tuple[Any, ...], ...] = ()
+    # Non-empty: one row per cell and preset (in this order, with a `preset` column), every column reading the row's
+    # preset (the shift diagnosis: success and localisation error side by side per preset).
+    per_preset: tuple[str, ...] = ()
+    # The results file it reads (benchmarks/results/<results>.json) when not its own: another table's cells, shown
+    # another way; only its `planned` cells are shown.
+    results: str = ""
+    history: bool = False  # a superseded table: rendered collapsed at the end of the section
+
+    @property
+    def results_name(self) -> str:
+        return self.results or self.name
 
 
 def _column(entry: dict[str, Any]) -> Column:
@@ -71,6 +82,9 @@ def load_table_specs(path: Path = TABLES_FILE) -> tuple[TableSpec, ...]:
                 order={k: tuple(v) for k, v in (entry.get("order") or {}).items()},
                 notes=entry.get("notes", ""),
                 planned=tuple(tuple(row) for row in entry.get("planned") or ()),
+                per_preset=tuple(entry.get("per_preset") or ()),
+                results=entry.get("results") or "",
+                history=bool(entry.get("history", False)),
             )
         )
     return tuple(specs)
@@ -113,7 +127,22 @@ def cell_text(cell: dict[str, Any], column: Column) -> str:
         i = int(column.metric.split(":", 1)[1])
         rates = p["subtask_success"]
         return f"{rates[i]:.2f}" if i < len(rates) else "—"
+    if column.metric.startswith(("loc_px:", "loc_cm:")):
+        return _localisation_text(p.get("localisation"), column.metric)
     raise ValueError(f"unknown metric {column.metric!r}")
+
+
+def _localisation_text(loc: dict[str, Any] | None, metric: str) -> str:
+    """`loc_px:<camera>`: the target keypoint's median error in pixels and the share of calls it was lost;
+    `loc_cm:<slot>`: the slot's median 3-D error in cm and the share beyond the threshold (evaluation/localisation.py).
+    """
+    if not loc:
+        return "—"
+    kind, name = metric.split(":", 1)
+    stats = loc["px"].get(name, {}).get("target") if kind == "loc_px" else loc["cm"].get(name)
+    if not stats or not stats.get("n"):
+        return "—"
+    return f"{stats['median']:.1f} ({100 * stats['lost']:.0f} %)"
 
 
 def _label(value: Any) -> str:
@@ -125,7 +154,7 @@ def _label(value: Any) -> str:
 def _row_key(spec: TableSpec, cell: dict[str, Any]) -> tuple:
     key = []
     for name in spec.rows:
-        value = cell_labels(spec.name, cell).get(name)
+        value = cell_labels(spec.results_name, cell).get(name)
         known = spec.order.get(name, ())
         rank = known.index(value) if value in known else len(known)
         number = isinstance(value, int | float) and not isinstance(value, bool)
@@ -163,8 +192,31 @@ def _budget(cells: list[dict[str, Any]]) -> str:
 
 
 def _row_labels(spec: TableSpec, cell: dict[str, Any]) -> tuple:
-    labels = cell_labels(spec.name, cell)
+    labels = cell_labels(spec.results_name, cell)
     return tuple(labels.get(name) for name in spec.rows)
+
+
+def _table_rows(spec: TableSpec, cells: list[dict[str, Any]]) -> list[str]:
+    """The markdown rows: one per cell (planned cells without a measurement read "not run"), or one per cell and
+    preset of `spec.per_preset`. A table reading another's results shows only its planned cells."""
+    if spec.results:
+        cells = [c for c in cells if _row_labels(spec, c) in set(spec.planned)]
+    measured = {_row_labels(spec, c) for c in cells}
+    # A planned cell without a measurement: its labels, no presets (every column reads "not run").
+    missing = [
+        {"labels": dict(zip(spec.rows, row, strict=True)), "presets": {}} for row in spec.planned if row not in measured
+    ]
+    header = [*spec.rows, *(["preset"] if spec.per_preset else []), *(c.header for c in spec.columns)]
+    out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for cell in sorted([*cells, *missing], key=lambda c: _row_key(spec, c)):
+        labels = [_label("" if value is None else value) for value in _row_labels(spec, cell)]
+        if not spec.per_preset:
+            out.append("| " + " | ".join([*labels, *(cell_text(cell, c) for c in spec.columns)]) + " |")
+            continue
+        for preset in spec.per_preset:
+            texts = [cell_text(cell, Column(c.header, c.metric, preset)) for c in spec.columns]
+            out.append("| " + " | ".join([*labels, preset, *texts]) + " |")
+    return out
 
 
 def render_table(spec: TableSpec, table: dict[str, Any] | None, plots_dir: str) -> str:
@@ -172,16 +224,7 @@ def render_table(spec: TableSpec, table: dict[str, Any] | None, plots_dir: str) 
     cells = sorted(table["cells"], key=lambda c: _row_key(spec, c)) if table else []
     if not cells:
         return "\n".join([*out, "Not run yet.", ""])
-    measured = {_row_labels(spec, c) for c in cells}
-    # A planned cell without a measurement: its labels, no presets (every column reads "not run").
-    missing = [
-        {"labels": dict(zip(spec.rows, row, strict=True)), "presets": {}} for row in spec.planned if row not in measured
-    ]
-    out.append("| " + " | ".join([*spec.rows, *(c.header for c in spec.columns)]) + " |")
-    out.append("|" + "---|" * (len(spec.rows) + len(spec.columns)))
-    for cell in sorted([*cells, *missing], key=lambda c: _row_key(spec, c)):
-        labels = [_label("" if value is None else value) for value in _row_labels(spec, cell)]
-        out.append("| " + " | ".join([*labels, *(cell_text(cell, c) for c in spec.columns)]) + " |")
+    out += _table_rows(spec, cells)
     small = min(c["eval"]["episodes"] for c in cells)
     out += ["", "Scale:", _budget(cells)]
     if small < 50:
@@ -214,7 +257,17 @@ def render_results(results_dir: Path, plots_dir: str = "benchmarks/results/plots
         "(disjoint from the training seeds) and all cells of a table share the layouts.",
         "",
     ]
-    body += [render_table(spec, tables.get(spec.name), plots_dir) for spec in TABLES]
+    body += [render_table(spec, tables.get(spec.results_name), plots_dir) for spec in TABLES if not spec.history]
+    history = [render_table(spec, tables.get(spec.results_name), plots_dir) for spec in TABLES if spec.history]
+    if history:
+        body += [
+            "<details><summary>History: the ResNet-18 ACT's tables (every cell 0/50; superseded by the focus "
+            "backbone's tables above)</summary>",
+            "",
+            *history,
+            "</details>",
+            "",
+        ]
     return "\n".join([BEGIN, "", *body, END])
 
 

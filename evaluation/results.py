@@ -86,6 +86,7 @@ def preset_summary(m: dict[str, Any]) -> dict[str, Any]:
         "within_jump_mean": jump["within"]["mean"],
         "jerk_rms": m["jerk"]["rms"],
         "switches": m["switches"],
+        **({"localisation": m["localisation"]} if "localisation" in m else {}),
     }
 
 

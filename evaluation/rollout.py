@@ -11,6 +11,7 @@ import numpy as np
 
 from data.keys import OBS_STATE
 from evaluation.envs import camera_frame, env_fps, plan_objects, subtask_plan, with_object_positions
+from evaluation.localisation import localisation_record
 from evaluation.metrics import latency_stats, smoothness
 
 
@@ -42,6 +43,8 @@ class EpisodeResult:
     # Video episodes: (top-camera RGB (H, W, 3) uint8, overlay lines, success so far) per frame; the overlay is
     # drawn (upscaled) only when the video is written, so results stay small to send between processes.
     frames: list[tuple[np.ndarray, list[str], bool]] | None = None
+    # eval.localisation: one record per policy call (evaluation/localisation.py: localisation_record).
+    localisation: list[dict[str, Any]] | None = None
 
     @property
     def steps(self) -> int:
@@ -75,9 +78,12 @@ def rollout(
     video: bool = False,
     stop_when_done: bool = True,
     default_fps: float = 10.0,
+    probe=None,
 ) -> EpisodeResult:
     """One episode: reset(seed), reset(plan), step until the env reports success AND the wrapper finished its
-    plan, or the env truncates, or `budget` steps (`stop_when_done=False`: only the last two)."""
+    plan, or the env truncates, or `budget` steps (`stop_when_done=False`: only the last two).
+    probe: an evaluation.localisation.FocusProbe on `policy` (its env renders masks): every policy call is checked
+    against the true masks and positions (EpisodeResult.localisation)."""
     obs, info = env.reset(seed=seed)
     plan, kinds = subtask_plan(env, info)
     # The oracle rung reads the true positions of the sub-task's objects (simulator state, tabletop only).
@@ -93,12 +99,18 @@ def rollout(
     frames: list[tuple[np.ndarray, list[str], bool]] | None = [] if video else None
     first_success = None
     subtask_success = [False] * len(plan)
+    located: list[dict[str, Any]] | None = [] if probe is not None else None
+    objects = plan_objects(env) if probe is not None else []
     for t in range(budget):
         started = time.perf_counter()
         action = policy(with_object_positions(obs, info) if privileged else obs)
         latency.append(time.perf_counter() - started)
         last = policy.last_info
         index = int(last.get("subtask_index", policy.subtask_index))
+        focus = probe.take() if probe is not None else None
+        if focus is not None:
+            ids = objects[min(index, len(objects) - 1)]
+            located.append(localisation_record(focus, info["masks"], info["object_positions"], ids, probe.cameras))
         if frames is not None:
             text = plan[min(index, len(plan) - 1)] or "(no instruction)"
             lines = [f"{preset} ep {episode} t={t}", text]
@@ -142,6 +154,7 @@ def rollout(
         latency=np.array(latency),
         forward_latency=np.array(forward),
         frames=frames,
+        localisation=located,
     )
 
 

@@ -25,6 +25,11 @@ def init_worker(checkpoint: str, cfg: dict, env_cfg: dict, single_thread: bool) 
     _WORKER.clear()
     _WORKER.update(checkpoint=checkpoint, cfg=EvalConfig(**cfg), env_cfg=EnvConfig(**env_cfg), envs={})
     _WORKER["policy"] = load_policy(checkpoint, _WORKER["cfg"], _WORKER["cfg"].execution)
+    _WORKER["probe"] = None
+    if _WORKER["cfg"].localisation:
+        from evaluation.localisation import FocusProbe
+
+        _WORKER["probe"] = FocusProbe(_WORKER["policy"])
 
 
 def load_policy(checkpoint: str, cfg: EvalConfig, execution: str):
@@ -55,7 +60,8 @@ def run_task(task: tuple) -> Any:
     fps = _WORKER["env_cfg"].control_hz
     try:
         if kind == "episode":
-            return rollout(env, _WORKER["policy"], seed, env_budget(env, cfg), preset, episode, video, default_fps=fps)
+            return rollout(env, _WORKER["policy"], seed, env_budget(env, cfg), preset, episode, video, default_fps=fps,
+                           probe=_WORKER["probe"])
         # The trajectory plot: the same seed under naive and align, a fixed number of steps (no early stop).
         steps = min(cfg.trajectory_steps, env_budget(env, cfg))
         out = {}

@@ -134,7 +134,7 @@ def test_tables_show_counts_rates_and_wilson_intervals_and_nothing_that_was_not_
     assert rows[2].count("not evaluated") == 4 and "not run" not in rows[2]
     # Every other planned cell of the table is a row of "not run", in the table's row order.
     views = next(s for s in TABLES if s.name == "views")
-    section = text.split("### 1.")[1].split("###")[0]
+    section = text.split("### 1. Object-centric views (paper 002")[1].split("###")[0]
     table_rows = [
         line.split(" | ") for line in section.splitlines() if line.startswith("| 25 ") or line.startswith("| 75 ")
     ]

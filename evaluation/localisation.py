@@ -1,0 +1,129 @@
+"""Does a shift break finding the objects, or acting on them? The focus backbone's localisation error in rollouts.
+
+With `eval.localisation=true` every policy call of an evaluation episode is checked against the simulator: per
+camera, the keypoint of each focus slot (the sub-task's target, its related object) against the centroid of that
+object's true mask, in pixels, where the object is in view; and the position head's 3-D estimate against the true
+position, in cm. The masks and positions are rendered for this measurement only and never reach the policy.
+
+    probe = FocusProbe(policy)                       # a forward hook on the policy's FocusEncoder
+    action = policy(obs)
+    if policy.last_info["replanned"]:
+        record = localisation_record(probe.take(), info["masks"], info["object_positions"], ids, cameras)
+
+`localisation_summary(records)` pools one preset's records: per camera and slot the median and mean pixel error and
+the share of calls "lost" (further than LOST_PX from the object), per slot the median 3-D error and the share
+further than LOST_CM. A preset whose success falls while these stay at `clean`'s level fails in control (the decoder
+reads appearance); one whose errors grow fails in perception.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from models.common.focus import FOCUS_SLOTS, FocusEncoder, pixel_coordinates
+
+# An object this many pixels or more away from its keypoint (2 heat-map cells at stride 4) counts as lost; an object
+# with fewer than MIN_VISIBLE_PX pixels in a camera is not in view there.
+LOST_PX = 8.0
+MIN_VISIBLE_PX = 4
+LOST_CM = 2.0  # half a cube's width: a grasp aimed this far off misses
+
+
+class FocusProbe:
+    """Keeps the focus outputs of an InferencePolicy's latest forward pass (batch of one)."""
+
+    def __init__(self, policy):
+        encoders = [m for m in policy.policy.modules() if isinstance(m, FocusEncoder)]
+        if not encoders:
+            raise ValueError(
+                "eval.localisation=true measures the focus backbone; this policy has none "
+                f"(vision.backbone={policy.meta['config'].get('vision', {}).get('backbone')!r})"
+            )
+        self.cameras = list(policy.cameras)
+        self.latest: dict[str, np.ndarray] | None = None
+        self._handle = encoders[0].register_forward_hook(self._hook)
+
+    def _hook(self, module, args, output) -> None:
+        _, _, aux = output
+        focus, n_cam = aux["focus"], len(self.cameras)
+        keypoints = focus["keypoints"].detach().float().cpu().numpy()
+        self.latest = {
+            "keypoints": keypoints.reshape(n_cam, -1, *keypoints.shape[1:])[:, 0],  # (n_cam, K, 2) in [-1, 1]
+            "heat_hw": tuple(focus["heat_logits"].shape[-2:]),
+            "positions": aux["positions"].detach().float().cpu().numpy()[0],  # (K, 3) m
+        }
+
+    def take(self) -> dict[str, np.ndarray] | None:
+        out, self.latest = self.latest, None
+        return out
+
+    def close(self) -> None:
+        self._handle.remove()
+
+
+def mask_centroid(mask: np.ndarray) -> np.ndarray | None:
+    """(x, y) pixel centroid of a (H, W) bool mask (0 = centre of the first pixel), None below MIN_VISIBLE_PX."""
+    ys, xs = np.nonzero(mask)
+    if len(xs) < MIN_VISIBLE_PX:
+        return None
+    return np.array([xs.mean(), ys.mean()])
+
+
+def localisation_record(
+    focus: Mapping[str, Any],
+    masks: Mapping[str, np.ndarray],
+    positions: np.ndarray,
+    ids: Sequence[int],
+    cameras: Sequence[str],
+) -> dict[str, Any]:
+    """One policy call: {"px": {camera: [error or None per slot]}, "cm": [error or None per slot]}.
+
+    focus: FocusProbe.take(); masks: camera -> (H, W) instance ids; positions: (N, 3) true positions (row i = id i + 1);
+    ids: the sub-task's (target id, related id), 0 = empty slot (no error)."""
+    import torch
+
+    px: dict[str, list[float | None]] = {}
+    for c, cam in enumerate(cameras):
+        h, w = masks[cam].shape
+        points = pixel_coordinates(torch.from_numpy(focus["keypoints"][c]), h, w).numpy()
+        row: list[float | None] = []
+        for k, oid in enumerate(ids):
+            centre = mask_centroid(masks[cam] == oid) if oid > 0 else None
+            row.append(None if centre is None else float(np.linalg.norm(points[k] - centre)))
+        px[cam] = row
+    cm = [
+        float(np.linalg.norm(focus["positions"][k] - positions[oid - 1]) * 100) if oid > 0 else None
+        for k, oid in enumerate(ids)
+    ]
+    return {"px": px, "cm": cm}
+
+
+def _pool(values: list[float], lost: float) -> dict[str, Any]:
+    if not values:
+        return {"n": 0, "median": None, "mean": None, "lost": None}
+    v = np.asarray(values)
+    return {"n": int(v.size), "median": float(np.median(v)), "mean": float(v.mean()), "lost": float((v >= lost).mean())}
+
+
+def localisation_summary(records: list[dict[str, Any]]) -> dict[str, Any]:
+    """One preset's records pooled: {"px": {camera: {slot: stats}}, "cm": {slot: stats}} (stats: n, median, mean,
+    lost = the share at LOST_PX / LOST_CM or more), with the thresholds."""
+    cameras = sorted({cam for r in records for cam in r["px"]})
+    px = {
+        cam: {
+            slot: _pool([r["px"][cam][k] for r in records if cam in r["px"] and r["px"][cam][k] is not None], LOST_PX)
+            for k, slot in enumerate(FOCUS_SLOTS)
+        }
+        for cam in cameras
+    }
+    cm = {
+        slot: _pool([r["cm"][k] for r in records if r["cm"][k] is not None], LOST_CM)
+        for k, slot in enumerate(FOCUS_SLOTS)
+    }
+    return {"px": px, "cm": cm, "lost_px": LOST_PX, "lost_cm": LOST_CM, "calls": len(records)}
+
+
+__all__ = ["FocusProbe", "localisation_record", "localisation_summary", "mask_centroid"]
