@@ -36,6 +36,7 @@ from data.augment import AugmentConfig, validate_augment_config
 from data.captions import CaptionConfig, validate_caption_config
 from data.keys import VIEWS, view_key
 from data.segment.layout import EpisodeSegments, read_episode_masks, read_segments, read_source
+from data.triplets_index import write_index
 from data.views import check_fill, crop_box, crop_view, masked_view
 from data.writer import finalize, save_episode
 
@@ -149,6 +150,11 @@ def episode_views(
 
 def _features(source_features: dict, camera_keys: list[str], cameras: list[str], as_episodes: bool) -> dict:
     features = {}
+    if keys.GT_OBJECT_POSITIONS in source_features:
+        # Carried as a training target (stage=fit's localisation supervision), never a policy input.
+        features[keys.GT_OBJECT_POSITIONS] = {
+            k: v for k, v in source_features[keys.GT_OBJECT_POSITIONS].items() if k != "info"
+        }
     for key in camera_keys:
         features[key] = {k: v for k, v in source_features[key].items() if k != "info"}
         features[key]["dtype"] = "video"
@@ -174,6 +180,8 @@ def _write(dataset, ep: EpisodeViews, image_keys: dict[str, str], view_index: in
         frame: dict[str, Any] = {out: ep.images[src][t] for out, src in image_keys.items()}
         frame[keys.OBS_STATE] = ep.columns[keys.OBS_STATE][t].astype(np.float32)
         frame[keys.ACTION] = ep.columns[keys.ACTION][t].astype(np.float32)
+        if keys.GT_OBJECT_POSITIONS in ep.columns:
+            frame[keys.GT_OBJECT_POSITIONS] = ep.columns[keys.GT_OBJECT_POSITIONS][t].astype(np.float32)
         frame[keys.SUBTASK_INDEX] = np.array([ep.subtask_index[t]], dtype=np.int64)
         frame[INSTRUCTION] = ep.instruction
         frame[CAPTION] = ep.captions[t]
@@ -243,6 +251,7 @@ def build_triplets(out: Path, cfg: TripletsConfig, segment_root: Path, seed: int
         )
     frames = episodes = empty_crops = 0
     previews: list[EpisodeViews] = []
+    sources: list[tuple[int, bool]] = []  # per written episode: its segment episode, augmented
     for i, seg in enumerate(tqdm(segments, desc="triplets", unit="ep", dynamic_ncols=True)):
         if seg.length == 0:
             raise ValueError(f"episode {seg.episode_index}: length 0")
@@ -252,9 +261,9 @@ def build_triplets(out: Path, cfg: TripletsConfig, segment_root: Path, seed: int
             seg.episode_index,
             [keys.OBS_STATE, keys.ACTION] + ([keys.GT_OBJECT_POSITIONS] if has_positions else []),
         )
-        positions = columns.pop(keys.GT_OBJECT_POSITIONS, None)
+        positions = columns.get(keys.GT_OBJECT_POSITIONS)
         for key, values in columns.items():
-            bad = np.flatnonzero(~np.isfinite(values.astype(np.float64)).all(axis=1))
+            bad = np.flatnonzero(~np.isfinite(values.astype(np.float64)).reshape(len(values), -1).all(axis=1))
             if bad.size:
                 raise ValueError(f"episode {seg.episode_index}, frame {int(bad[0])}: non-finite values in '{key}'")
         masks = read_episode_masks(segment_root, seg.episode_index)
@@ -269,6 +278,7 @@ def build_triplets(out: Path, cfg: TripletsConfig, segment_root: Path, seed: int
             ep = episode_views(seg, imgs, masks, columns, masked_cams, cfg, captions, rng, augmented)
             empty_crops += ep.empty_crops
             frames += _write(main, ep, {k: k for k in ep.images}, None)
+            sources.append((seg.episode_index, augmented))
             episodes += 1
             if per_view is not None:
                 for v, view in enumerate(VIEWS):
@@ -279,6 +289,7 @@ def build_triplets(out: Path, cfg: TripletsConfig, segment_root: Path, seed: int
                 previews.append(ep)
     finalize(main)
     remove_staging_images(out)
+    write_index(out, segment_root, sources)
     if per_view is not None:
         finalize(per_view)
         remove_staging_images(out / VIEWS_AS_EPISODES)

@@ -33,7 +33,12 @@ def _fit_dataset(cfg: Config) -> tuple[Path, str, Path | None]:
         return root, cfg.fit.repo_id, None
     triplets, segment, collect = (data_root(cfg) / name for name in ("triplets", "segment", "collect"))
     if is_complete(triplets):
-        return triplets.resolve(), cfg.triplets.repo_id, None
+        # The segment output it was built from gives its sub-tasks' objects and masks (localisation targets).
+        from data.triplets_index import read_index
+
+        index = read_index(triplets)
+        built_from = index[0] if index and is_complete(index[0]) else None
+        return triplets.resolve(), cfg.triplets.repo_id, built_from
     if is_complete(segment):
         source = read_source(segment)
         return Path(source["root"]).resolve(), source.get("repo_id", cfg.collect.repo_id), segment.resolve()
@@ -206,13 +211,19 @@ def _fit_job(
 
 def _progress_rollouts(cfg: Config, run_dir: Path):
     """fit's closed-loop progress check: export a checkpoint to run_dir/rollouts/<step>/policy and roll it out
-    on `fit.rollout_episodes` clean episodes with the evaluation settings (one process, no videos); the
-    success rate and its Wilson interval go to the fit log, and a line to run_dir/rollouts.jsonl."""
+    on `fit.rollout_episodes` episodes of each of `fit.rollout_presets` with the evaluation settings (one process, no
+    videos); the success rates go to the fit log, and a line per preset to run_dir/rollouts.jsonl."""
     from evaluation.run import evaluate_policy
     from models.export import export_policy
 
     eval_cfg = dataclasses.replace(
-        cfg.eval, episodes=cfg.fit.rollout_episodes, presets=["clean"], workers=1, videos=0, trajectory_steps=0
+        cfg.eval,
+        episodes=cfg.fit.rollout_episodes,
+        presets=list(cfg.fit.rollout_presets),
+        workers=1,
+        videos=0,
+        trajectory_steps=0,
+        localisation=False,
     )
 
     def rollouts(step: int, checkpoint: Path) -> dict[str, float]:
@@ -223,17 +234,24 @@ def _progress_rollouts(cfg: Config, run_dir: Path):
         export_policy(checkpoint, out / "policy", {"name": f"fit step {step}"}, use_ema=cfg.export.use_ema)
         started = time.time()
         metrics = json.loads(evaluate_policy(out / "policy", eval_cfg, cfg.env, out, seed=cfg.seed).read_text())
-        clean = metrics["presets"]["clean"]
-        line = {
-            "step": step,
-            "successes": clean["successes"],
-            "episodes": clean["episodes"],
-            "success_ci95": clean["success_ci95"],
-            "seconds": round(time.time() - started, 1),
-        }
+        seconds = round(time.time() - started, 1)
+        logged: dict[str, float] = {}
         with open(run_dir / "rollouts.jsonl", "a") as f:
-            f.write(json.dumps(line) + "\n")
+            for preset, m in metrics["presets"].items():
+                line = {
+                    "step": step,
+                    "preset": preset,
+                    "successes": m["successes"],
+                    "episodes": m["episodes"],
+                    "success_ci95": m["success_ci95"],
+                    "seconds": seconds,
+                }
+                f.write(json.dumps(line) + "\n")
+                # clean keeps its old names in the log; other presets get theirs as a suffix
+                suffix = "" if preset == "clean" else f"_{preset}"
+                logged[f"rollout_success{suffix}"] = m["success_rate"]
+                logged[f"rollout_ci_low{suffix}"] = m["success_ci95"][0]
         shutil.rmtree(out / "policy")  # the weights are in the fit checkpoint already
-        return {"rollout_success": clean["success_rate"], "rollout_ci_low": clean["success_ci95"][0]}
+        return logged
 
     return rollouts

@@ -1,5 +1,6 @@
 """`stage=triplets` on tabletop data: views are exact before encoding and consistent after it."""
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -149,3 +150,13 @@ def test_cli_collect_segment_triplets(tmp_path, train_cli):
     assert (tmp_path / "triplets" / "preview.png").is_file()
     linked = LeRobotDataset("local/x", root=tmp_path / "triplets_views_as_episodes")
     assert linked.num_episodes == 6
+    # The README's stage-by-stage path goes on with the default policy: fit on the written triplets finds its
+    # localisation targets in the segment output they were built from (issue 25), then export and evaluate.
+    run("stage=fit", "debug=true")
+    settings = json.loads((tmp_path / "fit" / "settings.json").read_text())
+    assert settings["dataset"] == str((tmp_path / "triplets").resolve())
+    assert settings["segments"] == str((tmp_path / "segment").resolve())
+    logged = [json.loads(line) for line in (tmp_path / "fit" / "metrics.jsonl").read_text().splitlines()]
+    assert any("loc_px" in row and "loc_pos" in row for row in logged), logged[-1]
+    run("stage=export", "debug=true")
+    assert run("stage=evaluate", "debug=true").stdout.strip().splitlines()[-1].endswith("metrics.json")
