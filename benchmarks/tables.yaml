@@ -4,6 +4,8 @@
 # order (per label key, the order rows appear in; others follow, sorted), planned (every cell the reproduce
 # commands make, as its row labels: a planned cell missing from the JSON shows as "not run"; tests/train/
 # test_experiments.py composes the commands and checks this list), reproduce (the commands), notes (prose).
+# Optional: results (the JSON it reads when another table's, e.g. a per-preset view of its cells: then `planned` lists
+# the cells shown), per_preset (one row per cell and preset), history (shown collapsed under "History").
 
 - name: ladder
   title: '0. The ladder: true object positions, then pixels with localisation supervision, then pixels alone'
@@ -62,7 +64,83 @@
     with 2 threads the focus ACT trained at 100-155). The 2000-demonstration, 8000-step cell (`+experiment=ladder_recipe`)
     also exports an EMA of the weights (decay 0.999); every other cell exports the raw weights.
 
+- name: shift
+  title: '1. Object-centric views and augmentation under visual shift (paper 002, Table 2, on the focus ACT)'
+  source: 'issue 25: does object-centric supervision buy robustness?'
+  rows: [views, augment, collect, demos, steps]
+  columns:
+    - {header: clean, metric: success, preset: clean}
+    - {header: distractors, metric: success, preset: distractors}
+    - {header: table, metric: success, preset: table}
+    - {header: lighting, metric: success, preset: lighting}
+    - {header: camera, metric: success, preset: camera}
+    - {header: all, metric: success, preset: all}
+    - {header: 'top px (all)', metric: 'loc_px:top', preset: all}
+  order:
+    views: [oracle, full, +masked, +crop, triplets]
+    augment: [none, object, photo+geo, object+photo+geo]
+    collect: [clean, randomised]
+  planned:
+    - [oracle, none, clean, 600, 3000]
+    - [full, none, clean, 600, 3000]
+    - [+masked, none, clean, 600, 3000]
+    - [+crop, none, clean, 600, 3000]
+    - [triplets, none, clean, 600, 3000]
+    - [full, object, clean, 600, 3000]
+    - [full, photo+geo, clean, 600, 3000]
+    - [full, object+photo+geo, clean, 600, 3000]
+    - [triplets, object+photo+geo, clean, 600, 3000]
+    - [full, none, randomised, 600, 3000]
+  reproduce:
+    - .venv/bin/python -m train -m +experiment=shift_oracle,shift_full,shift_masked,shift_crop,shift_triplets,shift_object,shift_photo_geo,shift_all,shift_triplets_all,shift_randomised
+  notes: >-
+    The main job's policy (the focus ACT with localisation supervision, configs/policy/act.yaml), data (600
+    `pick_place` demonstrations among 3 distractors) and budget (3000 steps, batch 32, lr 1e-3); per cell what the
+    training samples look like. `views`: full frames only; `+masked` / `+crop`: half the samples show paper 002's
+    masked view (only the sub-task's objects kept) or its object crop instead; `triplets`: full / masked / crop
+    drawn 0.5 / 0.25 / 0.25 per sample; `oracle`: the true object positions, no pixels (the ladder's first rung: it
+    bounds what perception costs on each preset). `augment` (`fit.data.augment`, data/sample_augment.py, each
+    operation on half the training samples): `object` = the background (table, sky, distractors) replaced by a
+    procedural one around the relevant objects and the robot, the table recoloured with its shading kept, the
+    distractors recoloured away from the target's hue; `photo+geo` = exposure, contrast, white balance and a light
+    gradient, and a small rotation / scale / shift / perspective per camera with the focus masks moved alike.
+    `collect`: `clean` = the training look; `randomised` = classical domain randomisation in collect (table colour,
+    light, small camera jitter from ranges apart from every preset's). No training sample is rendered under a preset
+    or reads its values. `top px (all)`: the focus backbone's target keypoint, median pixel error against the true
+    mask centroid in the top camera on `all` (in brackets: share of policy calls 8 px or more off;
+    evaluation/localisation.py). Every cell is evaluated on the same 50 layouts per preset.
+
+- name: shift_diagnosis
+  results: shift
+  title: '1b. Why each preset fails: the oracle, the policy, and where its focus backbone looks'
+  source: 'issue 25: perception or control?'
+  rows: [views, augment, collect, demos, steps]
+  per_preset: [clean, distractors, table, lighting, camera, all]
+  columns:
+    - {header: success, metric: success}
+    - {header: 'top target px', metric: 'loc_px:top'}
+    - {header: 'wrist target px', metric: 'loc_px:wrist'}
+    - {header: 'target 3-D cm', metric: 'loc_cm:target'}
+    - {header: 'related 3-D cm', metric: 'loc_cm:related'}
+  order:
+    views: [oracle, full, +masked, +crop, triplets]
+    augment: [none, object, photo+geo, object+photo+geo]
+  planned:
+    - [oracle, none, clean, 600, 3000]
+    - [full, none, clean, 600, 3000]
+  reproduce:
+    - .venv/bin/python -m train -m +experiment=shift_oracle,shift_full
+  notes: >-
+    The cells of table 1 for the oracle and the full-view baseline, one row per preset. Pixel columns: the focus
+    backbone's keypoint of the sub-task's target against the centroid of its true mask, median over every policy
+    call where the target is in view (in brackets: the share 8 px or more off, two heat-map cells); 3-D columns: the
+    position head's estimate against the true position, median in cm (in brackets: the share 2 cm or more off). The
+    masks and positions are rendered for this measurement only (`eval.localisation=true`); the policy never sees
+    them. A preset whose success falls while these errors stay at `clean`'s fails in control (the decoder reads
+    appearance); one whose errors grow fails in finding the objects.
+
 - name: tuning
+  history: true  # the ResNet-18 era: every cell 0/50, no claim of either paper tested
   title: 0b. The ResNet-18 ACT, in distribution
   source: 'issue 7''s first rule: pick_place on `clean` should reach 90 %'
   rows: [demos, steps, backbone_lr, features, norm, distractors, image, cameras]
@@ -93,6 +171,7 @@
     samples/s in the two 300-demonstration rows), so its 6000 steps took the time of the other's 3000.
 
 - name: views
+  history: true  # the ResNet-18 era: every cell 0/50, no claim of either paper tested
   title: 1. Object-centric views
   source: paper 002, Table 2
   rows: [demos, views]
@@ -124,6 +203,7 @@
     offset 2, mask-head switching.
 
 - name: chunking
+  history: true  # the ResNet-18 era: every cell 0/50, no claim of either paper tested
   title: 2. Chunk execution
   source: paper 002, Table 3
   rows: [execution, offset]
@@ -154,6 +234,7 @@
     ensembling re-plans at every step, so every step is a boundary and it has no within-chunk figure).
 
 - name: switching
+  history: true  # the ResNet-18 era: every cell 0/50, no claim of either paper tested
   title: 3. Sub-task switching
   source: paper 003, Table 2d
   rows: [policy, switching]
@@ -182,6 +263,7 @@
     (`eval.policy_opts.steps_per_subtask`). Sub-task columns: the env's per-sub-task success rate.
 
 - name: encoders
+  history: true  # the ResNet-18 era: every cell 0/50, no claim of either paper tested
   title: 4. Encoders and fusion
   source: paper 003, Table 2b/c
   rows: [text, tsa, bca]
@@ -205,6 +287,7 @@
     instruction); temperature-scaled spatial attention (TSA) off; bidirectional cross-attention (BCA) off.
 
 - name: pi
+  history: true  # the ResNet-18 era: every cell 0/50, no claim of either paper tested
   title: 5. π-style policy beside ACT
   source: settings of tables 1 and 3
   rows: [task, policy]

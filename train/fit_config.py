@@ -40,6 +40,8 @@ class FitConfig:
     # `rollout_episodes` clean episodes (stage=fit only; 0 = off). Training loss says little about success.
     rollout_every: int = 0
     rollout_episodes: int = 20
+    # The presets those rollouts run on (issue 25: robustness is watched while training, not only at the end).
+    rollout_presets: list[str] = field(default_factory=lambda: ["clean"])
     num_workers: int = 0
     # Data-parallel processes on this machine for `python -m train` (gloo on CPUs; train/local_processes.py): they
     # split `batch_size` and the cores. Under torchrun or Slurm leave it at 1 (they start the processes; there
@@ -78,6 +80,14 @@ def validate_fit(cfg: FitConfig) -> None:
         raise ConfigError(f"fit.processes={cfg.processes} under torchrun / Slurm, which start the processes: use 1")
     if cfg.batch_size % cfg.processes:
         raise ConfigError(f"fit.batch_size={cfg.batch_size} must split evenly over fit.processes={cfg.processes}")
+    from data.sim.limits import SHIFT_PRESETS
+
+    bad = [p for p in cfg.rollout_presets if p not in SHIFT_PRESETS]
+    if bad or not cfg.rollout_presets or len(set(cfg.rollout_presets)) != len(cfg.rollout_presets):
+        raise ConfigError(
+            f"fit.rollout_presets={list(cfg.rollout_presets)} is not valid; allowed: a non-empty list of distinct "
+            f"{', '.join(SHIFT_PRESETS)}"
+        )
     if cfg.rollout_every < 0:
         raise ConfigError(f"fit.rollout_every={cfg.rollout_every} must be >= 0 (0 = no rollouts during training)")
 

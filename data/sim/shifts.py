@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from data.sim.limits import SHIFT_PRESETS
+from data.sim.limits import SHIFT_PRESETS, TRAINING_LOOKS
 from data.sim.palette import SHAPES, UNSEEN_COLOURS, footprint_radius
 from data.sim.tasks import SceneObject, free_spot_avoiding
 
@@ -65,13 +65,16 @@ class Appearance:
 
 
 def check_preset(shift: str) -> None:
-    if shift not in SHIFT_PRESETS:
-        raise ValueError(f"shift={shift!r} is unknown; allowed values: {', '.join(SHIFT_PRESETS)}")
+    if shift not in SHIFT_PRESETS + TRAINING_LOOKS:
+        raise ValueError(f"shift={shift!r} is unknown; allowed values: {', '.join(SHIFT_PRESETS + TRAINING_LOOKS)}")
 
 
 def sample_appearance(shift: str, rng: np.random.Generator, objects: list[SceneObject]) -> Appearance:
     check_preset(shift)
     look = _training_look(shift, rng)
+    if shift == "randomised":
+        _randomise(look, rng.spawn(1)[0])
+        return look
     factors = _FACTORS[shift]
     # Each factor draws from its own child stream so that adding one factor (as `all` does)
     # leaves the others' draws unchanged.
@@ -126,6 +129,34 @@ def _shift_camera(look: Appearance, rng: np.random.Generator) -> None:
     look.camera_offsets = {
         "top": (_tuple(rng.uniform(-0.03, 0.03, 3)), _tuple(rng.uniform(-0.06, 0.06, 3))),
         "wrist": (_tuple(rng.uniform(-0.008, 0.008, 3)), _tuple(rng.uniform(-0.06, 0.06, 3))),
+    }
+
+
+# Classical domain randomisation for training data (`collect.shift=randomised`; issue 25's comparison row), from ranges
+# chosen apart from the evaluation presets': plain table colours at least RANDOM_TABLE_GAP (RGB distance) from every
+# unseen table colour (and never the presets' textures); light tilted 0.25-0.55 rad (training: 0-0.25, `lighting`:
+# 0.6-1.1) in a near-white colour (the preset's warm / cool tints are not drawn) and ambient 0.2-0.3 (training 0.3-0.4,
+# `lighting` 0.08-0.2); camera jitter half the `camera` preset's range (a camera offset range around zero cannot be
+# disjoint from another one around zero: the larger half of that preset's offsets stay unseen).
+RANDOM_TABLE_GAP = 0.2
+RANDOM_TILT = (0.25, 0.55)
+RANDOM_AMBIENT = (0.2, 0.3)
+RANDOM_CAMERA = {"top": (0.015, 0.03), "wrist": (0.004, 0.03)}  # camera -> (max |dpos| m, max |drot| rad) per axis
+
+
+def _randomise(look: Appearance, rng: np.random.Generator) -> None:
+    unseen = np.array(list(_UNSEEN_TABLES.values()))
+    while True:
+        rgb = rng.uniform(0.05, 0.95, 3)
+        if np.linalg.norm(unseen - rgb, axis=1).min() >= RANDOM_TABLE_GAP:
+            break
+    look.table_rgb = _tuple(rgb)
+    look.light_dir = _direction(rng.uniform(*RANDOM_TILT), rng.uniform(0, 2 * np.pi))
+    look.light_rgb = _tuple(np.clip(rng.uniform(0.5, 0.8) * rng.uniform(0.92, 1.08, 3), 0, 1))
+    look.ambient = float(rng.uniform(*RANDOM_AMBIENT))
+    look.camera_offsets = {
+        cam: (_tuple(rng.uniform(-dpos, dpos, 3)), _tuple(rng.uniform(-drot, drot, 3)))
+        for cam, (dpos, drot) in RANDOM_CAMERA.items()
     }
 
 

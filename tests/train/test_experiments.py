@@ -57,7 +57,7 @@ def test_the_cells_of_a_table_compose_with_distinct_labels_and_outputs(table):
     labels, outputs = [], []
     for preset, overrides in SWEEPS[table]:
         cfg = _compose(preset, overrides)
-        assert cfg.results.table == table, preset
+        assert cfg.results.table == spec.results_name, preset
         assert set(spec.rows) <= set(cfg.results.cell), (preset, cfg.results.cell)
         labels.append(tuple(cfg.results.cell[k] for k in spec.rows))
         outputs.append(cfg.evaluate_dir or str(Path(cfg.workdir) / "evaluate"))
@@ -78,6 +78,9 @@ def test_the_cells_of_a_table_compose_with_distinct_labels_and_outputs(table):
     assert len(set(outputs)) == len(outputs), outputs
     # The README's "not run" rows are exactly the cells these commands make.
     assert set(spec.planned) == set(labels) and len(spec.planned) == len(labels), (spec.planned, labels)
+    if spec.results:  # a view of another table's cells: each of them is one of that table's planned cells
+        owner = next(s for s in TABLES if s.name == spec.results)
+        assert set(spec.planned) <= set(owner.planned), (spec.planned, owner.planned)
 
 
 @pytest.mark.slow

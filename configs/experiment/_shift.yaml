@@ -1,0 +1,31 @@
+# @package _global_
+# Shared by the cells of the shift table (issue 25: paper 002's Table 2 re-made on the focus ACT; not a cell itself).
+# The main job's policy, data and budget (stage=all's defaults: 600 demonstrations, 3000 steps, batch 32, lr 1e-3);
+# what changes per cell is what the training samples look like: the views (full, + masked, + crop, triplets) and the
+# per-sample augmentation (fit.data.augment, data/sample_augment.py), or the collection's appearance randomisation.
+# Every cell is evaluated on every preset, with the focus backbone's localisation error (eval.localisation), and
+# watched on clean and `all` every 1000 steps. Training never renders or reads a preset's values.
+# The data stages are shared by the cells with the same data settings (built once, then reused).
+stage: all
+seed: 0
+data_workdir: runs/shift/data/${collect.task}_d${collect.episodes}_x${env.n_distractors}_${results.cell.collect}_s${seed}
+workdir: runs/shift/${results.cell.views}_${results.cell.augment}_${results.cell.collect}_d${collect.episodes}_s${fit.steps}
+name: ${policy.name}
+export:
+  checkpoints_dir: ${workdir}/checkpoints
+collect:
+  task: pick_place
+fit:
+  logger: none
+  rollout_every: 1000
+  rollout_presets: [clean, all]
+eval:
+  episodes: 50
+  presets: [clean, distractors, table, lighting, camera, all]
+  localisation: true
+results:
+  table: shift
+  cell:
+    demos: ${collect.episodes}
+    steps: ${fit.steps}
+    collect: clean  # the collection's look: clean (the training range) or randomised (collect.randomise)
