@@ -290,20 +290,21 @@ def check_all_settings(cfg: Config) -> None:
 
 
 def summary_line(metrics_path: Path, seconds: float) -> str:
-    """The main job's last line: the policy's success on `clean` (or the first preset evaluated) with its Wilson
+    """The main job's last line: the policy's success on every preset evaluated (`clean` first) with its Wilson
     interval, and the wall time of the stages on this machine."""
     from evaluation.results import machine_description
 
     metrics = json.loads(Path(metrics_path).read_text())
     presets = metrics["presets"]
-    name = "clean" if "clean" in presets else next(iter(presets))
-    m = presets[name]
-    lo, hi = m["success_ci95"]
+    names = sorted(presets, key=lambda name: name != "clean")  # clean first, the rest in evaluation order
     task = (metrics.get("env") or {}).get("task") or "the task"
-    return (
-        f"[all] {task} success on {name}: {m['successes']}/{m['episodes']} = {m['success_rate']:.2f} "
-        f"[95 % Wilson {lo:.2f}-{hi:.2f}]; stages took {seconds / 60:.1f} min on {machine_description()}"
-    )
+    parts = []
+    for i, name in enumerate(names):
+        m = presets[name]
+        lo, hi = m["success_ci95"]
+        wilson = "95 % Wilson " if i == 0 else ""
+        parts.append(f"{name}: {m['successes']}/{m['episodes']} = {m['success_rate']:.2f} [{wilson}{lo:.2f}-{hi:.2f}]")
+    return f"[all] {task} success on {', '.join(parts)}; stages took {seconds / 60:.1f} min on {machine_description()}"
 
 
 def _print_where_things_are(cfg: Config) -> None:

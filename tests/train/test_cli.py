@@ -106,3 +106,22 @@ def test_a_malformed_dataset_is_one_line_naming_episode_frame_and_key(tmp_path, 
     lines = [line for line in proc.stderr.splitlines() if line.strip()]
     assert len(lines) == 1, proc.stderr
     assert lines[0] == f"error: {root}: episode 1, frame 4: non-finite value in 'action' (dimension 0: nan)"
+
+
+def test_the_main_job_s_last_line_states_every_preset_clean_first(tmp_path):
+    import json
+
+    from train.stages import summary_line
+
+    def preset(k, n, lo, hi):
+        return {"successes": k, "episodes": n, "success_rate": k / n, "success_ci95": [lo, hi]}
+
+    presets = {"all": preset(26, 50, 0.38, 0.65), "clean": preset(41, 50, 0.69, 0.9)}
+    metrics = {"env": {"task": "pick_place"}, "presets": presets}
+    path = tmp_path / "metrics.json"
+    path.write_text(json.dumps(metrics))
+    line = summary_line(path, 1290.0)
+    assert line.startswith(
+        "[all] pick_place success on clean: 41/50 = 0.82 [95 % Wilson 0.69-0.90], all: 26/50 = 0.52 [0.38-0.65]; "
+        "stages took 21.5 min on "
+    ), line

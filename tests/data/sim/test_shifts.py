@@ -52,3 +52,29 @@ def test_same_expert_actions_under_every_shift(clean):
     # The expert reads only physics, so with the same rng it acts identically under a shift.
     _, _, _, _, actions, _, _ = _rollout("all")
     np.testing.assert_array_equal(actions, clean[4])
+
+
+def test_randomised_training_looks_stay_apart_from_every_preset():
+    """collect.shift=randomised (domain randomisation for training data) never draws an evaluation preset's look."""
+    from data.sim.shifts import _UNSEEN_TABLES, RANDOM_CAMERA, RANDOM_TABLE_GAP, sample_appearance
+    from data.sim.tasks import sample_task
+
+    unseen = np.array(list(_UNSEEN_TABLES.values()))
+    tables = []
+    for seed in range(300):
+        rng = np.random.default_rng(seed)
+        _, objects = sample_task("pick_place", 3, np.random.default_rng(seed + 1))
+        look = sample_appearance("randomised", rng, objects)
+        rgb = np.array(look.table_rgb)
+        tables.append(rgb)
+        assert np.linalg.norm(unseen - rgb, axis=1).min() >= RANDOM_TABLE_GAP  # not a `table` colour
+        assert look.table_texture is None and not look.decoys
+        tilt = np.arccos(-look.light_dir[2])
+        assert 0.25 - 1e-6 <= tilt <= 0.55 + 1e-6  # between training's 0-0.25 and `lighting`'s 0.6-1.1
+        assert 0.2 <= look.ambient <= 0.3  # between `lighting`'s 0.08-0.2 and training's 0.3-0.4
+        light = np.array(look.light_rgb)
+        assert light.max() / light.min() < 1.2  # near white: not the preset's warm or cool tint
+        for cam, (dpos, drot) in RANDOM_CAMERA.items():
+            pos, rot = look.camera_offsets[cam]
+            assert np.abs(pos).max() <= dpos and np.abs(rot).max() <= drot
+    assert np.ptp(np.array(tables), axis=0).min() > 0.5  # the colours do vary
