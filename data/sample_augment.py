@@ -326,7 +326,8 @@ def warp(image: np.ndarray, homography: np.ndarray, nearest: bool = False) -> np
 class SampleAugmenter:
     """Applies `cfg` to one training sample's cameras. Call `begin(rng)` once per sample (it draws which operations
     run and the sample's light), then `objects` per camera on its full frame, then `camera` per camera on its
-    final view with its focus masks."""
+    final view with its focus masks. Frames are (H, W, 3) uint8 here (OpenCV's layout: the training set converts
+    a camera's frame once, not per operation)."""
 
     def __init__(self, cfg: SampleAugmentConfig):
         validate_sample_augment(cfg)
@@ -346,7 +347,7 @@ class SampleAugmenter:
         if self._on & set(OBJECT_OPS):
             for frame, target in target_views:
                 if target.any():
-                    self._reference = target_hue(np.ascontiguousarray(frame.transpose(1, 2, 0)), target)
+                    self._reference = target_hue(frame.transpose(1, 2, 0), target)
                     break
 
     @property
@@ -354,12 +355,11 @@ class SampleAugmenter:
         """The operations drawn for the current sample."""
         return set(self._on)
 
-    def objects(self, frame: np.ndarray, instances: np.ndarray, relevant_ids: list[int]) -> np.ndarray:
-        """frame (3, H, W) uint8 full view, instances (H, W) ids -> the frame after the object-level operations."""
+    def objects(self, hwc: np.ndarray, instances: np.ndarray, relevant_ids: list[int]) -> np.ndarray:
+        """hwc (H, W, 3) uint8 full view, instances (H, W) ids -> the frame after the object-level operations."""
         on, rng, reference = self._on, self._rng, self._reference
         if not on & set(OBJECT_OPS):
-            return frame
-        hwc = np.ascontiguousarray(frame.transpose(1, 2, 0))
+            return hwc
         keep = keep_mask(instances, relevant_ids)
         if "background" in on:
             hwc = replace_background(hwc, keep, rng)
@@ -371,14 +371,13 @@ class SampleAugmenter:
                 others = [int(i) for i in present if 0 < i < ROBOT_INSTANCE and i not in relevant_ids]
                 hwc = recolour_objects(hwc, instances, others, rng, reference, self._colours)
                 hwc = draw_blobs(hwc, instances == 0, rng, self.cfg.blobs, reference)
-        return np.ascontiguousarray(hwc.transpose(2, 0, 1))
+        return hwc
 
-    def camera(self, frame: np.ndarray, focus: np.ndarray | None) -> tuple[np.ndarray, np.ndarray | None]:
-        """frame (3, H, W) uint8 (any view), focus (K, H, W) or None -> both after photometric and geometric."""
+    def camera(self, hwc: np.ndarray, focus: np.ndarray | None) -> tuple[np.ndarray, np.ndarray | None]:
+        """hwc (H, W, 3) uint8 (any view), focus (K, H, W) or None -> both after photometric and geometric."""
         on = self._on
         if not on & {"photometric", "geometric"}:
-            return frame, focus
-        hwc = np.ascontiguousarray(frame.transpose(1, 2, 0))
+            return hwc, focus
         if self._light is not None:
             hwc = apply_light(hwc, self._light)
         if "geometric" in on:
@@ -387,7 +386,7 @@ class SampleAugmenter:
             if focus is not None:  # every slot's mask in one call (OpenCV warps up to 4 channels at once)
                 moved = warp(np.ascontiguousarray(focus.transpose(1, 2, 0)), homography, nearest=True)
                 focus = np.ascontiguousarray(moved.reshape(*moved.shape[:2], -1).transpose(2, 0, 1))
-        return np.ascontiguousarray(hwc.transpose(2, 0, 1)), focus
+        return hwc, focus
 
 
 __all__ = [

@@ -39,9 +39,15 @@ def focus_masks(instances: np.ndarray, ids: tuple[int, ...]) -> np.ndarray:
 
 
 def view_of_frame(
-    frame: np.ndarray, instances: np.ndarray, relevant_ids: list[int], view: str, focus: np.ndarray | None
+    frame: np.ndarray,
+    instances: np.ndarray,
+    relevant_ids: list[int],
+    view: str,
+    focus: np.ndarray | None,
+    channels_last: bool = False,
 ) -> tuple[np.ndarray, np.ndarray | None]:
-    """One camera's (3, H, W) uint8 frame as `view` ("full" | "masked" | "crop"), and its focus masks to match.
+    """One camera's (3, H, W) uint8 frame ((H, W, 3) with `channels_last`, returned so too) as `view` ("full" |
+    "masked" | "crop"), and its focus masks to match.
 
     A crop whose relevant set is not in view (occluded, outside the wrist camera) falls back to the full frame: a
     sample knows no neighbouring frames to borrow a window from, as stage=triplets does.
@@ -49,16 +55,20 @@ def view_of_frame(
     if view == "full":
         return frame, focus
     keep = np.isin(instances, relevant_ids)
-    hwc = frame.transpose(1, 2, 0)
+    hwc = frame if channels_last else frame.transpose(1, 2, 0)
+
+    def out_layout(image: np.ndarray) -> np.ndarray:
+        return image if channels_last else np.ascontiguousarray(image.transpose(2, 0, 1))
+
     if view == "masked":
-        return np.ascontiguousarray(masked_view(hwc, keep).transpose(2, 0, 1)), focus
+        return out_layout(masked_view(hwc, keep)), focus
     if view != "crop":
         raise ValueError(f"view={view!r} is unknown; allowed: full, masked, crop")
     box = crop_box(keep, CROP_MARGIN, CROP_MIN_SIDE)
     if box is None:
         return frame, focus
-    h, w = frame.shape[1:]
-    out = np.ascontiguousarray(crop_view(hwc, box, (h, w)).transpose(2, 0, 1))
+    h, w = hwc.shape[:2]
+    out = out_layout(crop_view(hwc, box, (h, w)))
     if focus is not None:
         focus = np.stack([_crop_mask(m, box, (h, w)) for m in focus])
     return out, focus

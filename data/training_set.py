@@ -329,17 +329,22 @@ class ChunkDataset(torch.utils.data.Dataset):
         for cam in self._cameras:
             key = self._view_keys[cam][view] or self._view_keys[cam][0]
             pixels = self._frames.frame(key, g)
+            # An augmented sample works on (H, W, 3) (OpenCV's layout) and converts back once at the end.
+            hwc = augmenter is not None and bool(augmenter.active)
+            if hwc:
+                pixels = np.ascontiguousarray(pixels.transpose(1, 2, 0))
             focus = None
             if cam in self._instances:
                 instances = self._instances[cam][g]
-                if augmenter is not None:  # on the full frame, before a masked / crop view is cut from it
+                if hwc:  # on the full frame, before a masked / crop view is cut from it
                     pixels = augmenter.objects(pixels, instances, targets.relevant[sub])
                 focus = focus_masks(instances, targets.objects[sub]) if self.cfg.focus else None
                 if focus is not None and crop is None:
-                    crop = object_crop(pixels, focus[0])
-                pixels, focus = view_of_frame(pixels, instances, targets.relevant[sub], VIEWS[view], focus)
-            if augmenter is not None:
+                    crop = object_crop(pixels if not hwc else pixels.transpose(2, 0, 1), focus[0])
+                pixels, focus = view_of_frame(pixels, instances, targets.relevant[sub], VIEWS[view], focus, hwc)
+            if hwc:
                 pixels, focus = augmenter.camera(pixels, focus)
+                pixels = np.ascontiguousarray(pixels.transpose(2, 0, 1))
             arrays = random_shift([pixels] if focus is None else [pixels, focus], shift, rng)
             sample[keys.image_key(cam)] = torch.from_numpy(arrays[0])
             if focus is not None:
