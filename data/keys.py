@@ -75,3 +75,9 @@ FOCUS_OBJECT_NAME = "focus.object_name"
 def focus_mask_key(camera: str) -> str:
     """``focus.masks.<camera>``: (K, H, W) uint8 {0, 1}, pixels of slot k's object in that camera's frame."""
     return f"{FOCUS_PREFIX}.masks.{camera}"
+
+
+def focus_robot_key(camera: str) -> str:
+    """``focus.robot.<camera>``: (1, H, W) uint8 {0, 1}, the gripper's pixels (ROBOT_INSTANCE) in that camera's frame,
+    moved with the image like the focus masks; the target of a focus backbone's robot slot."""
+    return f"{FOCUS_PREFIX}.robot.{camera}"

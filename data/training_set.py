@@ -338,7 +338,10 @@ class ChunkDataset(torch.utils.data.Dataset):
                 instances = self._instances[cam][g]
                 if hwc:  # on the full frame, before a masked / crop view is cut from it
                     pixels = augmenter.objects(pixels, instances, targets.relevant[sub])
-                focus = focus_masks(instances, targets.objects[sub]) if self.cfg.focus else None
+                focus = None
+                if self.cfg.focus:
+                    # The slots' masks and, after them, the robot's: every view and augmentation moves them alike.
+                    focus = focus_masks(instances, (*targets.objects[sub], keys.ROBOT_INSTANCE))
                 if focus is not None and crop is None:
                     crop = object_crop(pixels if not hwc else pixels.transpose(2, 0, 1), focus[0])
                 pixels, focus = view_of_frame(pixels, instances, targets.relevant[sub], VIEWS[view], focus, hwc)
@@ -348,7 +351,8 @@ class ChunkDataset(torch.utils.data.Dataset):
             arrays = random_shift([pixels] if focus is None else [pixels, focus], shift, rng)
             sample[keys.image_key(cam)] = torch.from_numpy(arrays[0])
             if focus is not None:
-                sample[keys.focus_mask_key(cam)] = torch.from_numpy(arrays[1])
+                sample[keys.focus_mask_key(cam)] = torch.from_numpy(np.ascontiguousarray(arrays[1][:-1]))
+                sample[keys.focus_robot_key(cam)] = torch.from_numpy(np.ascontiguousarray(arrays[1][-1:]))
         if targets is not None and targets.positions is not None:
             sample[keys.FOCUS_POSITIONS] = torch.from_numpy(targets.positions[g].copy())
         if targets is not None and self.cfg.focus:

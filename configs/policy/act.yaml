@@ -37,6 +37,8 @@ vision:
   # focus: the position head also reads the robot state, which places the wrist camera (23/50 clean successes
   # against 18/50 without, 3000 steps; README, table 0)
   position_state: true
+  # focus: a heat map and slot for the gripper too (trained on the masks' robot pixels): a landmark for a moved camera
+  robot_slot: false
   weights: null  # resnet18: a local ImageNet file (.pth/.safetensors), `imagenet` (torchvision's cache), or random
   use_tsa: true
   tsa_temperature: 1.0

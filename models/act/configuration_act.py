@@ -67,6 +67,10 @@ class VisionConfig:
     # it the wrist camera's keypoints cannot say where an object is in the world. False for checkpoints before the
     # field existed (their heads have no state inputs).
     position_state: bool = False
+    # Focus only: a third heat map and slot for the gripper, trained on the masks' robot pixels (data.keys.
+    # ROBOT_INSTANCE): the robot state says where the gripper is, so its keypoint tells the position head where a
+    # camera looks, and a moved camera moves it and the objects' keypoints alike. False for checkpoints before it.
+    robot_slot: bool = False
 
 
 def _default_text() -> TextEncoderConfig:
@@ -158,6 +162,10 @@ class ActConfig(PolicyConfig):
         )
         need(self.vision.map_pool >= 1, f"vision.map_pool must be >= 1, got {self.vision.map_pool}")
         need(self.vision.peak_window >= 0, f"vision.peak_window must be >= 0, got {self.vision.peak_window}")
+        need(
+            not self.vision.robot_slot or self.vision.backbone == "focus",
+            f"vision.robot_slot=true is a slot of the focus backbone, not of '{self.vision.backbone}'",
+        )
         need(
             0.0 <= self.vision.position_teacher <= 1.0,
             f"vision.position_teacher must be in [0, 1], got {self.vision.position_teacher}",

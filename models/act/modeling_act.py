@@ -127,6 +127,7 @@ class ActModel(nn.Module):
                 peak_window=c.vision.peak_window,
                 object_embedding=c.localization.object_embedding_weight > 0,
                 state_dim=c.state_dim if c.vision.position_state else 0,
+                robot_slot=c.vision.robot_slot,
             )
         else:
             self.vision = VisionBackbone(

@@ -32,6 +32,10 @@ from models.common.vision import TemperatureScaledSpatialAttention, shared_or_ne
 # The two object slots every sub-task fills: the object it acts on and the one it relates it to (receptacle or base of
 # a place; empty during a grasp).
 FOCUS_SLOTS = ("target", "related")
+# With `vision.robot_slot`, one more heat map after them: the gripper, trained on the masks' ROBOT_INSTANCE pixels. The
+# robot's state says where it is in the world, so its keypoint tells the position head where a camera looks (a moved
+# camera moves the gripper's keypoint and the objects' alike; issue 25's `camera` preset).
+ROBOT_SLOT = "robot"
 GROUP_CHANNELS = 8  # channels per GroupNorm group
 STRIDE = 4  # input pixels per heat-map cell
 
@@ -108,6 +112,7 @@ class FocusBackbone(nn.Module):
         peak_window: int = 0,
         *,
         tsa: TemperatureScaledSpatialAttention | None = None,
+        n_slots: int = len(FOCUS_SLOTS),
     ):
         super().__init__()
         if peak_window < 0:
@@ -119,7 +124,7 @@ class FocusBackbone(nn.Module):
             raise ValueError(f"vision.map_pool={map_pool} must be >= 1")
         self.dim_model = dim_model
         self.map_pool = map_pool
-        k = len(FOCUS_SLOTS)
+        k = n_slots
         self.stem = nn.Sequential(
             nn.Conv2d(3, 16, 2, stride=2),
             _group_norm(16),
@@ -249,20 +254,24 @@ class FocusEncoder(nn.Module):
         object_embedding: bool = False,
         *,
         state_dim: int = 0,
+        robot_slot: bool = False,
     ):
         super().__init__()
         k = len(FOCUS_SLOTS)
         self.state_dim = state_dim
+        self.robot_slot = robot_slot
+        heat_slots = k + int(robot_slot)  # the objects' slots, then the gripper's
         self.backbone = FocusBackbone(
-            dim_model, dim_model, channels, map_pool, use_tsa, tsa_temperature, tsa_kernel_size, peak_window
-        )
+            dim_model, dim_model, channels, map_pool, use_tsa, tsa_temperature, tsa_kernel_size, peak_window,
+            n_slots=heat_slots,
+        )  # fmt: skip
         self.cond_proj = nn.Linear(cond_dim, dim_model)
         self.camera_embed = nn.Embedding(n_cameras, dim_model)
         # Every slot's 3-D position from all cameras' slot tokens (trained by localization.position_weight), and with
         # state_dim > 0 from the robot state too: a wrist camera moves with the end effector, so its keypoints say
         # where an object is only together with where the camera is.
         self.position_head = nn.Sequential(
-            nn.Linear(n_cameras * k * dim_model + state_dim, dim_model), nn.ReLU(), nn.Linear(dim_model, k * 3)
+            nn.Linear(n_cameras * heat_slots * dim_model + state_dim, dim_model), nn.ReLU(), nn.Linear(dim_model, k * 3)
         )
         self.position_tokens = PositionTokens(dim_model) if position_tokens else None
         # Training only (LocalizationConfig.object_embedding_weight): the crop encoder and the slot's projection.
@@ -307,7 +316,7 @@ class FocusEncoder(nn.Module):
             aux["slot_embedding"] = F.normalize(self.slot_embedding(target), dim=-1)
         if self.position_tokens is not None:
             # Present where any camera sees the slot's object (a grasp's empty related slot: nowhere).
-            seen = torch.sigmoid(out["visibility_logits"].float()).view(n_cam, b, k).amax(0)
+            seen = torch.sigmoid(out["visibility_logits"][:, :k].float()).view(n_cam, b, k).amax(0)
             slots = torch.cat([positions, seen[..., None]], dim=-1)
             if teacher is not None and teacher_prob > 0:
                 taught = torch.rand(b, device=slots.device) < teacher_prob
@@ -326,6 +335,7 @@ def masked_mean(tokens: Tensor, pad: Tensor) -> Tensor:
 __all__ = [
     "FOCUS_SLOTS",
     "POSITION_SCALE",
+    "ROBOT_SLOT",
     "FiLM",
     "FocusBackbone",
     "FocusEncoder",

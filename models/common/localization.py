@@ -24,6 +24,7 @@ from data.keys import (
     FOCUS_POSITIONS,
     FOCUS_PRESENT,
     focus_mask_key,
+    focus_robot_key,
 )
 from models.common.focus import POSITION_SCALE, FocusEncoder, pixel_coordinates
 
@@ -143,7 +144,16 @@ def localization_terms(
     mask_keys = [focus_mask_key(cam) for cam in cameras]
     if cfg.weight > 0 and all(k in batch for k in mask_keys):
         masks = torch.cat([batch[k].to(device) for k in mask_keys], dim=0)  # camera-major, like the images
-        loc, metrics = localization_loss(aux["focus"], masks)
+        focus = aux["focus"]
+        if focus["heat_logits"].shape[1] > masks.shape[1]:  # a robot slot (vision.robot_slot)
+            robot_keys = [focus_robot_key(cam) for cam in cameras]
+            if all(k in batch for k in robot_keys):
+                robot = torch.cat([batch[k].to(device) for k in robot_keys], dim=0)
+                masks = torch.cat([masks, robot.to(masks.dtype)], dim=1)
+            else:  # no robot masks in this data: the object slots alone are supervised
+                k = masks.shape[1]
+                focus = {**focus, **{n: focus[n][:, :k] for n in ("heat_logits", "keypoints", "visibility_logits")}}
+        loc, metrics = localization_loss(focus, masks)
         loss = loss + cfg.weight * loc
     if cfg.position_weight > 0 and FOCUS_POSITIONS in batch and FOCUS_PRESENT in batch:
         pos_l1 = position_loss(aux["positions"], batch[FOCUS_POSITIONS].to(device), batch[FOCUS_PRESENT].to(device))

@@ -64,6 +64,7 @@ class VisionTowerConfig(PretrainedPartConfig):
     tsa_kernel_size: int = 7
     position_tokens: bool = True
     peak_window: int = 0
+    robot_slot: bool = False  # as ActConfig.vision.robot_slot
 
 
 @dataclass

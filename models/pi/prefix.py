@@ -108,6 +108,7 @@ class PrefixEncoder(nn.Module):
             vision = FocusEncoder(
                 self.width, self.width, len(c.cameras), v.channels, v.map_pool, v.use_tsa, v.tsa_temperature,
                 v.tsa_kernel_size, v.position_tokens, v.peak_window, c.localization.object_embedding_weight > 0,
+                robot_slot=v.robot_slot,
             )  # fmt: skip
             with torch.no_grad():  # the token count at the camera resolution
                 tokens, _, _ = vision([torch.zeros(1, 3, *c.image_size)] * len(c.cameras), None)

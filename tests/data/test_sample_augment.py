@@ -141,6 +141,14 @@ def test_the_sim_masks_mark_the_robot(roots):
 
     masks = read_episode_masks(roots["segment"], 0)
     assert all((m == ROBOT_INSTANCE).any() for m in masks.values())  # the gripper, in both cameras
+    # The training samples carry it as the robot slot's target, beside the object slots' masks.
+    ds = _dataset(roots)
+    sample = ds[5]
+    t = int(sample["frame_index"])
+    for cam in ("top", "wrist"):
+        robot = sample[keys.focus_robot_key(cam)].numpy()
+        assert robot.shape == (1, 48, 64) and sample[keys.focus_mask_key(cam)].shape == (2, 48, 64)
+        np.testing.assert_array_equal(robot[0], masks[cam][t] == ROBOT_INSTANCE)
 
 
 def test_every_operation_keeps_labels_and_focus_targets_and_validation_is_never_augmented(roots):

@@ -123,3 +123,34 @@ def test_localization_head_learns_a_moving_squares_centroid_within_2_pixels():
     # The empty slot is reported invisible, the square's slot visible.
     visible = torch.sigmoid(out["visibility_logits"])
     assert (visible[:, 0] > 0.5).float().mean() > 0.95 and (visible[:, 1] < 0.5).float().mean() > 0.95
+
+
+def test_the_robot_slot_adds_a_supervised_gripper_map_and_feeds_the_position_head():
+    from data.keys import focus_mask_key, focus_robot_key
+    from models.common.localization import LocalizationConfig, localization_terms
+
+    torch.manual_seed(0)
+    enc = FocusEncoder(dim_model=32, cond_dim=16, n_cameras=2, channels=16, map_pool=4, robot_slot=True)
+    images, cond = [torch.randn(3, 3, 48, 64) for _ in range(2)], torch.randn(3, 16)
+    tokens, pos, aux = enc(images, cond)
+    focus = aux["focus"]
+    assert focus["heat_logits"].shape[1] == K + 1 and focus["keypoints"].shape == (6, K + 1, 2)
+    assert aux["positions"].shape == (3, K, 3)  # positions of the objects only; position tokens: K
+    plain, _, _ = FocusEncoder(dim_model=32, cond_dim=16, n_cameras=2, channels=16, map_pool=4)(images, cond)
+    assert tokens.shape[1] == plain.shape[1] + 2  # one more slot token per camera
+    # The gripper's map learns its mask where the batch has one, and is left alone where it has none.
+    masks = torch.zeros(3, K, 48, 64)
+    masks[:, 0, 10:14, 10:14] = 1
+    robot = torch.zeros(3, 1, 48, 64)
+    robot[:, 0, 30:40, 40:50] = 1
+    batch = {**{focus_mask_key(c): masks for c in ("top", "wrist")}}
+    without, _ = localization_terms(
+        LocalizationConfig(enabled=True, position_weight=0.0), batch, aux, ["top", "wrist"], "cpu"
+    )
+    batch.update({focus_robot_key(c): robot for c in ("top", "wrist")})
+    with_robot, _ = localization_terms(
+        LocalizationConfig(enabled=True, position_weight=0.0), batch, aux, ["top", "wrist"], "cpu"
+    )
+    assert torch.isfinite(without) and torch.isfinite(with_robot) and not torch.allclose(without, with_robot)
+    with_robot.backward()
+    assert enc.backbone.heat.weight.grad[K].abs().sum() > 0  # the robot map's own filter is trained
