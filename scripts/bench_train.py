@@ -8,7 +8,9 @@ Ours run through `train.loop.fit` (the stage's own loop, data from the segment o
 shift, focus targets) and report the loop's samples/s over the timed steps (the first `--warmup` steps excluded);
 LeRobot's is timed end to end (data loading + forward + backward + AdamW step), no text, no pretrained backbone.
 Prints samples/s of each and the ratios. Without --dataset it collects and segments 6 pick_place episodes.
---amp also times ours under bf16 autocast (`fit.amp=bf16`) and prints its ratio to fp32.
+--amp also times ours under bf16 autocast (`fit.amp=bf16`) and prints its ratio to fp32. --augment also times ours
+with every per-sample augmentation (`fit.data.augment.ops`, each on half the samples, data/sample_augment.py) and
+prints its ratio to none.
 """
 
 from __future__ import annotations
@@ -49,7 +51,7 @@ def transformer_size(policy: dict) -> dict:
 
 
 def bench_fit(root: Path, repo_id: str, segments: Path | None, policy: dict, steps: int, warmup: int, batch: int,
-              device: str, bf16: bool = False) -> dict:
+              device: str, bf16: bool = False, augment: list[str] | None = None) -> dict:
     """samples/s of `train.loop.fit` over `steps` steps after `warmup` (two runs: warmup, warmup + steps)."""
     from train.loop import FitConfig, fit
 
@@ -58,6 +60,7 @@ def bench_fit(root: Path, repo_id: str, segments: Path | None, policy: dict, ste
             cfg = FitConfig(repo_id=repo_id, steps=n, batch_size=batch, warmup_steps=1, save_every=10**9,
                             val_every=10**9, logger="none", device=device, amp="bf16" if bf16 else "none")
             cfg.data.val_fraction = 0.0
+            cfg.data.augment.ops = list(augment or [])
             torch.manual_seed(0)
             return fit(cfg, "act", policy, Path(out), root, seed=0, segments=segments)
 
@@ -152,6 +155,7 @@ def main() -> None:
     # LeRobot decodes video per sample; DataLoader workers are how its users hide that (lerobot-train: 4).
     parser.add_argument("--lerobot-workers", type=int, default=2)
     parser.add_argument("--amp", action="store_true", help="also time ours under bf16 autocast")
+    parser.add_argument("--augment", action="store_true", help="also time ours with every per-sample augmentation")
     args = parser.parse_args()
     policy = demo_policy()
     resnet = {**policy, "vision": {**policy["vision"], "backbone": "resnet18"}, "localization": {"enabled": False}}
@@ -173,6 +177,10 @@ def main() -> None:
         r18 = bench_fit(root, args.repo_id, segments, resnet, *timing)
         if args.amp:
             focus_bf16 = bench_fit(root, args.repo_id, segments, policy, *timing, bf16=True)
+        if args.augment:
+            from data.sample_augment import AUGMENT_OPS
+
+            focus_aug = bench_fit(root, args.repo_id, segments, policy, *timing, augment=list(AUGMENT_OPS))
     cpu = machine_description()
     name = torch.cuda.get_device_name() if args.device == "cuda" else cpu
     print()
@@ -186,6 +194,9 @@ def main() -> None:
     if args.amp:
         print(f"our CPU-demo ACT, bf16 autocast:                 {focus_bf16['samples_per_s']:8.1f} samples/s")
         print(f"ratio bf16 / fp32: {focus_bf16['samples_per_s'] / focus['samples_per_s']:.2f}x")
+    if args.augment:
+        print(f"our CPU-demo ACT, every augmentation at 0.5:     {focus_aug['samples_per_s']:8.1f} samples/s")
+        print(f"ratio augmented / not: {focus_aug['samples_per_s'] / focus['samples_per_s']:.2f}x")
 
 
 if __name__ == "__main__":
