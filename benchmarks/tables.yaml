@@ -67,7 +67,7 @@
 - name: shift
   title: '1. Object-centric views and augmentation under visual shift (paper 002, Table 2, on the focus ACT)'
   source: 'issue 25: does object-centric supervision buy robustness?'
-  rows: [views, augment, collect, demos, steps]
+  rows: [views, augment, collect, robot, demos, steps]
   columns:
     - {header: clean, metric: success, preset: clean}
     - {header: distractors, metric: success, preset: distractors}
@@ -81,18 +81,19 @@
     augment: [none, object, photo+geo, object+photo+geo]
     collect: [clean, randomised]
   planned:
-    - [oracle, none, clean, 600, 3000]
-    - [full, none, clean, 600, 3000]
-    - [+masked, none, clean, 600, 3000]
-    - [+crop, none, clean, 600, 3000]
-    - [triplets, none, clean, 600, 3000]
-    - [full, object, clean, 600, 3000]
-    - [full, photo+geo, clean, 600, 3000]
-    - [full, object+photo+geo, clean, 600, 3000]
-    - [triplets, object+photo+geo, clean, 600, 3000]
-    - [full, none, randomised, 600, 3000]
+    - [oracle, none, clean, false, 600, 3000]
+    - [full, none, clean, false, 600, 3000]
+    - [+masked, none, clean, false, 600, 3000]
+    - [+crop, none, clean, false, 600, 3000]
+    - [triplets, none, clean, false, 600, 3000]
+    - [full, object, clean, false, 600, 3000]
+    - [full, photo+geo, clean, false, 600, 3000]
+    - [full, object+photo+geo, clean, false, 600, 3000]
+    - [triplets, object+photo+geo, clean, false, 600, 3000]
+    - [full, object+photo+geo, clean, true, 600, 3000]
+    - [full, none, randomised, false, 600, 3000]
   reproduce:
-    - .venv/bin/python -m train -m +experiment=shift_oracle,shift_full,shift_masked,shift_crop,shift_triplets,shift_object,shift_photo_geo,shift_all,shift_triplets_all,shift_randomised
+    - .venv/bin/python -m train -m +experiment=shift_oracle,shift_full,shift_masked,shift_crop,shift_triplets,shift_object,shift_photo_geo,shift_all,shift_triplets_all,shift_all_robot,shift_randomised
   notes: >-
     The main job's policy (the focus ACT with localisation supervision, configs/policy/act.yaml), data (600
     `pick_place` demonstrations among 3 distractors) and budget (3000 steps, batch 32, lr 1e-3); per cell what the
@@ -105,7 +106,9 @@
     distractors recoloured away from the target's hue; `photo+geo` = exposure, contrast, white balance and a light
     gradient, and a small rotation / scale / shift / perspective per camera with the focus masks moved alike.
     `collect`: `clean` = the training look; `randomised` = classical domain randomisation in collect (table colour,
-    light, small camera jitter from ranges apart from every preset's). No training sample is rendered under a preset
+    light, small camera jitter from ranges apart from every preset's). `robot`: the focus backbone's gripper slot
+    (`policy.vision.robot_slot`: a heat map trained on the gripper's mask pixels, whose keypoint, with the robot state,
+    tells the position head where a camera looks). No training sample is rendered under a preset
     or reads its values. `top px (all)`: the focus backbone's target keypoint, median pixel error against the true
     mask centroid in the top camera on `all` (in brackets: share of policy calls 8 px or more off;
     evaluation/localisation.py). Every cell is evaluated on the same 50 layouts per preset.
@@ -114,7 +117,7 @@
   results: shift
   title: '1b. Why each preset fails: the oracle, the policy, and where its focus backbone looks'
   source: 'issue 25: perception or control?'
-  rows: [views, augment, collect, demos, steps]
+  rows: [views, augment, collect, robot, demos, steps]
   per_preset: [clean, distractors, table, lighting, camera, all]
   columns:
     - {header: success, metric: success}
@@ -126,8 +129,8 @@
     views: [oracle, full, +masked, +crop, triplets]
     augment: [none, object, photo+geo, object+photo+geo]
   planned:
-    - [oracle, none, clean, 600, 3000]
-    - [full, none, clean, 600, 3000]
+    - [oracle, none, clean, false, 600, 3000]
+    - [full, none, clean, false, 600, 3000]
   reproduce:
     - .venv/bin/python -m train -m +experiment=shift_oracle,shift_full
   notes: >-

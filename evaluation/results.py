@@ -134,6 +134,8 @@ LABEL_DEFAULTS: dict[str, dict[str, Any]] = {
     # policy.vision.feature_layer, env.n_distractors, policy.vision.norm and the image size arrived after table 0's
     # first cells; they were 4, 3, frozen BatchNorm and 96x128.
     "tuning": {"features": "layer4", "distractors": 3, "norm": "frozen_bn", "image": "96x128"},
+    # The gripper slot (policy.vision.robot_slot) arrived after the shift table's first cells, which ran without it.
+    "shift": {"robot": False},
 }
 
 

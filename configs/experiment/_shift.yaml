@@ -9,7 +9,7 @@
 stage: all
 seed: 0
 data_workdir: runs/shift/data/${collect.task}_d${collect.episodes}_x${env.n_distractors}_${results.cell.collect}_s${seed}
-workdir: runs/shift/${results.cell.views}_${results.cell.augment}_${results.cell.collect}_d${collect.episodes}_s${fit.steps}
+workdir: runs/shift/${results.cell.views}_${results.cell.augment}_${results.cell.collect}_r${policy.vision.robot_slot}_d${collect.episodes}_s${fit.steps}
 name: ${policy.name}
 export:
   checkpoints_dir: ${workdir}/checkpoints
@@ -28,4 +28,5 @@ results:
   cell:
     demos: ${collect.episodes}
     steps: ${fit.steps}
-    collect: clean  # the collection's look: clean (the training range) or randomised (collect.randomise)
+    collect: clean  # the collection's look: clean (the training range) or randomised (collect.shift=randomised)
+    robot: ${policy.vision.robot_slot}  # the focus backbone's gripper slot (vision.robot_slot)
