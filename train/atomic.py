@@ -95,6 +95,13 @@ def build_atomically(
     final = workdir / stage
     settings = json.loads(json.dumps(settings))  # normalise tuples etc. so comparisons are exact
 
+    # Reusing a completed output only reads it (its marker is written before the rename that publishes it): no lock,
+    # so the cells of a sweep that share data_workdir can start together while one of them holds it.
+    record = read_marker(final) if final.exists() and not overwrite else None
+    if record is not None and not _settings_diff(record.get("settings", {}), settings):
+        log(f"[{stage}] reusing the completed output in {final} (overwrite=true to redo it)")
+        return StageOutput(final, reused=True, summary=record.get("summary", {}))
+
     with _stage_lock(workdir, stage):
         if final.exists():
             record = read_marker(final)

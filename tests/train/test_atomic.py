@@ -38,6 +38,20 @@ def test_rerun_reuses_and_says_so(tmp_path):
     assert any("reusing" in m for m in messages)
 
 
+def test_a_completed_output_is_reused_while_another_run_holds_the_stage(tmp_path):
+    """Two cells of a sweep sharing data_workdir start together: the one that only reuses must not fail."""
+    import fcntl
+
+    build_atomically(tmp_path, "collect", {"a": 1}, _writer("x", []), log=lambda m: None)
+    with open(tmp_path / ".collect.lock", "w") as held:
+        fcntl.flock(held, fcntl.LOCK_EX | fcntl.LOCK_NB)  # another process building or checking 'collect'
+        out = build_atomically(tmp_path, "collect", {"a": 1}, _writer("y", []), log=lambda m: None)
+        assert out.reused and (out.path / "data.txt").read_text() == "x"
+        # Anything that has to build still waits its turn: it is refused while the stage is held.
+        with pytest.raises(StageOutputError, match="another run is building 'collect'"):
+            build_atomically(tmp_path, "collect", {"a": 2}, _writer("z", []), overwrite=True, log=lambda m: None)
+
+
 def test_other_settings_refuse_without_overwrite(tmp_path):
     build_atomically(tmp_path, "collect", {"a": 1}, _writer("x", []), log=lambda m: None)
     with pytest.raises(StageOutputError, match=r"a: 1 -> 2.*overwrite=true"):
