@@ -92,8 +92,10 @@
     - [triplets, object+photo+geo, clean, false, 600, 3000]
     - [full, object+photo+geo, clean, true, 600, 3000]
     - [full, none, randomised, false, 600, 3000]
+    - [full, object+photo+geo, clean, true, 2000, 14000]
   reproduce:
     - .venv/bin/python -m train -m +experiment=shift_oracle,shift_full,shift_masked,shift_crop,shift_triplets,shift_object,shift_photo_geo,shift_all,shift_triplets_all,shift_all_robot,shift_randomised
+    - .venv/bin/python -m train -m +experiment=recipe
   notes: >-
     The main job's policy (the focus ACT with localisation supervision, configs/policy/act.yaml), data (600
     `pick_place` demonstrations among 3 distractors) and budget (3000 steps, batch 32, lr 1e-3); per cell what the
