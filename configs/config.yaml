@@ -33,7 +33,9 @@ fit:
     shift_pad: 0
 eval:
   episodes: 50
-  presets: [clean]
+  # clean (the training look) and `all` (table, lighting, camera and distractors changed at once: issue 25's
+  # robustness target); the last line states both. Every preset: eval.presets=[clean,distractors,table,lighting,camera,all]
+  presets: [clean, all]
 
 hydra:
   run:

@@ -1,0 +1,90 @@
+"""eval.localisation: the focus backbone's keypoints and 3-D estimate against the simulator's truth, per policy call."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from data.collect import CollectConfig, collect_demonstrations
+from data.sim.config import EnvConfig
+from evaluation.config import EvalConfig
+from evaluation.localisation import LOST_PX, FocusProbe, localisation_record, localisation_summary
+from evaluation.run import evaluate_policy
+from models.export import export_policy
+from models.tiny import FROM_DATASET, TINY_ACT
+from train.checkpoint import last_checkpoint
+from train.loop import FitConfig, fit
+
+FOCUS = {**TINY_ACT, **FROM_DATASET, "text": {"mode": "none"}, "vision": {"backbone": "focus", "channels": 8}}
+
+
+def test_a_record_measures_pixels_against_the_mask_centroid_and_cm_against_the_position():
+    masks = {"top": np.zeros((48, 64), np.uint8), "wrist": np.zeros((48, 64), np.uint8)}
+    masks["top"][10:20, 30:40] = 3  # target: centroid (34.5, 14.5)
+    masks["wrist"][0:2, 0:2] = 3  # 4 pixels: just in view
+    # keypoints in [-1, 1]: x = (px + 0.5) / W * 2 - 1
+    top_target = [(34.5 + 0.5) / 64 * 2 - 1, (14.5 + 3 + 0.5) / 48 * 2 - 1]  # 3 px below the centroid
+    focus = {
+        "keypoints": np.array([[top_target, [0, 0]], [[-1, -1], [0, 0]]], np.float32),
+        "positions": np.array([[0.1, 0.0, 0.02], [0.0, 0.0, 0.0]], np.float32),
+    }
+    positions = np.zeros((16, 3), np.float32)
+    positions[2] = (0.1, 0.03, 0.02)  # instance 3: 3 cm from the estimate
+    record = localisation_record(focus, masks, positions, (3, 0), ["top", "wrist"])
+    assert record["px"]["top"][0] == pytest.approx(3.0, abs=1e-4)
+    assert record["px"]["top"][1] is None and record["cm"][1] is None  # an empty related slot: no error
+    assert record["px"]["wrist"][0] == pytest.approx(np.hypot(1.0, 1.0), abs=1e-4)  # (-0.5, -0.5) vs (0.5, 0.5)
+    assert record["cm"][0] == pytest.approx(3.0, abs=1e-4)
+    masks["wrist"][:] = 0
+    assert localisation_record(focus, masks, positions, (3, 0), ["top", "wrist"])["px"]["wrist"][0] is None
+    summary = localisation_summary([record, {**record, "px": {"top": [LOST_PX + 1, None], "wrist": [None, None]}}])
+    top = summary["px"]["top"]["target"]
+    assert top["n"] == 2 and top["median"] == pytest.approx((3.0 + LOST_PX + 1) / 2) and top["lost"] == 0.5
+    assert summary["cm"]["target"]["n"] == 2 and summary["calls"] == 2
+
+
+@pytest.fixture(scope="module")
+def focus_export(tmp_path_factory) -> Path:
+    base = tmp_path_factory.mktemp("localisation")
+    collect_demonstrations(base / "collect", CollectConfig(episodes=1, workers=0, contact_sheet=False), EnvConfig(), 2)
+    cfg = FitConfig(
+        repo_id="local/tabletop", steps=1, batch_size=2, save_every=1, val_every=10, warmup_steps=1, logger="none"
+    )
+    fit(cfg, "act", FOCUS, base / "fit", base / "collect")
+    return export_policy(last_checkpoint(base / "fit"), base / "focus", {"name": "focus"})
+
+
+def test_an_evaluation_with_localisation_checks_every_policy_call(focus_export, tmp_path):
+    cfg = EvalConfig(
+        episodes=1, presets=["clean"], max_steps=12, workers=1, videos=0, trajectory_steps=0, localisation=True
+    )
+    metrics = json.loads(evaluate_policy(focus_export, cfg, EnvConfig(), tmp_path / "e").read_text())
+    loc = metrics["presets"]["clean"]["localisation"]
+    # 12 steps of chunks executed 4 at a time (align may re-plan sooner): one record per forward pass.
+    assert loc["calls"] >= 3 and set(loc["px"]) == {"top", "wrist"}
+    assert loc["px"]["top"]["target"]["n"] >= 1 and loc["cm"]["target"]["n"] == loc["calls"]
+    plain = json.loads(
+        evaluate_policy(
+            focus_export, EvalConfig(**{**cfg.__dict__, "localisation": False}), EnvConfig(), tmp_path / "p"
+        ).read_text()
+    )
+    assert "localisation" not in plain["presets"]["clean"]
+    # The diagnostic never changes what the policy does: the same actions with and without it.
+    a = np.load(tmp_path / "e" / "rollouts" / "clean.npz")["ep000/actions"]
+    b = np.load(tmp_path / "p" / "rollouts" / "clean.npz")["ep000/actions"]
+    np.testing.assert_allclose(a, b, atol=1e-6)
+
+
+def test_the_probe_refuses_a_policy_without_a_focus_backbone(tmp_path):
+    from models.inference import InferencePolicy
+
+    base = tmp_path
+    collect_demonstrations(base / "collect", CollectConfig(episodes=1, workers=0, contact_sheet=False), EnvConfig(), 2)
+    cfg = FitConfig(
+        repo_id="local/tabletop", steps=1, batch_size=2, save_every=1, val_every=10, warmup_steps=1, logger="none"
+    )
+    fit(cfg, "act", {**FOCUS, "vision": {"backbone": "resnet18"}}, base / "fit", base / "collect")
+    path = export_policy(last_checkpoint(base / "fit"), base / "resnet", {"name": "resnet"})
+    with pytest.raises(ValueError, match="eval.localisation=true measures the focus backbone; this policy has none"):
+        FocusProbe(InferencePolicy.from_pretrained(path))
