@@ -1,7 +1,7 @@
 # @package _global_
 # The stronger one-command recipe (issue 25 asks for >= 95 % clean, >= 85 % on each shift preset and >= 70 % on `all`
-# within 90 minutes of training on 2 CPU cores): the main job's policy on 2000 demonstrations, every per-sample
-# augmentation (data/sample_augment.py) and the gripper slot, trained longer than the plain recipe (table 0's
+# within 90 minutes of training on 2 CPU cores): the main job's policy on 2000 demonstrations and every per-sample
+# augmentation (data/sample_augment.py), trained longer than the plain recipe (table 0's
 # ladder_recipe: 8000 steps, 48/50 clean but 4/50 on `all`) because augmented samples are harder to fit (table 1:
 # every lever cost clean success at 3000 steps), with an EMA of the weights (decay 0.999, the exported weights).
 # A cell of table 1 (its second data scale); see _shift.yaml.
@@ -9,9 +9,8 @@ defaults:
   - _shift
 collect:
   episodes: 2000
-policy:
-  vision:
-    robot_slot: true
+# Not the gripper slot (vision.robot_slot): at 3000 steps it cost clean success (23/50 against 30/50; table 1)
+# without lowering the camera preset's 3-D error.
 fit:
   steps: 14000
   ema_decay: 0.999
