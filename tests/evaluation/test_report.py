@@ -192,7 +192,7 @@ def test_the_readme_results_section_is_generated_from_the_committed_json(tmp_pat
     assert script.returncode == 1 and "out of date" in script.stderr
 
 
-def test_plots_of_views_and_chunking(tmp_path):
+def test_plots_of_the_shift_views_and_chunking_tables(tmp_path):
     from PIL import Image
 
     from evaluation.report import PLOTS, plot_results
@@ -201,6 +201,10 @@ def test_plots_of_views_and_chunking(tmp_path):
     for views, k in (("full", 1), ("triplets", 4)):
         cfg = ResultsConfig(table="views", cell={"demos": 75, "views": views}, dir=str(out))
         record_cell(cfg, _metrics(tmp_path, {"clean": _preset(k, 5), "all": _preset(0, 5)}))
+    for augment, k in (("none", 4), ("object+photo+geo", 3)):
+        cell = {"views": "full", "augment": augment, "collect": "clean", "robot": False, "demos": 600, "steps": 3000}
+        cfg = ResultsConfig(table="shift", cell=cell, dir=str(out))
+        record_cell(cfg, _metrics(tmp_path, {"clean": _preset(k, 5), "all": _preset(k - 2, 5)}))
     for execution, offset, jump in (("naive", "—", 0.02), ("align", 2, 0.003), ("align", 5, 0.004)):
         cfg = ResultsConfig(table="chunking", cell={"execution": execution, "offset": offset}, dir=str(out))
         record_cell(cfg, _metrics(tmp_path, {"clean": _preset(0, 5, jump)}))
