@@ -23,10 +23,10 @@ import cv2
 import numpy as np
 
 from data.keys import image_key
+from data.sample_augment import random_background as procedural_background
 from data.segment.layout import EpisodeSegments
 
 IMAGE_EXTENSIONS = (".png", ".jpg", ".jpeg", ".bmp", ".webp")
-BACKGROUND_KINDS = ("flat", "gradient", "noise", "checker")
 # Width (px) of the ring around the mask whose colour statistics stand for the object's surroundings.
 RING_PX = 6
 # Bounds of the luminance gain of colour matching: a black or white background must not turn the object
@@ -191,15 +191,11 @@ def composite_object(image: np.ndarray, mask: np.ndarray, background: np.ndarray
     return _blend(apply_luminance_gain(image, gain), background, feather_alpha(mask, feather_px))
 
 
-def _colour(rng: np.random.Generator) -> np.ndarray:
-    return rng.integers(0, 256, size=3).astype(np.float32)
-
-
 def random_background(rng: np.random.Generator, shape: tuple[int, ...], exemplars: list[np.ndarray] | None = None,
                       exemplar_prob: float = 0.5) -> np.ndarray:
     """A random (H, W, 3) uint8 background for ``shape`` = (H, W) or (H, W, 3): with probability
     ``exemplar_prob`` (when exemplars are given) a random crop of one (random flip), else one of
-    BACKGROUND_KINDS: flat colour, linear gradient, smooth noise, checker."""
+    data.sample_augment.BACKGROUNDS: flat colour, gradient, smooth noise, checker."""
     h, w = int(shape[0]), int(shape[1])
     if exemplars and rng.random() < exemplar_prob:
         src = exemplars[int(rng.integers(len(exemplars)))]
@@ -209,29 +205,9 @@ def random_background(rng: np.random.Generator, shape: tuple[int, ...], exemplar
         x0 = int(rng.integers(src.shape[1] - w + 1))
         crop = src[y0:y0 + h, x0:x0 + w]
         return np.ascontiguousarray(crop[:, ::-1] if rng.random() < 0.5 else crop)
-    kind = BACKGROUND_KINDS[int(rng.integers(len(BACKGROUND_KINDS)))]
-    if kind == "flat":
-        return np.broadcast_to(_colour(rng).astype(np.uint8), (h, w, 3)).copy()
-    if kind == "gradient":
-        angle = rng.uniform(0, 2 * np.pi)
-        yy, xx = np.mgrid[0:h, 0:w].astype(np.float32)
-        t = np.cos(angle) * xx / max(w - 1, 1) + np.sin(angle) * yy / max(h - 1, 1)
-        t = (t - t.min()) / max(float(t.max() - t.min()), 1e-6)
-        out = (1 - t[..., None]) * _colour(rng) + t[..., None] * _colour(rng)
-        return np.clip(np.rint(out), 0, 255).astype(np.uint8)
-    if kind == "noise":
-        # Low-resolution noise upsampled: blotchy texture like a cloth or wood grain, not per-pixel static.
-        cells = int(rng.integers(3, 12))
-        small = rng.random((cells, max(2, cells * w // h), 1), dtype=np.float32)
-        t = cv2.resize(small, (w, h), interpolation=cv2.INTER_CUBIC)
-        t = np.clip(t, 0, 1)[..., None]
-        out = (1 - t) * _colour(rng) + t * _colour(rng)
-        return np.clip(np.rint(out), 0, 255).astype(np.uint8)
-    cell = int(rng.integers(4, max(5, min(h, w) // 3)))
-    oy, ox = (int(v) for v in rng.integers(0, cell, size=2))
-    yy, xx = np.mgrid[0:h, 0:w]
-    board = (((yy + oy) // cell + (xx + ox) // cell) % 2).astype(bool)
-    return np.where(board[..., None], _colour(rng).astype(np.uint8), _colour(rng).astype(np.uint8))
+    # The procedural kinds are the training set's (data/sample_augment.py): one implementation, a tiny random image
+    # resized; this stage writes into what it gets, hence the copy.
+    return np.ascontiguousarray(procedural_background(rng, (h, w)))
 
 
 def _pattern(rng: np.random.Generator, shape: tuple[int, int], exemplars: list[np.ndarray] | None) -> np.ndarray:

@@ -338,7 +338,6 @@ class ChunkDataset(torch.utils.data.Dataset):
                 instances = self._instances[cam][g]
                 if hwc:  # on the full frame, before a masked / crop view is cut from it
                     pixels = augmenter.objects(pixels, instances, targets.relevant[sub])
-                focus = None
                 if self.cfg.focus:
                     # The slots' masks and, after them, the robot's: every view and augmentation moves them alike.
                     focus = focus_masks(instances, (*targets.objects[sub], keys.ROBOT_INSTANCE))
