@@ -5,7 +5,8 @@ Layout inside the pipeline's working folder ``DIR``:
     DIR/<stage>/                 completed output; holds MARKER
     DIR/.<stage>.tmp-<pid>/      being built (a killed run leaves it; the next run removes it)
     DIR/.<stage>.old-<pid>/      a replaced output being deleted (overwrite=true)
-    DIR/.<stage>.lock            held (fcntl) while a run builds, so two runs never share a temp folder
+    DIR/.<stage>.lock            held (fcntl) while a run builds (or trains: fit), so two runs never share a folder;
+                                 it names its holder
 
 A completed output is reused when it was made with the same settings; other settings, or a folder
 without the marker (not ours), stop the stage with a message instead of silently replacing data.
@@ -17,6 +18,7 @@ import fcntl
 import json
 import os
 import shutil
+import socket
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -64,13 +66,29 @@ def _settings_diff(old: dict[str, Any], new: dict[str, Any], prefix: str = "") -
 
 
 @contextmanager
-def _stage_lock(workdir: Path, stage: str) -> Iterator[None]:
-    with open(workdir / f".{stage}.lock", "w") as handle:
+def stage_lock(workdir: Path, stage: str) -> Iterator[None]:
+    """Hold ``DIR/.<stage>.lock`` while this process works on ``stage`` in ``workdir``; a second run on the same folder
+    stops with one line naming the holder (pid, host, start time). The lock is the kernel's (fcntl), so a killed
+    holder leaves nothing that blocks the next run: its lock file is just a file."""
+    workdir.mkdir(parents=True, exist_ok=True)
+    path = workdir / f".{stage}.lock"
+    # "a+", not "w": opening must not wipe the holder's line before we know whether we hold the lock.
+    with open(path, "a+") as handle:
         try:
             fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
-            raise StageOutputError(f"another run is building '{stage}' in {workdir} right now") from None
+            handle.seek(0)
+            holder = handle.read().strip() or "another process"
+            raise StageOutputError(
+                f"another run is working on '{stage}' in {workdir} right now ({holder}); wait for it to end, or "
+                "choose another workdir="
+            ) from None
         try:
+            handle.seek(0)
+            handle.truncate()
+            started = time.strftime("%Y-%m-%d %H:%M:%S")
+            handle.write(f"pid {os.getpid()} on {socket.gethostname()}, since {started}")
+            handle.flush()
             yield
         finally:
             fcntl.flock(handle, fcntl.LOCK_UN)
@@ -102,7 +120,7 @@ def build_atomically(
         log(f"[{stage}] reusing the completed output in {final} (overwrite=true to redo it)")
         return StageOutput(final, reused=True, summary=record.get("summary", {}))
 
-    with _stage_lock(workdir, stage):
+    with stage_lock(workdir, stage):
         if final.exists():
             record = read_marker(final)
             if record is None:

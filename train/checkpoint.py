@@ -15,6 +15,7 @@ so a kill at any moment leaves the previous checkpoint loadable.
 
 from __future__ import annotations
 
+import errno
 import json
 import os
 import random
@@ -25,6 +26,7 @@ from typing import Any
 
 import numpy as np
 import torch
+from safetensors import SafetensorError
 from safetensors.torch import save_file
 
 from models.checkpoint_files import (  # noqa: F401 - re-exported: the trainer's half of one format
@@ -114,11 +116,55 @@ def save_checkpoint(
     ema_state: dict[str, torch.Tensor] | None = None,
     keep_last: int | None = None,
 ) -> Path:
-    """Write checkpoint `step` atomically and point `last` at it; returns its folder."""
+    """Write checkpoint `step` atomically and point `last` at it; returns its folder. A full disk stops the run with
+    one line (CheckpointError: which file, how much space the checkpoint needs and how much is free) and leaves the
+    previous checkpoint as `last`."""
     root = Path(run_dir) / "checkpoints"
     root.mkdir(parents=True, exist_ok=True)
     name = f"{step:06d}"
     tmp = root / f".{name}.tmp"
+    try:
+        return _write_checkpoint(
+            root, name, tmp, step, policy_name, policy_config, model_state, optimizer, scheduler, extra, ema_state,
+            keep_last,
+        )
+    except (OSError, SafetensorError) as err:
+        shutil.rmtree(tmp, ignore_errors=True)
+        if not _is_disk_full(err):
+            raise
+        needed = _tensor_bytes(model_state) + _tensor_bytes(ema_state or {}) + _tensor_bytes(optimizer_to_data(optimizer)[0])
+        free = shutil.disk_usage(root).free
+        kept = last_checkpoint(Path(run_dir))
+        raise CheckpointError(
+            f"no space left on the device writing {getattr(err, 'filename', None) or tmp}: checkpoint {step} needs about "
+            f"{needed / 2**20:.0f} MB and {free / 2**20:.0f} MB are free on {root}; "
+            + (f"the last checkpoint ({kept.name}) is kept" if kept else "no checkpoint was written")
+        ) from None
+
+
+def _is_disk_full(err: BaseException) -> bool:
+    # safetensors reports ENOSPC as a SafetensorError whose message carries the OS's text, not an errno.
+    return getattr(err, "errno", None) == errno.ENOSPC or "No space left on device" in str(err)
+
+
+def _tensor_bytes(tensors: dict[str, torch.Tensor]) -> int:
+    return sum(t.numel() * t.element_size() for t in tensors.values())
+
+
+def _write_checkpoint(
+    root: Path,
+    name: str,
+    tmp: Path,
+    step: int,
+    policy_name: str,
+    policy_config: dict[str, Any],
+    model_state: dict[str, torch.Tensor],
+    optimizer: torch.optim.Optimizer,
+    scheduler: torch.optim.lr_scheduler.LRScheduler,
+    extra: dict[str, Any] | None,
+    ema_state: dict[str, torch.Tensor] | None,
+    keep_last: int | None,
+) -> Path:
     shutil.rmtree(tmp, ignore_errors=True)
     (tmp / MODEL_DIR).mkdir(parents=True)
     (tmp / STATE_DIR).mkdir()

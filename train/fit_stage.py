@@ -14,7 +14,7 @@ from pathlib import Path
 
 from data.errors import ConfigError
 from models.tiny import TINY_POLICIES, with_tiny_sizes
-from train.atomic import StageOutput, StageOutputError
+from train.atomic import StageOutput, StageOutputError, stage_lock
 from train.config import Config, data_root
 from train.fit_config import FitConfig
 
@@ -139,8 +139,6 @@ def _check_shift_against_images(pad: int, dataset_root: Path) -> None:
 def run_fit(cfg: Config) -> StageOutput:
     """Train into DIR/fit. Not built by rename: a fit is long, so it resumes from its last checkpoint
     instead (and the completion marker is written when it ends)."""
-    from train.atomic import MARKER, read_marker
-
     check_fit_settings(cfg)
     fit_cfg, policy = fit_settings(cfg)
     name = policy.pop("name", None)
@@ -161,6 +159,29 @@ def run_fit(cfg: Config) -> StageOutput:
     }
     settings = json.loads(json.dumps(settings, default=str))
     rank = int(os.environ.get("RANK", "0"))
+    if rank != 0:  # torchrun's other ranks: rank 0 holds the folder for all of them
+        return _train_or_reuse(cfg, fit_cfg, name, policy, run_dir, dataset_root, segments, settings, rank)
+    # One fit per folder: a second run would train from scratch into the same checkpoints and log. The lock is the
+    # kernel's, so a killed run's lock file does not block its resume.
+    with stage_lock(Path(cfg.workdir), "fit"):
+        return _train_or_reuse(cfg, fit_cfg, name, policy, run_dir, dataset_root, segments, settings, rank)
+
+
+def _train_or_reuse(
+    cfg: Config,
+    fit_cfg: FitConfig,
+    name: str,
+    policy: dict,
+    run_dir: Path,
+    dataset_root: Path,
+    segments: Path | None,
+    settings: dict,
+    rank: int,
+) -> StageOutput:
+    """run_fit's work once the folder is ours: reuse a completed run with the same settings, refuse one with other
+    settings, else train (resuming from the last checkpoint) and mark the run complete."""
+    from train.atomic import MARKER, read_marker
+
     record = read_marker(run_dir) if run_dir.exists() else None
     if cfg.overwrite and run_dir.exists() and rank == 0:
         shutil.rmtree(run_dir)

@@ -50,6 +50,7 @@ class SourceDataset:
         for part in ("meta/episodes", "data"):
             if not (root / part).is_dir():
                 raise DatasetError(f"{where} is not a LeRobotDataset v3 (no {part}/ folder)")
+        _check_video_files(root, where)
         try:
             dataset = LeRobotDataset(repo_id, root=root)
         except (OSError, ValueError, KeyError, DatasetsError) as err:  # broken JSON or parquet, a missing field
@@ -218,6 +219,47 @@ class SourceDataset:
                 decoded[ep] = np.stack([images[i] for i in index]) if len(index) else np.zeros((0, 1, 1, 3), np.uint8)
         for ep in episodes:
             yield ep, decoded.pop(ep)
+
+
+def _check_video_files(root: Path, where: str) -> None:
+    """Every video file the episodes index names must be on disk: lerobot, missing one, goes to the Hub for it and
+    reports a network error ("offline mode is enabled") that names neither the file nor the camera."""
+    import pyarrow.parquet as pq
+
+    info = json.loads((root / "meta" / "info.json").read_text())
+    template = info.get("video_path")
+    video_keys = [k for k, f in info.get("features", {}).items() if f.get("dtype") == "video"]
+    if not template or not video_keys:
+        return
+    for part in sorted((root / "meta" / "episodes").rglob("*.parquet")):
+        columns = [f"videos/{k}/{n}" for k in video_keys for n in ("chunk_index", "file_index")]
+        try:
+            table = pq.read_table(part, columns=columns + ["episode_index"])
+        except (OSError, KeyError, ValueError):
+            return  # an index lerobot reads differently: its own checks report it
+        rows = table.to_pydict()
+        for key in video_keys:
+            files = set(zip(rows[f"videos/{key}/chunk_index"], rows[f"videos/{key}/file_index"], strict=True))
+            for chunk, file in sorted(files):
+                path = root / template.format(video_key=key, chunk_index=chunk, file_index=file)
+                if not path.is_file():
+                    episodes = [
+                        e
+                        for e, c, f in zip(
+                            rows["episode_index"], rows[f"videos/{key}/chunk_index"], rows[f"videos/{key}/file_index"],
+                            strict=True,
+                        )
+                        if (c, f) == (chunk, file)
+                    ]
+                    raise DatasetError(
+                        f"{where}: the video file {path} of camera '{key}' is missing (episodes "
+                        f"{_ranges(episodes)} are stored in it); restore it or record the dataset again"
+                    )
+
+
+def _ranges(values: list[int]) -> str:
+    values = sorted(set(values))
+    return f"{values[0]}-{values[-1]}" if len(values) > 1 else str(values[0])
 
 
 def _one_line(err: BaseException) -> str:

@@ -48,7 +48,7 @@ def test_a_completed_output_is_reused_while_another_run_holds_the_stage(tmp_path
         out = build_atomically(tmp_path, "collect", {"a": 1}, _writer("y", []), log=lambda m: None)
         assert out.reused and (out.path / "data.txt").read_text() == "x"
         # Anything that has to build still waits its turn: it is refused while the stage is held.
-        with pytest.raises(StageOutputError, match="another run is building 'collect'"):
+        with pytest.raises(StageOutputError, match="another run is working on 'collect'"):
             build_atomically(tmp_path, "collect", {"a": 2}, _writer("z", []), overwrite=True, log=lambda m: None)
 
 

@@ -92,3 +92,62 @@ def test_shape_mismatch_names_the_key(tmp_path):
     other = torch.nn.Sequential(torch.nn.Linear(4, 16), torch.nn.ReLU(), torch.nn.Linear(16, 2))
     with pytest.raises(CheckpointError, match=r"0.weight: checkpoint \(8, 4\) vs model \(16, 4\)"):
         load_model_state(other, folder)
+
+
+# A checkpoint on a real full disk: a 1.2 MB tmpfs, mounted in a private mount namespace (`unshare -rm`, no root
+# needed where user namespaces are allowed). The first checkpoint (~0.8 MB) fits, the second does not.
+_FULL_DISK_SCRIPT = """
+import torch
+from pathlib import Path
+from train.checkpoint import CheckpointError, last_checkpoint, save_checkpoint
+run = Path({run!r})
+model = torch.nn.Linear(256, 256, bias=False)
+optimizer = torch.optim.Adam(model.parameters())
+model(torch.randn(2, 256)).sum().backward()
+optimizer.step()
+scheduler = torch.optim.lr_scheduler.LambdaLR(optimizer, lambda s: 1.0)
+save_checkpoint(run, 1, "p", {{}}, model.state_dict(), optimizer, scheduler)
+try:
+    save_checkpoint(run, 2, "p", {{}}, model.state_dict(), optimizer, scheduler)
+except CheckpointError as err:
+    print("ERROR", err)
+print("LAST", last_checkpoint(run).name, sorted(p.name for p in (run / "checkpoints").iterdir()))
+"""
+
+
+def _can_mount_a_private_tmpfs(where) -> bool:
+    import shutil
+    import subprocess
+
+    if shutil.which("unshare") is None:
+        return False
+    probe = subprocess.run(
+        ["unshare", "-rm", "sh", "-c", f"mount -t tmpfs -o size=64k tmpfs {where}"], capture_output=True
+    )
+    return probe.returncode == 0
+
+
+def test_a_full_disk_at_a_checkpoint_is_one_line_and_keeps_the_last(tmp_path):
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    disk = tmp_path / "disk"
+    disk.mkdir()
+    if not _can_mount_a_private_tmpfs(disk):
+        pytest.skip("no private mount namespace here (unshare -rm) to make a small full disk")
+    root = Path(__file__).resolve().parents[2]
+    script = _FULL_DISK_SCRIPT.format(run=str(disk / "fit"))
+    proc = subprocess.run(
+        ["unshare", "-rm", "sh", "-c", f'mount -t tmpfs -o size=1200k tmpfs {disk} && exec "$0" -c "$1"',
+         sys.executable, script],
+        capture_output=True, text=True, env={**os.environ, "PYTHONPATH": str(root)}, timeout=120,
+    )
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    error = next(line for line in proc.stdout.splitlines() if line.startswith("ERROR"))
+    assert "no space left on the device writing" in error and "checkpoint 2 needs about 1 MB" in error, error
+    assert "the last checkpoint (000001) is kept" in error
+    assert "\n" not in error.strip()
+    # The half-written second checkpoint is gone; `last` still names the first.
+    assert "LAST 000001 ['000001', 'last']" in proc.stdout, proc.stdout

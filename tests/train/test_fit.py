@@ -303,3 +303,38 @@ def test_privileged_training_without_segment_output_stops_with_one_line(
     lines = [line for line in proc.stderr.splitlines() if line.strip()]
     assert len(lines) == 1 and lines[0].startswith(f"error: {message}")
     assert not (tmp_path / "fit" / "checkpoints").exists()
+
+
+def _hold_fit_lock(workdir: Path) -> subprocess.Popen:
+    """Another process holding `workdir`'s fit (as a running fit does), until it is killed."""
+    script = (
+        "import sys, time; from pathlib import Path; from train.atomic import stage_lock\n"
+        f"with stage_lock(Path({str(workdir)!r}), 'fit'):\n"
+        "    print('held', flush=True); time.sleep(300)\n"
+    )
+    proc = subprocess.Popen(
+        [sys.executable, "-c", script], env={**os.environ, "PYTHONPATH": str(ROOT)}, stdout=subprocess.PIPE, text=True
+    )
+    assert proc.stdout.readline().strip() == "held"
+    return proc
+
+
+@pytest.mark.slow
+def test_a_second_fit_on_a_busy_folder_is_refused_and_a_dead_holder_does_not_block(triplets, tmp_path, train_cli):
+    args = ("stage=fit", f"workdir={tmp_path}", "policy=act", "debug=true", f"fit.dataset={triplets}", *NO_LOCALISATION)
+    holder = _hold_fit_lock(tmp_path)
+    try:
+        refused = train_cli(*args)
+    finally:
+        holder.kill()  # SIGKILL: the lock file stays behind, as a crashed fit leaves it
+        holder.wait()
+    assert refused.returncode == 2  # a PipelineError: one line, no traceback
+    lines = refused.stderr.strip().splitlines()
+    assert len(lines) == 1 and f"another run is working on 'fit' in {tmp_path}" in lines[0], refused.stderr[-2000:]
+    assert f"pid {holder.pid}" in lines[0]
+    assert not (tmp_path / "fit" / "checkpoints").exists()  # refused before any work
+
+    assert (tmp_path / ".fit.lock").is_file()
+    resumed = train_cli(*args)
+    assert resumed.returncode == 0, resumed.stderr[-3000:]
+    assert last_checkpoint(tmp_path / "fit").name == "000006"

@@ -96,3 +96,21 @@ def test_flags_written_and_counted(tabletop, tmp_path):
     assert summary["flags"] == len(flags)
     assert summary["flagged_frames"] == len({(f.episode_index, f.frame) for f in flags})
     assert json.loads((tmp_path / "seg" / "summary.json").read_text())["flags_by_reason"] == summary["flags_by_reason"]
+
+
+def test_a_missing_video_file_is_named_not_blamed_on_the_network(tabletop, tmp_path):
+    import shutil
+
+    from data.errors import DatasetError
+
+    root = tmp_path / "ds"
+    shutil.copytree(tabletop("pick_place"), root)
+    video = sorted((root / "videos").rglob("*.mp4"))[0]
+    camera = video.relative_to(root / "videos").parts[0]
+    video.unlink()
+    with pytest.raises(DatasetError) as caught:
+        segment_dataset(tmp_path / "out", SegmentConfig(), root, repo_id="local/ds")
+    message = str(caught.value)
+    assert f"the video file {video} of camera '{camera}' is missing (episodes 0-1" in message, message
+    assert "offline" not in message and "\n" not in message
+    assert not (tmp_path / "out").exists()
