@@ -1,6 +1,7 @@
 # The README's result tables (evaluation/report.py renders them from benchmarks/results/<name>.json).
 # Per table: name (its JSON file), title, source (the paper table it reproduces), rows (the label keys shown as the
-# first columns), columns (header, metric: success | steps | jump | within | jerk | plan_done | subtask:<i>, preset),
+# first columns), columns (header, metric: success | steps | jump | within | jump_ratio | jerk | plan_done |
+# subtask:<i> | loc_px:<camera> | loc_cm:<slot>, preset),
 # order (per label key, the order rows appear in; others follow, sorted), planned (every cell the reproduce
 # commands make, as its row labels: a planned cell missing from the JSON shows as "not run"; tests/train/
 # test_experiments.py composes the commands and checks this list), reproduce (the commands), notes (prose).
@@ -206,6 +207,47 @@
     ACT (CPU size, both cameras) trained on the full views only, full + masked, full + crop, all three views
     (`fit.data.views=sample`), and the triplets with appearance augmentation; evaluated with `execution=align`,
     offset 2, mask-head switching.
+
+- name: execution
+  title: '2. Chunk execution on the focus ACT (paper 002, Table 3)'
+  source: 'issue 26: does distance-based chunk alignment make execution smoother?'
+  rows: [policy, execution, offset]
+  columns:
+    - {header: success (clean), metric: success, preset: clean}
+    - {header: success (all), metric: success, preset: all}
+    - {header: steps to success (clean), metric: steps, preset: clean}
+    - {header: boundary jump (m), metric: jump, preset: clean}
+    - {header: within-chunk jump (m), metric: within, preset: clean}
+    - {header: boundary / within, metric: jump_ratio, preset: clean}
+    - {header: jerk RMS (m/s³), metric: jerk, preset: clean}
+  order:
+    execution: [naive, ensemble, align, shift]
+  planned:
+    - [main job, naive, —]
+    - [main job, ensemble, —]
+    - [main job, align, 0]
+    - [main job, align, 1]
+    - [main job, align, 2]
+    - [main job, align, 5]
+    - [main job, align, 10]
+    - [main job, shift, 0]
+    - [main job, shift, 1]
+    - [main job, shift, 2]
+    - [main job, shift, 5]
+    - [main job, shift, 10]
+  reproduce:
+    - .venv/bin/python -m train -m +experiment=execution eval.execution=naive,ensemble
+    - .venv/bin/python -m train -m +experiment=execution eval.execution=align,shift eval.offset=0,1,2,5,10
+  notes: >-
+    The main job's export (600 demonstrations, 3000 steps, full views) rolled out on the same 50 layouts per preset
+    with each execution mode (`eval.execution`; align and shift look for i* in the chunk's first 5 steps,
+    `eval.align_window`). naive: run the chunk's first 10 actions, then predict a new chunk. ensemble: predict every
+    step and average the overlapping chunks' actions (ACT's temporal ensembling). align: start the new chunk at
+    i* + offset, i* its action nearest the current end-effector position (paper 002). shift: like align, with the
+    chunk first translated so that its i*-th action lands on the end effector. Boundary jump: mean change of the
+    commanded end-effector target at the steps where a new chunk takes over; within-chunk: the same between
+    consecutive steps of one chunk; their ratio is 1 for seamless chunks (ensembling re-plans every step: every step
+    is a boundary, no ratio). Jerk: of the measured end-effector path.
 
 - name: chunking
   history: true  # the ResNet-18 era: every cell 0/50, no claim of either paper tested

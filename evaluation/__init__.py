@@ -6,7 +6,8 @@ environments, and two top-level packages of one name shadow each other.
     config.py    eval.* (EvalConfig), its checks, the debug preset
     run.py       evaluate_policy(export folder, EvalConfig, EnvConfig, out) -> out/metrics.json
     envs.py      the envs and seeds of evaluation episodes
-    rollout.py   one episode -> EpisodeResult (per-step records)
+    rollout.py   one episode -> EpisodeResult
+    episode.py   EpisodeResult: one episode's per-step records
     workers.py   the spawned rollout processes
     metrics.py   success + Wilson interval, jumps, jerk, latency
     media.py     episode videos, the trajectory plot

@@ -10,7 +10,7 @@ import numpy as np
 from evaluation.metrics import smoothness
 
 if TYPE_CHECKING:
-    from evaluation.rollout import EpisodeResult
+    from evaluation.episode import EpisodeResult
 
 # Preferred first: H.264 plays everywhere; MPEG-4 part 2 is the fallback every ffmpeg build can encode.
 VIDEO_CODECS = ("libx264", "mpeg4")

@@ -1,5 +1,5 @@
 """Evaluation's numbers: success with its Wilson interval, per-sub-task success, chunk-boundary jumps, jerk,
-latency; per episode (EpisodeResult.summary) and per preset (`preset_metrics`)."""
+latency; per episode (`episode_summary`) and per preset (`preset_metrics`)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 if TYPE_CHECKING:
-    from evaluation.rollout import EpisodeResult
+    from evaluation.episode import EpisodeResult
 
 UNITS = {
     "boundary_jump": "m: Euclidean norm of the change of the commanded end-effector target (action x, y, z) "
@@ -101,6 +101,25 @@ def smoothness_summary(boundary: np.ndarray, within: np.ndarray, jerk_sq: np.nda
     return {
         "boundary_jump": {"boundary": b, "within": w, "boundary_over_within": ratio},
         "jerk": {"mean_squared": jerk, "rms": math.sqrt(jerk) if jerk is not None else None, "n": int(jerk_sq.size)},
+    }
+
+
+def episode_summary(result: EpisodeResult) -> dict[str, Any]:
+    """One episode's line of episodes.jsonl: its outcome, smoothness and latency."""
+    return {
+        "preset": result.preset,
+        "episode": result.episode,
+        "seed": result.seed,
+        "plan": result.plan,
+        "success": result.success,
+        "success_at_end": result.success_at_end,
+        "steps": result.steps,
+        "steps_to_success": result.steps_to_success,
+        "subtask_success": result.subtask_success,
+        "plan_done": result.plan_done,
+        "switches": result.switches,
+        **smoothness(result.actions, result.replanned, result.ee, result.fps),
+        "latency_s": latency_stats(result.latency),
     }
 
 

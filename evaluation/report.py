@@ -35,7 +35,8 @@ SUCCESS_PLOTS = {"views": ("views", "demos"), "shift": ("views", "augment", "col
 @dataclass(frozen=True)
 class Column:
     header: str
-    metric: str  # success | steps | jump | within | jerk | plan_done | subtask:<i> | loc_px:<camera> | loc_cm:<slot>
+    # success | steps | jump | within | jump_ratio | jerk | plan_done | subtask:<i> | loc_px:<camera> | loc_cm:<slot>
+    metric: str
     preset: str = "clean"  # a per_preset table's columns read the row's preset instead
 
 
@@ -125,6 +126,9 @@ def cell_text(cell: dict[str, Any], column: Column) -> str:
         return _fmt(p["boundary_jump_mean"], 4)
     if column.metric == "within":
         return _fmt(p["within_jump_mean"], 4)
+    if column.metric == "jump_ratio":  # boundary over within-chunk jump: 1 for seamless chunks
+        jump, within = p["boundary_jump_mean"], p["within_jump_mean"]
+        return _fmt(jump / within, 2) if jump is not None and within else "—"
     if column.metric == "jerk":
         return _fmt(p["jerk_rms"], 1)
     if column.metric == "plan_done":

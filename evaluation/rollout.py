@@ -1,9 +1,8 @@
-"""One evaluation episode (`rollout` -> EpisodeResult) and the per-step records every metric is computed from."""
+"""One evaluation episode: `rollout` steps the env with the policy and returns its EpisodeResult (episode.py)."""
 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -11,61 +10,8 @@ import numpy as np
 
 from data.keys import OBS_STATE
 from evaluation.envs import camera_frame, env_fps, plan_objects, subtask_plan, with_object_positions
+from evaluation.episode import EpisodeResult
 from evaluation.localisation import localisation_record
-from evaluation.metrics import latency_stats, smoothness
-
-
-@dataclass
-class EpisodeResult:
-    """One rollout. Per-step arrays: index t is control step t (T steps); `ee` has T + 1 rows (the reset
-    observation first). actions (T, D); replanned, success (T,) bool; subtask (T,) int (sub-task of the action);
-    latency, forward_latency (T,) s (forward 0 where the policy did not run)."""
-
-    preset: str
-    episode: int
-    seed: int
-    plan: list[str]
-    kinds: list[str]
-    fps: float
-    success: bool  # the env reported success at some step
-    success_at_end: bool
-    steps_to_success: int | None
-    subtask_success: list[bool]
-    plan_done: bool  # the wrapper finished its plan
-    switches: dict[str, int]
-    ee: np.ndarray
-    actions: np.ndarray
-    replanned: np.ndarray
-    subtask: np.ndarray
-    success_steps: np.ndarray
-    latency: np.ndarray
-    forward_latency: np.ndarray
-    # Video episodes: (top-camera RGB (H, W, 3) uint8, overlay lines, success so far) per frame; the overlay is
-    # drawn (upscaled) only when the video is written, so results stay small to send between processes.
-    frames: list[tuple[np.ndarray, list[str], bool]] | None = None
-    # eval.localisation: one record per policy call (evaluation/localisation.py: localisation_record).
-    localisation: list[dict[str, Any]] | None = None
-
-    @property
-    def steps(self) -> int:
-        return len(self.actions)
-
-    def summary(self) -> dict[str, Any]:
-        return {
-            "preset": self.preset,
-            "episode": self.episode,
-            "seed": self.seed,
-            "plan": self.plan,
-            "success": self.success,
-            "success_at_end": self.success_at_end,
-            "steps": self.steps,
-            "steps_to_success": self.steps_to_success,
-            "subtask_success": self.subtask_success,
-            "plan_done": self.plan_done,
-            "switches": self.switches,
-            **smoothness(self.actions, self.replanned, self.ee, self.fps),
-            "latency_s": latency_stats(self.latency),
-        }
 
 
 def rollout(

@@ -32,9 +32,10 @@ from typing import Any
 
 from evaluation.config import METRICS, TRAJECTORY_PNG, EvalConfig, validate_eval
 from evaluation.envs import episode_env_seed
+from evaluation.episode import EpisodeResult
 from evaluation.media import overlay_text, plot_trajectories, write_video
-from evaluation.metrics import UNITS, preset_metrics, smoothness
-from evaluation.rollout import EpisodeResult, save_rollouts
+from evaluation.metrics import UNITS, episode_summary, preset_metrics, smoothness
+from evaluation.rollout import save_rollouts
 from evaluation.workers import close_worker_envs, init_worker, load_policy, run_task
 
 
@@ -130,7 +131,7 @@ def evaluate_policy(checkpoint: Path, cfg: EvalConfig, env_cfg, out_dir: Path, s
     for group in groups:
         runs = sorted(results[group], key=lambda r: r.episode)
         metrics["presets"][group] = preset_metrics(runs)
-        episodes_log += [r.summary() for r in runs]
+        episodes_log += [episode_summary(r) for r in runs]
         save_rollouts(runs, out_dir / "rollouts" / f"{group}.npz")
         frames = [overlay_text(*f) for r in runs if r.frames for f in r.frames]
         video = None

@@ -1,0 +1,23 @@
+# @package _global_
+# The execution table (issue 26; paper 002 Table 3 on the focus ACT): one trained policy, rolled out with each chunk
+# execution mode on the same 50 layouts of `clean` and `all` (episodes are seeded by index, so every mode meets the
+# same scenes). The policy is the main job's export (runs/demo: `bash scripts/setup.sh`, or
+# `python -m train stage=all workdir=runs/demo`); another export: workdir=<its pipeline folder>
+# results.cell.policy=<its name>. Evaluation only: a cell takes ~2-3 min of rollouts on the 2-core CPU.
+# Sweeps: eval.execution=naive,ensemble; eval.execution=align,shift eval.offset=0,1,2,5,10.
+stage: evaluate
+seed: 0
+workdir: runs/demo
+evaluate_dir: ${workdir}/evaluate_execution/${eval.execution}_o${eval.offset}
+eval:
+  episodes: 50
+  presets: [clean, all]
+  videos: 0
+  trajectory_steps: 0
+results:
+  table: execution
+  cell:
+    policy: main job
+    execution: ${eval.execution}
+    # naive and ensemble start every chunk at its first step: the offset does not apply to them
+    offset: ${only_if:${eval.execution},naive,'—',${only_if:${eval.execution},ensemble,'—',${eval.offset}}}
