@@ -15,7 +15,7 @@ seed: 0
 collect:
   # Layouts: the policy must find the named object on tables it never saw. 600 (was 400): with 400 the policy
   # plateaued at 36-39/50 clean successes whether it trained 3000 or 6000 steps (README, table 0); more layouts
-  # cost collect ~2 minutes now that its per-episode cost no longer grows with the dataset (data/writer.py).
+  # cost collect ~2 minutes now that its per-episode cost no longer grows with the dataset (data/collect/writer.py).
   episodes: 600
 fit:
   steps: 3000

@@ -47,7 +47,7 @@ def mask_key(camera: str) -> str:
 
 
 # Id of the robot's own pixels in instance masks: never an object (objects are 1..MAX_OBJECTS), so no sub-task names
-# it; object-level augmentation keeps these pixels with the sub-task's objects (data/sample_augment.py).
+# it; object-level augmentation keeps these pixels with the sub-task's objects (data/triplets/sample_augment.py).
 ROBOT_INSTANCE = 255
 
 

@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from data.collect import SIDECAR
+from data.collect.demonstrations import SIDECAR
 from data.sim.config import EnvConfig
 from evaluation.config import EvalConfig
 from evaluation.envs import episode_env_seed
@@ -106,7 +106,7 @@ def first_chunk_check(
 
     env_cfg, task: None = those of the collection (what the policy was trained on; see `collected_env`).
     """
-    from data.collect import make_env
+    from data.collect.demonstrations import make_env
     from models.inference import InferencePolicy
 
     if layouts < 1:

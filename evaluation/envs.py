@@ -12,7 +12,8 @@ from evaluation.config import EvalConfig
 
 
 def episode_env_seed(seed: int, index: int) -> int:
-    """The env seed of episode `index`: collect's rule (`data.collect.episode_seed`) on an index >= seed_offset."""
+    """The env seed of episode `index`: collect's rule (`data.collect.demonstrations.episode_seed`) on an index >=
+    seed_offset."""
     return int(np.random.SeedSequence([seed, index]).generate_state(1)[0])
 
 

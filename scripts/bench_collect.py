@@ -4,7 +4,7 @@
 
 End-to-end collection runs with workers=0 (simulation in the writing process), 1 and 2 in the same
 command and prints each one's ratio to workers=0; then workers=1 with lerobot's own per-episode statistics and
-embedding pass (`data.writer.LEAN_EPISODE_WRITES` off), the competitor of our writer's shortcuts.
+embedding pass (`data.collect.writer.LEAN_EPISODE_WRITES` off), the competitor of our writer's shortcuts.
 """
 
 from __future__ import annotations
@@ -24,8 +24,8 @@ ensure_gl()  # MuJoCo reads MUJOCO_GL once, when first imported: choose it befor
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
-import data.writer  # noqa: E402
-from data.collect import (  # noqa: E402
+import data.collect.writer  # noqa: E402
+from data.collect.demonstrations import (  # noqa: E402
     CollectConfig,  # noqa: E402
     collect_demonstrations,
     make_env,
@@ -95,9 +95,9 @@ def main() -> None:
 
     env = bench_env(env_cfg, args.task, args.steps)
     results = {w: bench_collect(env_cfg, args.task, args.episodes, workers=w) for w in (0, 1, 2)}
-    data.writer.LEAN_EPISODE_WRITES = False
+    data.collect.writer.LEAN_EPISODE_WRITES = False
     lerobot_writes = bench_collect(env_cfg, args.task, args.episodes, workers=1)
-    data.writer.LEAN_EPISODE_WRITES = True
+    data.collect.writer.LEAN_EPISODE_WRITES = True
     print()
     print(
         f"machine: {os.cpu_count()} CPUs, MUJOCO_GL={os.environ.get('MUJOCO_GL')}, "

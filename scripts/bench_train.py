@@ -9,8 +9,8 @@ shift, focus targets) and report the loop's samples/s over the timed steps (the 
 LeRobot's is timed end to end (data loading + forward + backward + AdamW step), no text, no pretrained backbone.
 Prints samples/s of each and the ratios. Without --dataset it collects and segments 6 pick_place episodes.
 --amp also times ours under bf16 autocast (`fit.amp=bf16`) and prints its ratio to fp32. --augment also times ours
-with every per-sample augmentation (`fit.data.augment.ops`, each on half the samples, data/sample_augment.py) and
-prints its ratio to none.
+with every per-sample augmentation (`fit.data.augment.ops`, each on half the samples, data/triplets/sample_augment.py)
+and prints its ratio to none.
 """
 
 from __future__ import annotations
@@ -163,7 +163,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         root, segments = args.dataset, args.segments
         if root is None:
-            from data.collect import CollectConfig, collect_demonstrations
+            from data.collect.demonstrations import CollectConfig, collect_demonstrations
             from data.segment import SegmentConfig, segment_dataset
             from data.sim.config import EnvConfig
 
@@ -178,7 +178,7 @@ def main() -> None:
         if args.amp:
             focus_bf16 = bench_fit(root, args.repo_id, segments, policy, *timing, bf16=True)
         if args.augment:
-            from data.sample_augment import AUGMENT_OPS
+            from data.triplets.sample_augment import AUGMENT_OPS
 
             focus_aug = bench_fit(root, args.repo_id, segments, policy, *timing, augment=list(AUGMENT_OPS))
     cpu = machine_description()

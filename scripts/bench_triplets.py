@@ -26,13 +26,13 @@ ensure_gl()  # MuJoCo reads MUJOCO_GL once, when first imported: choose it befor
 import numpy as np  # noqa: E402
 
 from data import keys  # noqa: E402
-from data.captions import caption_episode  # noqa: E402
-from data.collect import CollectConfig, collect_demonstrations  # noqa: E402
+from data.collect.demonstrations import CollectConfig, collect_demonstrations  # noqa: E402
 from data.segment import SamConfig, SegmentConfig, segment_dataset  # noqa: E402
 from data.segment.layout import read_episode_masks, read_segments  # noqa: E402
 from data.segment.source import SourceDataset  # noqa: E402
 from data.sim.config import EnvConfig  # noqa: E402
-from data.triplets import TripletsConfig, build_triplets, episode_views  # noqa: E402
+from data.triplets.build import TripletsConfig, build_triplets, episode_views  # noqa: E402
+from data.triplets.captions import caption_episode  # noqa: E402
 
 
 def in_memory_rate(segment_root: Path, collect_root: Path, cfg: TripletsConfig) -> float:

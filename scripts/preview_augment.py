@@ -1,7 +1,8 @@
-"""A picture of what fit's per-sample augmentation does (data/sample_augment.py): one row per operation, the same
-frames in every row, each camera with the target's focus mask outlined (it must stay on the object).
+"""A picture of what fit's per-sample augmentation does (data/triplets/sample_augment.py): one row per operation, the
+same frames in every row, each camera with the target's focus mask outlined (it must stay on the object).
 
-    .venv/bin/python scripts/preview_augment.py [--dataset DIR/collect --segments DIR/segment] [--out docs/augment_preview.png]
+    .venv/bin/python scripts/preview_augment.py [--dataset DIR/collect --segments DIR/segment] \
+        [--out docs/augment_preview.png]
 
 Without --dataset it collects and segments 2 pick_place episodes in a temporary folder first.
 """
@@ -22,8 +23,9 @@ import cv2  # noqa: E402
 import numpy as np  # noqa: E402
 
 from data import keys  # noqa: E402
-from data.sample_augment import AUGMENT_OPS, SampleAugmentConfig  # noqa: E402
-from data.training_set import ChunkDataset, TrainingSetConfig  # noqa: E402
+from data.training.config import TrainingSetConfig  # noqa: E402
+from data.training.dataset import ChunkDataset  # noqa: E402
+from data.triplets.sample_augment import AUGMENT_OPS, SampleAugmentConfig  # noqa: E402
 
 ROWS = [("none", []), *((op, [op]) for op in AUGMENT_OPS), ("all", list(AUGMENT_OPS))]
 
@@ -61,7 +63,7 @@ def main() -> int:
     with tempfile.TemporaryDirectory() as tmp:
         dataset, segments = args.dataset, args.segments
         if dataset is None:
-            from data.collect import CollectConfig, collect_demonstrations
+            from data.collect.demonstrations import CollectConfig, collect_demonstrations
             from data.segment import SegmentConfig, segment_dataset
             from data.sim.config import EnvConfig
 

@@ -26,7 +26,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def _train(*overrides: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
     """`python -m train <overrides>` in a subprocess, as a user types it; returns the finished process."""
-    # Without what this test process's own in-process stages left in its environment (data/writer.py:
+    # Without what this test process's own in-process stages left in its environment (data/collect/writer.py:
     # quiet_encoders), which a user's fresh shell does not have.
     leftovers = ("HF_DATASETS_DISABLE_PROGRESS_BARS", "SVT_LOG")
     env = {**{k: v for k, v in os.environ.items() if k not in leftovers}, "PYTHONPATH": str(ROOT)}
@@ -37,7 +37,7 @@ def _train(*overrides: str, cwd: Path | None = None) -> subprocess.CompletedProc
 
 def _normal_priority() -> None:
     # SVT-AV1, lerobot's default encoder, switches a root thread that encodes to SCHED_FIFO 99 for good (see
-    # data/writer.py: keep_scheduling); a fixture that writes a dataset directly must not leave later tests and
+    # data/collect/writer.py: keep_scheduling); a fixture that writes a dataset directly must not leave later tests and
     # their subprocesses real-time.
     if hasattr(os, "sched_getscheduler") and os.sched_getscheduler(0) != os.SCHED_OTHER:
         os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))

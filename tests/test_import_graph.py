@@ -116,6 +116,42 @@ def test_no_import_circles():
     assert not cycles, "import circles:\n" + "\n".join(" <-> ".join(c) for c in cycles)
 
 
+def _room(module: str) -> str:
+    """A module's room: its package's sub-package (data.collect.writer -> data.collect), or itself at the top
+    (data.keys)."""
+    return ".".join(module.split(".")[:2])
+
+
+def _room_graph(graph: dict[str, set[str]]) -> dict[str, set[str]]:
+    rooms: dict[str, set[str]] = {}
+    for a, targets in graph.items():
+        rooms.setdefault(_room(a), set()).update(_room(b) for b in targets if _room(b) != _room(a))
+    return rooms
+
+
+def test_the_rooms_of_a_package_import_one_way():
+    """data/collect, data/segment, data/triplets, data/training, ...: a room may use another's modules, but two rooms
+    never import each other (through any of their modules), so each can be read with the ones below it only."""
+    cycles = _cycles(_room_graph(_graph()))
+    assert not cycles, "rooms importing each other:\n" + "\n".join(" <-> ".join(c) for c in cycles)
+
+
+def test_the_room_check_itself_finds_two_rooms_importing_each_other(tmp_path):
+    source = {
+        "data/r/__init__.py": "",
+        "data/r/a.py": "from data.s.b import f",
+        "data/s/__init__.py": "",
+        "data/s/b.py": "",
+        "data/s/c.py": "from data.r.a import g",
+    }
+    for rel, text in source.items():
+        (tmp_path / rel).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / rel).write_text(text)
+    graph = _graph(tmp_path)
+    assert not _cycles(graph)  # no module circle ...
+    assert _cycles(_room_graph(graph)) == [["data.r", "data.s"]]  # ... but the rooms read both ways
+
+
 @pytest.mark.parametrize(
     ("source", "expected_cycle", "expected_upward"),
     [

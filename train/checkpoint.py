@@ -29,14 +29,11 @@ import torch
 from safetensors import SafetensorError
 from safetensors.torch import save_file
 
-from models.checkpoint_files import (  # noqa: F401 - re-exported: the trainer's half of one format
+from models.checkpoint_files import (
     FORMAT_VERSION,
     MODEL_DIR,
     CheckpointError,
-    check_state_dict,
-    load_model_state,
     load_weights,
-    read_policy_config,
 )
 
 LAST = "last"
@@ -132,12 +129,13 @@ def save_checkpoint(
         shutil.rmtree(tmp, ignore_errors=True)
         if not _is_disk_full(err):
             raise
-        needed = _tensor_bytes(model_state) + _tensor_bytes(ema_state or {}) + _tensor_bytes(optimizer_to_data(optimizer)[0])
+        tensors = (model_state, ema_state or {}, optimizer_to_data(optimizer)[0])
+        needed = sum(_tensor_bytes(t) for t in tensors)
         free = shutil.disk_usage(root).free
         kept = last_checkpoint(Path(run_dir))
         raise CheckpointError(
-            f"no space left on the device writing {getattr(err, 'filename', None) or tmp}: checkpoint {step} needs about "
-            f"{needed / 2**20:.0f} MB and {free / 2**20:.0f} MB are free on {root}; "
+            f"no space left on the device writing {getattr(err, 'filename', None) or tmp}: checkpoint {step} needs "
+            f"about {needed / 2**20:.0f} MB and {free / 2**20:.0f} MB are free on {root}; "
             + (f"the last checkpoint ({kept.name}) is kept" if kept else "no checkpoint was written")
         ) from None
 

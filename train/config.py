@@ -17,11 +17,11 @@ from typing import Any
 from hydra.core.config_store import ConfigStore
 from omegaconf import OmegaConf
 
-from data.collect import CollectConfig
+from data.collect.demonstrations import CollectConfig
 from data.errors import ConfigError
 from data.segment.config import SegmentConfig
 from data.sim.config import EnvConfig
-from data.triplets import TripletsConfig
+from data.triplets.build import TripletsConfig
 from evaluation.config import EvalConfig
 from evaluation.results import ResultsConfig
 from models.export import ExportConfig

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 import torch
 
 from data.errors import ConfigError
-from data.training_set import TrainingSetConfig
+from data.training.config import TrainingSetConfig
 
 METRICS = "metrics.jsonl"
 

@@ -34,7 +34,7 @@ def _fit_dataset(cfg: Config) -> tuple[Path, str, Path | None]:
     triplets, segment, collect = (data_root(cfg) / name for name in ("triplets", "segment", "collect"))
     if is_complete(triplets):
         # The segment output it was built from gives its sub-tasks' objects and masks (localisation targets).
-        from data.triplets_index import read_index
+        from data.triplets.index import read_index
 
         index = read_index(triplets)
         built_from = index[0] if index and is_complete(index[0]) else None
@@ -74,8 +74,8 @@ def check_fit_settings(cfg: Config) -> None:
     one line before it collects anything: fit.*, fit.data.* and the policy's own fields."""
     import dataclasses as dc
 
-    from data.sample_views import check_shift_pad
-    from data.training_set import validate_training_set
+    from data.training.config import validate_training_set
+    from data.training.sample_views import check_shift_pad
     from models.policy import POLICIES, available_policies
     from train.fit_config import validate_fit
 
@@ -125,7 +125,7 @@ def _check_localisation_data(policy: dict, dataset_root: Path, segments: Path | 
 
 def _check_shift_against_images(pad: int, dataset_root: Path) -> None:
     """fit.data.shift_pad against the dataset's smallest camera image (one line, before the data loads)."""
-    from data.sample_views import check_shift_pad
+    from data.training.sample_views import check_shift_pad
 
     features = json.loads((dataset_root / "meta" / "info.json").read_text()).get("features", {})
     sizes = [f["shape"][:2] for f in features.values() if f.get("dtype") in ("video", "image")]

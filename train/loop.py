@@ -27,15 +27,9 @@ from torch.utils.data import DataLoader
 from tqdm import tqdm
 
 from data.errors import ConfigError
-from data.training_set import ChunkDataset, collate, train_val_datasets
-from train.checkpoint import (
-    CheckpointError,
-    last_checkpoint,
-    load_model_state,
-    load_training_state,
-    read_policy_config,
-    save_checkpoint,
-)
+from data.training.dataset import ChunkDataset, collate, train_val_datasets
+from models.checkpoint_files import CheckpointError, load_model_state, read_policy_config
+from train.checkpoint import last_checkpoint, load_training_state, save_checkpoint
 from train.fit_config import METRICS, FitConfig, resolve_device, validate_fit
 from train.fit_logger import FitLogger
 from train.parallel import Dist, init_distributed, mean_over_ranks
@@ -112,7 +106,7 @@ def fit(
     """Train `policy_name` on the LeRobotDataset at `dataset_root`; checkpoints go to `run_dir/checkpoints`.
 
     segments: stage=segment's output for that dataset (sub-task boundaries and instructions, in-memory masked /
-    crop views, localisation targets; see data.training_set.ChunkDataset).
+    crop views, localisation targets; see data.training.dataset.ChunkDataset).
     rollouts: called on the main process with (step, checkpoint folder) every `cfg.rollout_every` steps before
     the last; its numbers (e.g. closed-loop success) go to the log beside the losses."""
     from models.policy import make_policy

@@ -9,7 +9,7 @@ import numpy as np
 from torch.utils.data import Dataset, Sampler
 
 from data.errors import ConfigError
-from data.training_set import ChunkDataset
+from data.training.dataset import ChunkDataset
 
 
 class ResumableSampler(Sampler[int]):

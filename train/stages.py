@@ -13,7 +13,7 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-from data.collect import CollectConfig, validate_collect
+from data.collect.demonstrations import CollectConfig, validate_collect
 from data.errors import ConfigError
 from data.sim.config import validate_env
 from train.atomic import StageOutput, StageOutputError, build_atomically
@@ -27,7 +27,7 @@ def debug_collect(cfg: CollectConfig) -> CollectConfig:
 
 
 def run_collect(cfg: Config) -> StageOutput:
-    from data.collect import collect_demonstrations
+    from data.collect.demonstrations import collect_demonstrations
     from data.sim.gl import ensure_gl
 
     collect_cfg = debug_collect(cfg.collect) if cfg.debug else cfg.collect
@@ -83,7 +83,7 @@ def run_segment(cfg: Config) -> StageOutput:
 
 
 def run_triplets(cfg: Config) -> StageOutput:
-    from data.triplets import VIEWS_AS_EPISODES, build_triplets, validate_triplets
+    from data.triplets.build import VIEWS_AS_EPISODES, build_triplets, validate_triplets
     from train.atomic import is_complete
 
     validate_triplets(cfg.triplets)
@@ -272,7 +272,7 @@ def run(cfg: Config) -> list[StageOutput]:
 def check_all_settings(cfg: Config) -> None:
     """stage=all: every stage's settings, before the first stage starts (each stage checks its own again)."""
     from data.segment.config import validate_segment
-    from data.triplets import validate_triplets
+    from data.triplets.build import validate_triplets
     from evaluation.config import debug_eval, validate_eval
 
     validate_env(cfg.env)

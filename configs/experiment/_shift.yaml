@@ -2,7 +2,7 @@
 # Shared by the cells of the shift table (issue 25: paper 002's Table 2 re-made on the focus ACT; not a cell itself).
 # The main job's policy, data and budget (stage=all's defaults: 600 demonstrations, 3000 steps, batch 32, lr 1e-3);
 # what changes per cell is what the training samples look like: the views (full, + masked, + crop, triplets) and the
-# per-sample augmentation (fit.data.augment, data/sample_augment.py), or the collection's appearance randomisation.
+# per-sample augmentation (fit.data.augment, data/triplets/sample_augment.py), or the collection's appearance randomisation.
 # Every cell is evaluated on every preset, with the focus backbone's localisation error (eval.localisation), and
 # watched on clean and `all` every 1000 steps. Training never renders or reads a preset's values.
 # The data stages are shared by the cells with the same data settings (built once, then reused).

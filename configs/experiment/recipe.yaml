@@ -1,7 +1,7 @@
 # @package _global_
 # The stronger one-command recipe (issue 25 asks for >= 95 % clean, >= 85 % on each shift preset and >= 70 % on `all`
 # within 90 minutes of training on 2 CPU cores): the main job's policy on 2000 demonstrations and every per-sample
-# augmentation (data/sample_augment.py), trained longer than the plain recipe (table 0's
+# augmentation (data/triplets/sample_augment.py), trained longer than the plain recipe (table 0's
 # ladder_recipe: 8000 steps, 48/50 clean but 4/50 on `all`) because augmented samples are harder to fit (table 1:
 # every lever cost clean success at 3000 steps), with an EMA of the weights (decay 0.999, the exported weights).
 # A cell of table 1 (its second data scale); see _shift.yaml.

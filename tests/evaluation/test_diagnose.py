@@ -8,11 +8,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from data.collect import CollectConfig, collect_demonstrations, make_env
+from data.collect.demonstrations import CollectConfig, collect_demonstrations, make_env
 from data.segment import SegmentConfig, segment_dataset
 from data.sim.config import EnvConfig
 from data.sim.expert import ScriptedExpert
-from data.triplets import TripletsConfig, build_triplets
+from data.triplets.build import TripletsConfig, build_triplets
 from evaluation.diagnose import collected_env, compare_first_chunk, first_chunk_check, layout_seeds
 from models.export import export_policy
 from models.tiny import FROM_DATASET, TINY_ACT

@@ -10,7 +10,7 @@ import av
 import numpy as np
 import pytest
 
-from data.collect import CollectConfig, collect_demonstrations, episode_seed
+from data.collect.demonstrations import CollectConfig, collect_demonstrations, episode_seed
 from data.errors import ConfigError
 from data.sim.config import EnvConfig
 from evaluation.config import METRICS, TRAJECTORY_PNG, EvalConfig, validate_eval

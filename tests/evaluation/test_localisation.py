@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from data.collect import CollectConfig, collect_demonstrations
+from data.collect.demonstrations import CollectConfig, collect_demonstrations
 from data.sim.config import EnvConfig
 from evaluation.config import EvalConfig
 from evaluation.localisation import LOST_PX, FocusProbe, localisation_record, localisation_summary

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from data.collect import CollectConfig, collect_demonstrations
+from data.collect.demonstrations import CollectConfig, collect_demonstrations
 from data.segment import SegmentConfig, segment_dataset
 from data.sim.config import EnvConfig
-from data.triplets import TripletsConfig, build_triplets
+from data.triplets.build import TripletsConfig, build_triplets
 
 
 def small_triplets(base: Path, episodes: int = 3, seed: int = 1) -> Path:

@@ -9,11 +9,12 @@ import numpy as np
 import pytest
 import torch
 
-from data.collect import collect_demonstrations
+from data.collect.demonstrations import collect_demonstrations
+from models.checkpoint_files import load_model_state, read_policy_config
 from models.export import ExportError, export_policy, load_exported
 from models.policy import make_policy
 from models.tiny import FROM_DATASET, tiny_policy
-from train.checkpoint import last_checkpoint, load_model_state, read_policy_config
+from train.checkpoint import last_checkpoint
 from train.config import CollectConfig, EnvConfig, package_dir
 from train.loop import FitConfig, fit
 
@@ -205,7 +206,7 @@ def test_cli_export_writes_checkpoints_name(trained, tmp_path, train_cli):
 
 
 def test_from_pretrained_drives_the_tabletop_to_the_end_of_an_episode(trained, tmp_path):
-    from data.collect import make_env
+    from data.collect.demonstrations import make_env
     from models.inference import InferencePolicy
 
     out = export_policy(trained, tmp_path / "demo", {"name": "demo"})

@@ -5,14 +5,8 @@ import numpy as np
 import pytest
 import torch
 
-from train.checkpoint import (
-    CheckpointError,
-    last_checkpoint,
-    load_model_state,
-    load_training_state,
-    read_policy_config,
-    save_checkpoint,
-)
+from models.checkpoint_files import CheckpointError, load_model_state, read_policy_config
+from train.checkpoint import last_checkpoint, load_training_state, save_checkpoint
 
 
 def _setup(seed=0):
@@ -99,7 +93,8 @@ def test_shape_mismatch_names_the_key(tmp_path):
 _FULL_DISK_SCRIPT = """
 import torch
 from pathlib import Path
-from train.checkpoint import CheckpointError, last_checkpoint, save_checkpoint
+from models.checkpoint_files import CheckpointError
+from train.checkpoint import last_checkpoint, save_checkpoint
 run = Path({run!r})
 model = torch.nn.Linear(256, 256, bias=False)
 optimizer = torch.optim.Adam(model.parameters())

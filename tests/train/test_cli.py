@@ -92,7 +92,7 @@ def test_foreign_output_folder_stops(tmp_path, train_cli):
 def test_a_malformed_dataset_is_one_line_naming_episode_frame_and_key(tmp_path, train_cli):
     from helpers.datasets import put_nan_in_action
 
-    from data.collect import CollectConfig, collect_demonstrations
+    from data.collect.demonstrations import CollectConfig, collect_demonstrations
     from data.sim.config import EnvConfig
 
     root = tmp_path / "demos"

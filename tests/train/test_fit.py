@@ -257,7 +257,7 @@ def test_fp16_on_a_cpu_is_refused(triplets, tmp_path):
 
 def test_resume_refuses_another_policy_shape(triplets, tmp_path):
     fit(_fit_cfg(steps=2), "act", TINY, tmp_path / "run", triplets)
-    from train.checkpoint import CheckpointError
+    from models.checkpoint_files import CheckpointError
 
     with pytest.raises(CheckpointError, match="dim_model: 32 -> 64"):
         fit(_fit_cfg(steps=4), "act", {**TINY, "dim_model": 64}, tmp_path / "run", triplets)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from data import keys
-from data.collect import collect_demonstrations
+from data.collect.demonstrations import collect_demonstrations
 from train.config import CollectConfig, EnvConfig
 
 ENV = EnvConfig()

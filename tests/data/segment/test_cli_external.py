@@ -5,7 +5,7 @@ from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
 from data import keys
 from data.segment.layout import read_segments, read_summary
-from data.triplets import view_key
+from data.triplets.build import view_key
 
 
 @pytest.mark.slow

@@ -11,7 +11,7 @@ from data import keys
 from data.errors import ConfigError, DatasetError
 from data.keys import VIEWS
 from data.segment.source import SourceDataset, camera_name
-from data.training_set_config import KEY
+from data.training.config import KEY
 
 
 def resolve_cameras(source: SourceDataset, wanted: list[str]) -> list[str]:

@@ -9,22 +9,16 @@ import torch
 from helpers.datasets import put_nan_in_action
 
 from data import keys
-from data.collect import collect_demonstrations
+from data.collect.demonstrations import collect_demonstrations
 from data.errors import ConfigError, DatasetError
+from data.keys import ACTION_IS_PAD
 from data.segment import SegmentConfig, segment_dataset
 from data.segment.source import SourceDataset
-from data.training_set import (
-    ACTION_IS_PAD,
-    FRAME_INDEX,
-    VIEW_INDEX,
-    ChunkDataset,
-    TrainingSetConfig,
-    collate,
-    episode_groups,
-    split_episodes,
-    train_val_datasets,
-)
-from data.triplets import TripletsConfig, build_triplets, view_key
+from data.training.chunk_columns import FRAME_INDEX
+from data.training.config import TrainingSetConfig
+from data.training.dataset import VIEW_INDEX, ChunkDataset, collate, train_val_datasets
+from data.training.episode_split import episode_groups, split_episodes
+from data.triplets.build import TripletsConfig, build_triplets, view_key
 from train.config import CollectConfig, EnvConfig
 
 K = 8

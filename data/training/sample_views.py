@@ -4,9 +4,9 @@ The training set keeps one decoded full frame and one instance-id mask per camer
 rest per sample, so no views dataset has to be written to train on triplets (issue 17: the `triplets` stage wrote
 42-81 frames/s; these functions run at thousands of frames/s):
 
-    masked   pixels outside the sub-task's relevant set replaced by the fill (data.views.masked_view)
-    crop     a square window around the relevant set, at the camera's size (data.views.crop_box / crop_view); its
-             focus masks are cut and resized the same way, so they stay registered with the pixels
+    masked   pixels outside the sub-task's relevant set replaced by the fill (data.triplets.views.masked_view)
+    crop     a square window around the relevant set, at the camera's size (data.triplets.views.crop_box /
+             crop_view); its focus masks are cut and resized the same way, so they stay registered with the pixels
     focus    (K, H, W) {0, 1}: slot k's object (target, related) in this frame, the localisation targets
     shift    DrQ's random shift (Yarats et al. 2021): pad by `pad` pixels (edges replicated), crop back at a random
              offset; the same offset for a camera's image and its focus masks, drawn per camera and sample
@@ -17,7 +17,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from data.views import crop_box, crop_view, masked_view
+from data.triplets.views import crop_box, crop_view, masked_view
 
 # Fraction of the relevant set's box added on each side of a crop, and its smallest side (triplets' defaults).
 CROP_MARGIN = 0.25

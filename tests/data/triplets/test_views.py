@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from data.views import FILLS, crop_box, crop_view, masked_view
+from data.triplets.views import FILLS, crop_box, crop_view, masked_view
 
 
 def _scene(h=96, w=128, seed=0):

@@ -7,7 +7,7 @@ import cv2
 import numpy as np
 import pytest
 
-from data.augment import (
+from data.triplets.augment import (
     GAIN_RANGE,
     AugmentConfig,
     apply_luminance_gain,

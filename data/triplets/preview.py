@@ -7,7 +7,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from data.contact_sheet import label_tile
+from data.collect.contact_sheet import label_tile
 
 
 def save_triplet_preview(episodes, cameras: list[str], path: Path, frames_per_episode: int = 3, scale: int = 2):

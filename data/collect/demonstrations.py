@@ -25,10 +25,10 @@ import numpy as np
 from tqdm import tqdm
 
 from data import keys
+from data.collect.writer import create_dataset, finalize, quiet_encoders, remove_staging_images, save_episode
 from data.errors import ConfigError
 from data.sim.config import EnvConfig
 from data.sim.limits import MAX_OBJECTS, SHIFT_PRESETS, TASK_FAMILIES, TRAINING_LOOKS
-from data.writer import create_dataset, finalize, quiet_encoders, remove_staging_images, save_episode
 
 SIDECAR = Path("meta") / "tabletop"
 
@@ -284,7 +284,7 @@ def _sidecar_info(cfg: CollectConfig, env_cfg: EnvConfig, seed: int) -> dict[str
 def collect_demonstrations(out: Path, cfg: CollectConfig, env_cfg: EnvConfig, seed: int) -> CollectSummary:
     """Write `cfg.episodes` expert demonstrations to a new LeRobotDataset at `out` (must not exist)."""
 
-    from data.language import write_subtask_language
+    from data.collect.language import write_subtask_language
 
     out = Path(out)
     quiet_encoders()
@@ -331,7 +331,7 @@ def collect_demonstrations(out: Path, cfg: CollectConfig, env_cfg: EnvConfig, se
     write_subtask_language(out, language)
     (out / SIDECAR / "info.json").write_text(json.dumps(_sidecar_info(cfg, env_cfg, seed), indent=2))
     if cfg.contact_sheet:
-        from data.contact_sheet import save_contact_sheet
+        from data.collect.contact_sheet import save_contact_sheet
 
         save_contact_sheet(first, out / "contact_sheet.png", cameras=list(env_cfg.cameras))
 

@@ -2,7 +2,7 @@
 
 Paper 001 §3.3.2 condenses a scene into one sentence that names at most three landmarks and where they
 are; the paper has GPT-4 write it from cleaned metadata. Here deterministic templates write it from a
-small scene graph (data/scene_graph.py: the objects, the gripper and their relations in one frame), and an
+small scene graph (data/triplets/scene_graph.py: the objects, the gripper and their relations in one frame), and an
 optional refinement hook (``CaptionConfig.refiner``) may rewrite it.
 
 This module holds the grammar (which landmarks, which words) and the per-episode captioning; the scene
@@ -24,44 +24,16 @@ import numpy as np
 from data.errors import ConfigError
 from data.hooks import load_callable
 from data.keys import object_ids
-from data.scene_graph import (
+from data.segment.layout import EpisodeSegments, Subtask
+from data.triplets.scene_graph import (
     CONTAINER_SHAPES,
-    DEFAULT_SIZE,
     GRIPPER,
     PHRASES,
-    SUPPORT_TOL_M,
-    Relation,
     SceneGraph,
-    SceneNode,
     is_receptacle,
     scene_graph,
     scene_graph_from_masks,
 )
-from data.segment.layout import EpisodeSegments, Subtask
-
-# Importable from here, as before the scene graph had its own module.
-__all__ = [
-    "CONTAINER_SHAPES",
-    "DEFAULT_SIZE",
-    "DIAGONAL_RATIO",
-    "GRIPPER",
-    "PER_CHOICES",
-    "PHRASES",
-    "SUPPORT_TOL_M",
-    "CaptionConfig",
-    "Relation",
-    "SceneGraph",
-    "SceneNode",
-    "caption_episode",
-    "choose_landmarks",
-    "load_refiner",
-    "relation_phrase",
-    "scene_graph",
-    "scene_graph_from_masks",
-    "seed_caption",
-    "validate_caption_config",
-    "visible_ids",
-]
 
 PER_CHOICES = ("frame", "subtask")
 # A direction is "diagonal" (two words, e.g. "behind and left of") when its smaller component is at

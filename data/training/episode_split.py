@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 from data.segment.source import SourceDataset
-from data.training_set_config import check_val_fraction
+from data.training.config import check_val_fraction
 
-AUGMENTED = "augmented"  # per-frame flag written by stage=triplets (data.triplets.AUGMENTED)
+AUGMENTED = "augmented"  # per-frame flag written by stage=triplets (data.triplets.build.AUGMENTED)
 
 
 def split_episodes(

@@ -1,4 +1,4 @@
-"""data/writer.py: what our stages add around lerobot's dataset writer."""
+"""data/collect/writer.py: what our stages add around lerobot's dataset writer."""
 
 import os
 import threading
@@ -7,7 +7,7 @@ import av
 import numpy as np
 import pytest
 
-from data.writer import keep_scheduling
+from data.collect.writer import keep_scheduling
 
 pytestmark = pytest.mark.skipif(not hasattr(os, "sched_getscheduler"), reason="Linux scheduling API")
 
@@ -54,7 +54,7 @@ def test_keep_scheduling_undoes_svt_av1_switching_a_root_thread_to_real_time(tmp
 def test_label_map_stats_match_lerobots_keys_and_shapes_with_exact_quantiles():
     from lerobot.datasets.compute_stats import DEFAULT_QUANTILES, get_feature_stats
 
-    from data.writer import label_map_stats
+    from data.collect.writer import label_map_stats
 
     rng = np.random.default_rng(0)
     masks = rng.integers(0, 6, size=(40, 12, 16)).astype(np.uint8) * (rng.random((40, 12, 16)) < 0.3)
@@ -73,7 +73,7 @@ def test_label_map_stats_match_lerobots_keys_and_shapes_with_exact_quantiles():
 
 
 def _write_two_episodes(root, lean: bool, **create) -> None:
-    from data.writer import create_dataset, finalize, save_episode
+    from data.collect.writer import create_dataset, finalize, save_episode
 
     features = {
         "observation.images.top": {"dtype": "video", "shape": (16, 16, 3), "names": ["height", "width", "channels"]},

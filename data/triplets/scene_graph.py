@@ -1,6 +1,6 @@
 """The scene graph of one frame: objects (and the gripper) as nodes, spatial relations between them as edges.
 
-What a seed caption (data/captions.py) is written from. Directions are viewer-centric, as seen from the top
+What a seed caption (data/triplets/captions.py) is written from. Directions are viewer-centric, as seen from the top
 camera on the robot's side of the table (the convention of CLEVR-style spatial language): world +x is "right",
 +y (away from the robot) is "behind", -y is "in front of". The gripper is one more node, with the same words.
 The 2-D variant (external data without 3-D positions) uses image-plane words instead: left / right / above /

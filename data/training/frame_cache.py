@@ -12,10 +12,10 @@ from typing import Any
 
 import numpy as np
 
-from data.chunk_columns import ChunkColumns
 from data.errors import ConfigError, DatasetError
 from data.segment.source import SourceDataset
-from data.training_set_config import KEY
+from data.training.chunk_columns import ChunkColumns
+from data.training.config import KEY
 
 
 class FrameStore:

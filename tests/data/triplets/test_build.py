@@ -8,13 +8,13 @@ import pytest
 from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
 from data import keys
-from data.augment import AugmentConfig
-from data.collect import CollectConfig, collect_demonstrations
+from data.collect.demonstrations import CollectConfig, collect_demonstrations
 from data.segment import SegmentConfig, segment_dataset
 from data.segment.layout import read_episode_masks, read_segments, read_source
 from data.segment.source import SourceDataset
 from data.sim.config import EnvConfig
-from data.triplets import (
+from data.triplets.augment import AugmentConfig
+from data.triplets.build import (
     AUGMENTED,
     CAPTION,
     INSTRUCTION,
@@ -25,7 +25,7 @@ from data.triplets import (
     episode_views,
     view_key,
 )
-from data.views import crop_box
+from data.triplets.views import crop_box
 
 CAMERAS = ["top", "wrist"]
 

@@ -10,7 +10,7 @@ import torch
 from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
 from data import keys
-from data.collect import SIDECAR, CollectConfig, collect_demonstrations, make_env
+from data.collect.demonstrations import SIDECAR, CollectConfig, collect_demonstrations, make_env
 from data.sim.config import EnvConfig
 
 ENV = EnvConfig()

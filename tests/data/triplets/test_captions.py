@@ -7,18 +7,16 @@ import types
 import numpy as np
 import pytest
 
-from data.captions import (
-    GRIPPER,
+from data.errors import ConfigError
+from data.segment.layout import EpisodeSegments, Subtask
+from data.triplets.captions import (
     CaptionConfig,
     caption_episode,
     choose_landmarks,
-    scene_graph,
-    scene_graph_from_masks,
     seed_caption,
     validate_caption_config,
 )
-from data.errors import ConfigError
-from data.segment.layout import EpisodeSegments, Subtask
+from data.triplets.scene_graph import GRIPPER, scene_graph, scene_graph_from_masks
 
 CUBE = (0.045, 0.045, 0.045)
 BOWL = (0.15, 0.15, 0.03)

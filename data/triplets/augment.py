@@ -23,8 +23,8 @@ import cv2
 import numpy as np
 
 from data.keys import image_key
-from data.sample_augment import random_background as procedural_background
 from data.segment.layout import EpisodeSegments
+from data.triplets.sample_augment import random_background as procedural_background
 
 IMAGE_EXTENSIONS = (".png", ".jpg", ".jpeg", ".bmp", ".webp")
 # Width (px) of the ring around the mask whose colour statistics stand for the object's surroundings.
@@ -195,7 +195,7 @@ def random_background(rng: np.random.Generator, shape: tuple[int, ...], exemplar
                       exemplar_prob: float = 0.5) -> np.ndarray:
     """A random (H, W, 3) uint8 background for ``shape`` = (H, W) or (H, W, 3): with probability
     ``exemplar_prob`` (when exemplars are given) a random crop of one (random flip), else one of
-    data.sample_augment.BACKGROUNDS: flat colour, gradient, smooth noise, checker."""
+    data.triplets.sample_augment.BACKGROUNDS: flat colour, gradient, smooth noise, checker."""
     h, w = int(shape[0]), int(shape[1])
     if exemplars and rng.random() < exemplar_prob:
         src = exemplars[int(rng.integers(len(exemplars)))]
@@ -205,7 +205,7 @@ def random_background(rng: np.random.Generator, shape: tuple[int, ...], exemplar
         x0 = int(rng.integers(src.shape[1] - w + 1))
         crop = src[y0:y0 + h, x0:x0 + w]
         return np.ascontiguousarray(crop[:, ::-1] if rng.random() < 0.5 else crop)
-    # The procedural kinds are the training set's (data/sample_augment.py): one implementation, a tiny random image
+    # The procedural kinds are the training set's (sample_augment.py): one implementation, a tiny random image
     # resized; this stage writes into what it gets, hence the copy.
     return np.ascontiguousarray(procedural_background(rng, (h, w)))
 

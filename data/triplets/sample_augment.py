@@ -157,7 +157,7 @@ BACKGROUNDS = ("flat", "gradient", "noise", "checker")
 def random_background(rng: np.random.Generator, hw: tuple[int, int]) -> np.ndarray:
     """A random (H, W, 3) uint8 background: a flat colour, a bilinear gradient between 4 corner colours, smooth noise
     or a checker board. Each is a tiny random image resized (bilinear, cubic or nearest), a few microseconds per
-    sample where data/augment.py's full-size version (for written triplets) takes a millisecond."""
+    sample where data/triplets/augment.py's full-size version (for written triplets) takes a millisecond."""
     h, w = hw
     kind = BACKGROUNDS[int(rng.integers(len(BACKGROUNDS)))]
     if kind == "flat":

@@ -32,13 +32,13 @@ import numpy as np
 from tqdm import tqdm
 
 from data import keys
-from data.augment import AugmentConfig, validate_augment_config
-from data.captions import CaptionConfig, validate_caption_config
+from data.collect.writer import finalize, save_episode
 from data.keys import VIEWS, view_key
 from data.segment.layout import EpisodeSegments, read_episode_masks, read_segments, read_source
-from data.triplets_index import write_index
-from data.views import check_fill, crop_box, crop_view, masked_view
-from data.writer import finalize, save_episode
+from data.triplets.augment import AugmentConfig, validate_augment_config
+from data.triplets.captions import CaptionConfig, validate_caption_config
+from data.triplets.index import write_index
+from data.triplets.views import check_fill, crop_box, crop_view, masked_view
 
 VIEWS_AS_EPISODES = "views_as_episodes"
 INSTRUCTION = "instruction"
@@ -57,7 +57,7 @@ class TripletsConfig:
     views_as_episodes: bool = True
     preview: bool = True
     # Whether `stage=all` writes this views dataset. Off by default: `stage=fit` derives the same masked / crop
-    # views in memory from DIR/segment (data/sample_views.py), and writing them cost minutes of the main job's
+    # views in memory from DIR/segment (data/training/sample_views.py), and writing them cost minutes of the main job's
     # budget; turn it on to train a stock LeRobot trainer on the triplets (`stage=triplets` always writes).
     write: bool = False
     repo_id: str = "local/tabletop_triplets"
@@ -197,10 +197,10 @@ def _write(dataset, ep: EpisodeViews, image_keys: dict[str, str], view_index: in
 def build_triplets(out: Path, cfg: TripletsConfig, segment_root: Path, seed: int = 0, debug: bool = False) -> dict:
     """Write the triplet dataset at `out` (must not exist) from a completed `segment` output."""
 
-    from data.augment import augment_episode_images, extra_frames, load_exemplars
-    from data.captions import caption_episode
+    from data.collect.writer import create_dataset, quiet_encoders, remove_staging_images
     from data.segment.source import SourceDataset
-    from data.writer import create_dataset, quiet_encoders, remove_staging_images
+    from data.triplets.augment import augment_episode_images, extra_frames, load_exemplars
+    from data.triplets.captions import caption_episode
 
     validate_triplets(cfg)
     quiet_encoders()
@@ -294,7 +294,7 @@ def build_triplets(out: Path, cfg: TripletsConfig, segment_root: Path, seed: int
         finalize(per_view)
         remove_staging_images(out / VIEWS_AS_EPISODES)
     if cfg.preview and previews:
-        from data.preview import save_triplet_preview
+        from data.triplets.preview import save_triplet_preview
 
         save_triplet_preview(previews, masked_cams, out / "preview.png")
     seconds = time.perf_counter() - started

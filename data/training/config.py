@@ -6,8 +6,8 @@ import math
 from dataclasses import dataclass, field
 
 from data.errors import ConfigError
-from data.sample_augment import SampleAugmentConfig, validate_sample_augment
-from data.sample_views import check_shift_pad
+from data.training.sample_views import check_shift_pad
+from data.triplets.sample_augment import SampleAugmentConfig, validate_sample_augment
 
 VIEW_MODES = ("full", "sample", "all")
 PAD_AT = ("subtask", "episode")
@@ -41,8 +41,8 @@ class TrainingSetConfig:
     # With segment output: localisation targets per sample (focus masks per camera, object positions when the
     # dataset has ground_truth.object_positions) for policies that learn where the sub-task's objects are.
     focus: bool = True
-    # Per-sample appearance and geometry augmentation of training samples (data/sample_augment.py; issue 25): the
-    # operations in `augment.ops` (background, table, distractors need stage=segment's masks). Empty = off.
+    # Per-sample appearance and geometry augmentation of training samples (data/triplets/sample_augment.py; issue
+    # 25): the operations in `augment.ops` (background, table, distractors need stage=segment's masks). Empty = off.
     augment: SampleAugmentConfig = field(default_factory=SampleAugmentConfig)
 
 
@@ -74,7 +74,7 @@ def check_val_fraction(val_fraction: float) -> None:
 
 
 def check_shift_pad_setting(pad: int, image_hw: tuple[int, int] | None = None) -> None:
-    """`fit.data.shift_pad` against the image size (H, W), if known, as a ConfigError: data.sample_views' check
+    """`fit.data.shift_pad` against the image size (H, W), if known, as a ConfigError: data.training.sample_views' check
     is about a number (a plain ValueError); here that number is a setting."""
     try:
         check_shift_pad(pad, image_hw, f"{KEY}.shift_pad")

@@ -38,56 +38,34 @@ import numpy as np
 import torch
 
 from data import keys
-from data.chunk_columns import FRAME_INDEX, ChunkColumns, load_chunk_columns
-from data.episode_split import AUGMENTED, episode_groups, split_episodes
 from data.errors import ConfigError, DatasetError
-from data.focus_targets import SubtaskTargets, load_instances, mask_cameras, subtask_targets
-from data.frame_cache import FrameStore
 from data.keys import ACTION_IS_PAD, VIEWS
-from data.sample_augment import OBJECT_OPS, SampleAugmenter
-from data.sample_views import OBJECT_CROP_SIDE, focus_masks, object_crop, random_shift, view_of_frame
 from data.segment.layout import EpisodeSegments, read_segments
 from data.segment.source import SourceDataset
-from data.training_set_config import (
+from data.training.chunk_columns import FRAME_INDEX, ChunkColumns, load_chunk_columns
+from data.training.config import (
     KEY,
-    PAD_AT,
-    VIEW_MODES,
     TrainingSetConfig,
     check_shift_pad_setting,
     validate_training_set,
 )
-from data.training_stats import QUANTILES, lerobot_stats
-from data.training_views import resolve_cameras, resolve_view_keys, uniform
-from data.triplets_index import read_index
+from data.training.episode_split import episode_groups, split_episodes
+from data.training.focus_targets import SubtaskTargets, load_instances, mask_cameras, subtask_targets
+from data.training.frame_cache import FrameStore
+from data.training.sample_views import OBJECT_CROP_SIDE, focus_masks, object_crop, random_shift, view_of_frame
+from data.training.stats import lerobot_stats
+from data.training.views import resolve_cameras, resolve_view_keys, uniform
+from data.triplets.index import read_index
+from data.triplets.sample_augment import OBJECT_OPS, SampleAugmenter
 
 VIEW_INDEX = "view_index"
 AUGMENT_STREAM = 1  # the augmentation's random stream of a sample, apart from the random shift's
 EPISODE_INDEX = "episode_index"
 
-# Importable from here, as before the split into modules.
-__all__ = [
-    "ACTION_IS_PAD",
-    "AUGMENTED",
-    "EPISODE_INDEX",
-    "FRAME_INDEX",
-    "KEY",
-    "PAD_AT",
-    "QUANTILES",
-    "VIEW_INDEX",
-    "VIEW_MODES",
-    "ChunkColumns",
-    "ChunkDataset",
-    "TrainingSetConfig",
-    "collate",
-    "episode_groups",
-    "split_episodes",
-    "train_val_datasets",
-    "validate_training_set",
-]
 
 
 def _source_episodes(root: Path) -> dict[int, int]:
-    """{episode: segment episode} of a written triplets dataset (data/triplets_index.py); {} for any other."""
+    """{episode: segment episode} of a written triplets dataset (data/triplets/index.py); {} for any other."""
     index = read_index(root)
     return index[1] if index else {}
 

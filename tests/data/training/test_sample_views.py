@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from data.sample_views import check_shift_pad, focus_masks, random_shift, view_of_frame
+from data.training.sample_views import check_shift_pad, focus_masks, random_shift, view_of_frame
 
 
 def _dot_image(h=24, w=32, y=10, x=12):

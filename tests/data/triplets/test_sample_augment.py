@@ -8,10 +8,13 @@ import pytest
 import torch
 
 from data import keys
-from data.collect import collect_demonstrations
+from data.collect.demonstrations import collect_demonstrations
 from data.errors import ConfigError
 from data.keys import ROBOT_INSTANCE
-from data.sample_augment import (
+from data.segment import SegmentConfig, segment_dataset
+from data.training.config import TrainingSetConfig
+from data.training.dataset import ChunkDataset, train_val_datasets
+from data.triplets.sample_augment import (
     AUGMENT_OPS,
     SampleAugmentConfig,
     SampleAugmenter,
@@ -25,8 +28,6 @@ from data.sample_augment import (
     target_hue,
     warp,
 )
-from data.segment import SegmentConfig, segment_dataset
-from data.training_set import ChunkDataset, TrainingSetConfig, train_val_datasets
 from train.config import CollectConfig, EnvConfig
 
 COLLECT_ID = "local/tabletop"

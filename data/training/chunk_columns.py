@@ -14,7 +14,7 @@ from data import keys
 from data.errors import DatasetError
 from data.segment.layout import EpisodeSegments
 from data.segment.source import SourceDataset
-from data.training_set_config import TrainingSetConfig
+from data.training.config import TrainingSetConfig
 
 FRAME_INDEX = "frame_index"
 
