@@ -103,7 +103,7 @@
     training samples look like. `views`: full frames only; `+masked` / `+crop`: half the samples show paper 002's
     masked view (only the sub-task's objects kept) or its object crop instead; `triplets`: full / masked / crop
     drawn 0.5 / 0.25 / 0.25 per sample; `oracle`: the true object positions, no pixels (the ladder's first rung: it
-    bounds what perception costs on each preset). `augment` (`fit.data.augment`, data/sample_augment.py, each
+    bounds what perception costs on each preset). `augment` (`fit.data.augment`, data/triplets/sample_augment.py, each
     operation on half the training samples): `object` = the background (table, sky, distractors) replaced by a
     procedural one around the relevant objects and the robot, the table recoloured with its shading kept, the
     distractors recoloured away from the target's hue; `photo+geo` = exposure, contrast, white balance and a light
@@ -247,7 +247,18 @@
     chunk first translated so that its i*-th action lands on the end effector. Boundary jump: mean change of the
     commanded end-effector target at the steps where a new chunk takes over; within-chunk: the same between
     consecutive steps of one chunk; their ratio is 1 for seamless chunks (ensembling re-plans every step: every step
-    is a boundary, no ratio). Jerk: of the measured end-effector path.
+    is a boundary, no ratio). Jerk: of the measured end-effector path. What the numbers say (2026-12-21, the fresh
+    clone's export, 2-core AMD EPYC): paper 002's claim did not hold here, and the table says why. Our evaluation is
+    synchronous (the simulator waits while the policy thinks), so a new chunk starts where the robot is: its first
+    action is already the nearest one (i* = 0) and align with offset 0 is naive execution (40/50 both, boundary jump
+    13 mm, ratio 1.5). Every offset above 0 skips that many actions of real motion (~7-8 mm each): the boundary jump
+    grows with the offset (22, 33, 59, 85 mm at 1, 2, 5, 10), success falls (40, 38, 35, 18 of 50) and the steps to
+    success shrink because the plan is fast-forwarded. Alignment pays where inference latency lets the robot move
+    on while a chunk is computed (the paper's real robot), which this benchmark does not model. shift makes the
+    boundary itself seamless (2 mm at offset 0) but moves the whole chunk, grasp point included, by the end
+    effector's tracking error, and loses 8 episodes. Temporal ensembling ties the best success (40/50 clean, 3/50
+    all) with a third of naive execution's jerk (3.7 against 9.8 m/s³), for a policy call every step (6.7 ms a step
+    against 0.9 ms, 1 thread): the evaluation default is now `ensemble`.
 
 - name: chunking
   history: true  # the ResNet-18 era: every cell 0/50, no claim of either paper tested

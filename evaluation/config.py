@@ -18,7 +18,10 @@ class EvalConfig:
     episodes: int = 8  # per preset (the main job; issue 7's tables use >= 50)
     presets: list[str] = field(default_factory=lambda: list(SHIFT_PRESETS))
     task: str = "pick_place"
-    execution: str = "align"  # naive | ensemble | align | shift (InferencePolicy)
+    # naive | ensemble | align | shift (InferencePolicy). ensemble: the README's execution table (issue 26) - on the
+    # main job's export 40/50 clean like naive and align at offset 0, with a third of their jerk; align's offsets > 0
+    # skip real motion in our synchronous evaluation (offset 2: 38/50, 2.4x naive's boundary jump).
+    execution: str = "ensemble"
     offset: int = 2  # align / shift: resume at i* + offset (paper 002 Table 3)
     # align / shift: look for i* in the chunk's first `align_window` steps only (None = the whole chunk, paper 002's
     # rule). A grasp chunk descends, closes and lifts back to where it began; searched whole, its nearest point is

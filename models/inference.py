@@ -1,6 +1,6 @@
 """`InferencePolicy`: one call from an exported checkpoint to a controller (raw numpy obs in, numpy action out).
 
-    policy = InferencePolicy.from_pretrained("checkpoints/demo", execution="align")
+    policy = InferencePolicy.from_pretrained("checkpoints/demo")  # execution="ensemble", the default
     policy.reset(plan=[st.instruction for st in env.task_spec.subtasks])
     obs, _ = env.reset(seed=0)
     while not policy.done:
@@ -13,8 +13,10 @@ plan[subtask_index]), how chunks are executed, and when a sub-task is over; norm
 Execution modes (`execution=`):
 
 - ``naive``: execute the first `n_action_steps` actions of each chunk, then predict the next one.
-- ``ensemble``: predict every step and execute ACT's temporal ensemble of all chunks covering the step
-  (`models.chunking.TemporalEnsembler`, weight exp(−m·i), i = 0 the oldest prediction).
+- ``ensemble`` (the default): predict every step and execute ACT's temporal ensemble of all chunks covering the step
+  (`models.chunking.TemporalEnsembler`, weight exp(−m·i), i = 0 the oldest prediction). The README's execution
+  table (issue 26): on the main job's export it ties the best success with a third of naive execution's jerk, for a
+  policy call every step; align only pays where inference latency lets the robot move on during a call.
 - ``align``: paper 002 §3.4. When the executing chunk has run out, predict the next chunk C, take
   i* = argmin_i ‖p − C[i]‖ over `align_dims` with p the CURRENT end-effector pose (observation.state dims
   `align_dims`; actions are absolute ee targets, so the same dims of the action are poses), and execute
@@ -76,7 +78,7 @@ class InferencePolicy:
         cls,
         path: Any,
         device: str | torch.device = "cpu",
-        execution: str = "align",
+        execution: str = "ensemble",
         merge_adapters: bool = True,
         **opts: Any,
     ) -> InferencePolicy:
@@ -105,7 +107,7 @@ class InferencePolicy:
         self,
         policy: Policy,
         device: str | torch.device = "cpu",
-        execution: str = "align",
+        execution: str = "ensemble",
         n_action_steps: int | None = None,
         offset: int = 2,
         align_dims: Sequence[int] = (0, 1, 2),

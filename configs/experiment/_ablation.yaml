@@ -34,6 +34,9 @@ fit:
     pad_at: episode
     shift_pad: 0
 eval:
+  # Measured with align execution (offset 2), the default until the execution table (issue 26) made it ensemble:
+  # pinned, so that the cells' commands keep reproducing them.
+  execution: align
   align_window: null
   episodes: 50
   presets: [clean, distractors, table, lighting, camera, all]

@@ -20,6 +20,9 @@ fit:
   rollout_every: 1000
   rollout_presets: [clean, all]
 eval:
+  # Measured with align execution (offset 2), the default until the execution table (issue 26) made it ensemble:
+  # pinned, so that the cells' commands keep reproducing them.
+  execution: align
   episodes: 50
   presets: [clean, distractors, table, lighting, camera, all]
   localisation: true

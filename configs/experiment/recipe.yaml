@@ -21,6 +21,8 @@ fit:
       ops: [background, table, distractors, photometric, geometric]
 export:
   use_ema: true
+eval:
+  execution: ensemble  # the execution table's default (issue 26), unlike table 1's other cells
 results:
   cell:
     views: full
