@@ -31,6 +31,18 @@ def test_compose_rejects_unknown_stage_and_key():
             compose("config", overrides=["collect.episodes=many"])
 
 
+@pytest.mark.parametrize("plus", ["", "+"])
+def test_a_camera_s_mask_key_is_set_as_the_readme_writes_it(plus):
+    """segment.mask_keys is keyed by the user's camera names: `segment.mask_keys.<cam>=KEY` (the README's form) and
+    Hydra's `+` form both set it; a misspelt setting beside it is still refused."""
+    register_configs()
+    with initialize_config_dir(config_dir=str(ROOT / "configs"), version_base="1.3"):
+        cfg = compose("config", overrides=[f"{plus}segment.mask_keys.front=observation.images.front_target_mask"])
+        with pytest.raises(Exception, match="mask_kes"):
+            compose("config", overrides=["segment.mask_kes.front=x"])
+    assert OmegaConf.to_object(cfg).segment.mask_keys == {"front": "observation.images.front_target_mask"}
+
+
 @pytest.mark.parametrize(
     ("override", "message"),
     [
