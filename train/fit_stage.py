@@ -123,6 +123,25 @@ def _check_localisation_data(policy: dict, dataset_root: Path, segments: Path | 
         )
 
 
+def _adapt_to_the_data(policy: dict, dataset_root: Path) -> dict:
+    """The defaults that depend on what the dataset holds, decided before any work and said in one line each. A
+    dataset recorded on a robot has no true object positions: the focus backbone then learns where the objects are
+    from the masks alone (no position teacher; the position head has no targets and is skipped)."""
+    from data.keys import GT_OBJECT_POSITIONS
+
+    features = json.loads((dataset_root / "meta" / "info.json").read_text()).get("features", {})
+    vision = dict(policy.get("vision") or {})
+    teacher = float(vision.get("position_teacher") or 0)
+    if vision.get("backbone") == "focus" and teacher > 0 and GT_OBJECT_POSITIONS not in features:
+        print(
+            f"[fit] {dataset_root} has no {GT_OBJECT_POSITIONS}: localisation from the masks alone "
+            f"(policy.vision.position_teacher {teacher} -> 0)",
+            flush=True,
+        )
+        policy = {**policy, "vision": {**vision, "position_teacher": 0.0}}
+    return policy
+
+
 def _check_shift_against_images(pad: int, dataset_root: Path) -> None:
     """fit.data.shift_pad against the dataset's smallest camera image (one line, before the data loads)."""
     from data.training.sample_views import check_shift_pad
@@ -143,6 +162,7 @@ def run_fit(cfg: Config) -> StageOutput:
     fit_cfg, policy = fit_settings(cfg)
     name = policy.pop("name", None)
     dataset_root, repo_id, segments = _fit_dataset(cfg)
+    policy = _adapt_to_the_data(policy, dataset_root)
     _check_localisation_data(policy, dataset_root, segments)
     _check_shift_against_images(fit_cfg.data.shift_pad, dataset_root)
     fit_cfg = dataclasses.replace(fit_cfg, repo_id=repo_id)

@@ -40,7 +40,7 @@ import torch
 from data import keys
 from data.errors import ConfigError, DatasetError
 from data.keys import ACTION_IS_PAD, VIEWS
-from data.segment.layout import EpisodeSegments, read_segments
+from data.segment.layout import EpisodeSegments, read_segments, read_source
 from data.segment.source import SourceDataset
 from data.training.chunk_columns import FRAME_INDEX, ChunkColumns, load_chunk_columns
 from data.training.config import (
@@ -54,7 +54,7 @@ from data.training.focus_targets import SubtaskTargets, load_instances, mask_cam
 from data.training.frame_cache import FrameStore
 from data.training.sample_views import OBJECT_CROP_SIDE, focus_masks, object_crop, random_shift, view_of_frame
 from data.training.stats import lerobot_stats
-from data.training.views import resolve_cameras, resolve_view_keys, uniform
+from data.training.views import mask_image_keys, resolve_cameras, resolve_view_keys, uniform
 from data.triplets.index import read_index
 from data.triplets.sample_augment import OBJECT_OPS, SampleAugmenter
 
@@ -143,7 +143,8 @@ class ChunkDataset(torch.utils.data.Dataset):
                 f"{KEY}.chunk_size={k} is larger than every episode of {src.root} "
                 f"(longest: {int(lengths.max())} frames); every chunk would be padded"
             )
-        self._cameras = resolve_cameras(src, cfg.cameras)
+        segment_masks = read_source(self.segment_root).get("mask_keys", []) if self.segment_root is not None else []
+        self._cameras = resolve_cameras(src, cfg.cameras, mask_image_keys(src, segment_masks))
         for cam in self._cameras:
             check_shift_pad_setting(cfg.shift_pad, src.image_shape(keys.image_key(cam)))
         self._view_keys = resolve_view_keys(src, self._cameras, self.segment_root is not None)

@@ -14,10 +14,23 @@ from data.segment.source import SourceDataset, camera_name
 from data.training.config import KEY
 
 
-def resolve_cameras(source: SourceDataset, wanted: list[str]) -> list[str]:
-    """`fit.data.cameras` (empty = every camera that is not the _masked / _crop view of another one)."""
-    names = [camera_name(k) for k in source.visual_keys()]
+def mask_image_keys(source: SourceDataset, segment_mask_keys: list[str] | tuple[str, ...] = ()) -> set[str]:
+    """The image keys of `source` that hold masks, not camera frames: those stage=segment read as masks
+    (`segment_mask_keys`, from its source.json) and any `observation.images.*_mask` key (segment's naming rule)."""
+    return {k for k in source.visual_keys() if k.endswith("_mask")} | set(segment_mask_keys)
+
+
+def resolve_cameras(source: SourceDataset, wanted: list[str], mask_keys: set[str] = frozenset()) -> list[str]:
+    """`fit.data.cameras` (empty = every camera that is not the _masked / _crop view of another one). A mask key
+    (`mask_keys`) is never a camera: a robot has no target mask at run time, so a policy must not learn from one."""
+    names = [camera_name(k) for k in source.visual_keys() if k not in mask_keys]
     if wanted:
+        masks = [c for c in wanted if keys.image_key(c) in mask_keys]
+        if masks:
+            raise ConfigError(
+                f"{KEY}.cameras: '{masks[0]}' (key {keys.image_key(masks[0])}) holds masks, not camera frames (stage="
+                f"segment reads it as masks); a policy input must exist at run time; cameras: {', '.join(names)}"
+            )
         missing = [c for c in wanted if c not in names]
         if missing:
             raise ConfigError(

@@ -32,9 +32,9 @@ def tabletop(tmp_path_factory):
     return get
 
 
-def write_external(root: Path, source: Path, mask_dtypes: dict[str, str]) -> dict:
+def write_external(root: Path, source: Path, mask_dtypes: dict[str, str], mask_suffix: str = "_mask") -> dict:
     """Re-write a tabletop dataset as 'any LeRobotDataset': cameras, state, action and task only, plus the
-    sub-task target's binary mask (0/255 RGB) under `observation.images.<cam>_mask` for each camera of
+    sub-task target's binary mask (0/255 RGB) under `observation.images.<cam><mask_suffix>` for each camera of
     `mask_dtypes` (camera -> "image" | "video"). No sub-task labels, no ground truth, no sidecar.
     Returns {episode: {cam: (T, H, W) bool target mask}}."""
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
@@ -47,7 +47,7 @@ def write_external(root: Path, source: Path, mask_dtypes: dict[str, str]) -> dic
     image = {"shape": (h, w, 3), "names": ["height", "width", "channels"]}
     features = {keys.image_key(c): {"dtype": "video", **image} for c in ENV.cameras}
     for cam in cams:
-        features[f"{keys.image_key(cam)}_mask"] = {"dtype": mask_dtypes[cam], **image}
+        features[f"{keys.image_key(cam)}{mask_suffix}"] = {"dtype": mask_dtypes[cam], **image}
     features[keys.OBS_STATE] = {"dtype": "float32", "shape": (4,), "names": ["x", "y", "z", "gripper"]}
     features[keys.ACTION] = {"dtype": "float32", "shape": (4,), "names": ["x", "y", "z", "gripper"]}
     ds = LeRobotDataset.create(
@@ -62,7 +62,8 @@ def write_external(root: Path, source: Path, mask_dtypes: dict[str, str]) -> dic
         for t in range(len(target)):
             frame = {keys.image_key(c): images[c][t] for c in ENV.cameras}
             for c in cams:
-                frame[f"{keys.image_key(c)}_mask"] = np.repeat(truth[ep][c][t][..., None] * np.uint8(255), 3, axis=2)
+                binary = truth[ep][c][t][..., None] * np.uint8(255)
+                frame[f"{keys.image_key(c)}{mask_suffix}"] = np.repeat(binary, 3, axis=2)
             frame[keys.OBS_STATE] = cols[keys.OBS_STATE][t]
             frame[keys.ACTION] = cols[keys.ACTION][t]
             frame[keys.TASK] = src.episode_instruction(ep)
@@ -79,3 +80,12 @@ def external(tabletop, tmp_path_factory):
     root = tmp_path_factory.mktemp("external") / "ds"
     truth = write_external(root, tabletop("pick_place"), {"top": "image", "wrist": "video"})
     return root, truth
+
+
+@pytest.fixture(scope="session")
+def external_target_masks(tabletop, tmp_path_factory):
+    """Root of an external dataset whose masks sit under the user's own key name,
+    `observation.images.<cam>_target_mask` (video), and no true object positions."""
+    root = tmp_path_factory.mktemp("external_target") / "ds"
+    write_external(root, tabletop("pick_place"), {"top": "video", "wrist": "video"}, mask_suffix="_target_mask")
+    return root

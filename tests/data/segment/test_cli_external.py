@@ -1,4 +1,7 @@
-"""`stage=segment source=<external LeRobotDataset> segment.masks=dataset_key`, then `stage=triplets`, via the CLI."""
+"""`stage=segment source=<external LeRobotDataset> segment.masks=dataset_key`, then `stage=triplets` or `fit`, via the
+CLI."""
+
+import json
 
 import pytest
 from lerobot.datasets.lerobot_dataset import LeRobotDataset
@@ -28,3 +31,26 @@ def test_external_dataset_through_segment_and_triplets(external, tmp_path, train
     for cam in ("top", "wrist"):
         assert view_key(cam, "crop") in ds.meta.camera_keys
     assert ds[0][keys.TASK] == "grasp object 1"  # external data has no object names
+
+
+@pytest.mark.slow
+def test_a_dataset_recorded_elsewhere_fits_with_the_defaults_and_its_masks_never_become_cameras(
+    external_target_masks, tmp_path, train_cli
+):
+    """Masks under the user's own key names, no true object positions: segment -> fit -> export with the defaults and
+    the mask keys as the only override (in the README's form); the export's cameras are the real cameras only."""
+    masks = [f"segment.mask_keys.{cam}={keys.image_key(cam)}_target_mask" for cam in ("top", "wrist")]
+
+    def run(*args):
+        proc = train_cli(*args, f"workdir={tmp_path}")
+        assert proc.returncode == 0, proc.stderr[-3000:]
+        return proc
+
+    run("stage=segment", f"source={external_target_masks}", *masks)
+    assert read_summary(tmp_path / "segment")["mask_backend"] == "dataset_key"
+    fit = run("stage=fit", "debug=true")
+    assert "has no ground_truth.object_positions: localisation from the masks alone" in fit.stdout
+    run("stage=export", "debug=true", f"export.checkpoints_dir={tmp_path / 'checkpoints'}")
+    config = json.loads((tmp_path / "export" / "config.json").read_text())
+    cameras = config.get("config", config).get("cameras")
+    assert cameras == ["top", "wrist"], cameras
