@@ -15,6 +15,7 @@ TEMPORAL_SOURCES: tuple[str, ...] = ("auto", "labels", "heuristic", "callable")
 MASK_BACKENDS: tuple[str, ...] = ("auto", "sim", "dataset_key", "sam")
 SAM_MODEL_TYPES: tuple[str, ...] = ("vit_b", "vit_l", "vit_h", "tiny")
 PROPAGATION_MODES: tuple[str, ...] = ("track", "flow", "translate")
+GRIPPER_CLOSED: tuple[str, ...] = ("auto", "high", "low")
 
 
 # A segment setting (or a source dataset that lacks what a setting needs) cannot be used; the message names it.
@@ -67,11 +68,15 @@ class SegmentConfig:
     # Cameras to segment; empty = every `observation.images.*` key of the source that is not a mask key
     # (a value of mask_keys, or a name ending in `_mask`); for dataset_key, those of them with a mask key.
     cameras: list[str] = field(default_factory=list)
-    # Gripper-event heuristic: which `observation.state` dimension is the gripper, and the value above
-    # which it counts as closed. Our tabletop reports closure 0 (open) .. 1 (shut); holding a 4-5 cm object
-    # it reads ~0.36-0.41 and open it jitters up to ~0.08, hence 0.2.
+    # Gripper-event heuristic: which `observation.state` dimension is the gripper, which way it closes and the value
+    # between open and closed. `gripper_closed`: "high" (the value rises as it closes: our tabletop's closure, 0 open
+    # .. 1 shut), "low" (it falls: a finger opening, or grippers where 1 means open), or "auto": from the data, on the
+    # rule that a demonstration starts with its gripper open (the episodes' median first value is the open side).
+    # `gripper_threshold`: None = from the data, halfway between the dimension's 5th and 95th percentiles over the
+    # dataset (our tabletop: open it jitters up to ~0.08, holding a 4-5 cm object ~0.36-0.41, so ~0.2).
     gripper_dim: int = 3
-    gripper_closed_above: float = 0.2
+    gripper_closed: str = "auto"
+    gripper_threshold: float | None = None
     # A close/open state must hold this many frames to count as an event (debounces sensor noise).
     min_event_frames: int = 2
     ee_dims: list[int] = field(default_factory=lambda: [0, 1, 2])
@@ -112,8 +117,10 @@ def validate_segment(cfg: SegmentConfig) -> None:
         raise bad("sam.min_iou", cfg.sam.min_iou, "a float in [0, 1]")
     if not (isinstance(cfg.max_area_jump, (int, float)) and math.isfinite(cfg.max_area_jump) and cfg.max_area_jump > 0):
         raise bad("max_area_jump", cfg.max_area_jump, "a float > 0")
-    if not math.isfinite(cfg.gripper_closed_above):
-        raise bad("gripper_closed_above", cfg.gripper_closed_above, "a finite float")
+    if cfg.gripper_closed not in GRIPPER_CLOSED:
+        raise bad("gripper_closed", cfg.gripper_closed, ", ".join(GRIPPER_CLOSED))
+    if cfg.gripper_threshold is not None and not math.isfinite(cfg.gripper_threshold):
+        raise bad("gripper_threshold", cfg.gripper_threshold, "a finite float, or null (from the data)")
     if cfg.min_event_frames < 1:
         raise bad("min_event_frames", cfg.min_event_frames, "an integer >= 1")
     if not 0 < cfg.speed_low < cfg.speed_high:

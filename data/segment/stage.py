@@ -165,6 +165,13 @@ def segment_dataset(out: Path, cfg: SegmentConfig, source_root: Path, repo_id: s
     if debug:
         n_episodes = min(n_episodes, DEBUG_EPISODES)
     sam = SamSegmenter(cfg.sam, seed) if plan.masks == "sam" else None
+    gripper_line = None
+    if plan.temporal == "heuristic":
+        # Which way the gripper closes and where, from every episode at once (one episode alone may never close).
+        states = [source.columns(ep, [keys.OBS_STATE])[keys.OBS_STATE] for ep in range(n_episodes)]
+        temporal.check_state_dims(cfg, states[0].shape[1] if states else 0)
+        cfg, gripper_line = temporal.resolve_gripper(cfg, [s[:, cfg.gripper_dim] for s in states])
+        print(f"[segment] {gripper_line}", flush=True)
 
     out.mkdir(parents=True)
     layout.write_source(out, {
@@ -181,6 +188,7 @@ def segment_dataset(out: Path, cfg: SegmentConfig, source_root: Path, repo_id: s
     episodes: list[layout.EpisodeSegments] = []
     flags: list[layout.QualityFlag] = []
     frames_total = 0
+    without_events = 0
     bar = tqdm(range(n_episodes), desc=f"segment ({plan.temporal}, {plan.masks})", unit="ep", dynamic_ncols=True)
     for ep in bar:
         start, stop = source.episode_range(ep)
@@ -191,6 +199,7 @@ def segment_dataset(out: Path, cfg: SegmentConfig, source_root: Path, repo_id: s
         flags += _check_frames(ep, frames, plan)
         objects = _objects(source, ep, frames, plan, cfg)
         subtasks = _temporal(source, ep, frames, objects, plan, cfg)
+        without_events += plan.temporal == "heuristic" and len(subtasks) == 1 and subtasks[0].kind == "move"
         masks, mask_flags = _masks(source, ep, length, subtasks, plan, cfg, sam)
         if plan.temporal == "heuristic" and any(s.target_id == 0 for s in subtasks):
             temporal.refine_targets_from_masks(subtasks, masks, objects)
@@ -210,6 +219,9 @@ def segment_dataset(out: Path, cfg: SegmentConfig, source_root: Path, repo_id: s
         "frames": frames_total,
         "subtasks": sum(len(e.subtasks) for e in episodes),
         "temporal_source": plan.temporal,
+        "gripper": gripper_line,
+        # heuristic: episodes in which no gripper event was found (each is one sub-task with its own instruction)
+        "episodes_without_gripper_events": int(without_events),
         "mask_backend": plan.masks,
         "cameras": plan.cameras,
         **quality.summarise(flags),
@@ -226,6 +238,10 @@ def segment_dataset(out: Path, cfg: SegmentConfig, source_root: Path, repo_id: s
           f"({plan.temporal}), masks {plan.masks}; {summary['flagged_frames']} flagged frames "
           f"{summary['flagged_frames_by_reason']}; {summary['frames_per_second']:.1f} frames/s"
           + (f"; {summary['sam_encoder_calls']} SAM encoder calls" if sam else ""))
+    if without_events:
+        print(f"[segment] {without_events} of {len(episodes)} episodes have no gripper event ({gripper_line}; "
+              "set segment.gripper_dim / gripper_closed / gripper_threshold if that is wrong): each is one sub-task "
+              "with the episode's own instruction", flush=True)
     return summary
 
 
@@ -234,7 +250,7 @@ def _temporal(source: SourceDataset, ep: int, frames: dict[str, np.ndarray], obj
     if plan.temporal == "labels":
         return temporal.from_labels(ep, frames, objects, source.sidecar.get(ep))
     if plan.temporal == "heuristic":
-        return temporal.from_heuristic(ep, frames, objects, cfg)
+        return temporal.from_heuristic(ep, frames, objects, cfg, instruction=source.episode_instruction(ep))
     with_images = dict(frames)
     for cam in plan.cameras:
         with_images[keys.image_key(cam)] = source.frames(ep, keys.image_key(cam))

@@ -4,11 +4,13 @@ Three sources, all returning a list of `Subtask` that covers frames 0..T-1 witho
 
 - `labels`: runs of `subtask_index`; with our sidecar (meta/tabletop/episodes.jsonl) its kind, instruction
   and objects are taken verbatim, so the sub-tasks equal what collect's expert did.
-- `heuristic`: gripper events. A *close* event (state[gripper_dim] rises above gripper_closed_above and stays
-  there `min_event_frames`) ends the approach; the grasp sub-task runs on through the lift until the first
+- `heuristic`: gripper events. A *close* event (state[gripper_dim] crosses `gripper_threshold` to its closed side,
+  `gripper_closed` high or low, both found from the data unless set: `resolve_gripper`, and stays there
+  `min_event_frames`) ends the approach; the grasp sub-task runs on through the lift until the first
   end-effector speed minimum after it (the arm stops rising before it carries). An *open* event ends the
   carry; the place runs on through the retreat to the next speed minimum. Frames after the last boundary
-  join the last sub-task (the robot settles); an episode without events is one `move`.
+  join the last sub-task (the robot settles); an episode without events is one `move` with the episode's own
+  instruction.
   Target of a grasp: the object nearest the end effector at the close event, from
   `ground_truth.object_positions` (world frame, the same frame as state[ee_dims]); without positions the
   only object if there is one, else 0 ("unknown") — `refine_targets_from_masks` then picks the instance
@@ -202,18 +204,51 @@ def _positions(frames: dict[str, np.ndarray], objects: list[dict[str, Any]]) -> 
     return pos[:, :n] if n else None
 
 
-def from_heuristic(episode: int, frames: dict[str, np.ndarray], objects: list[dict[str, Any]],
-                   cfg: SegmentConfig) -> list[Subtask]:
-    state = np.asarray(frames[keys.OBS_STATE], dtype=np.float64)
-    length = len(state)
-    if cfg.gripper_dim >= state.shape[1] or max(cfg.ee_dims) >= state.shape[1]:
+def check_state_dims(cfg: SegmentConfig, state_dim: int) -> None:
+    if cfg.gripper_dim >= state_dim or max(cfg.ee_dims) >= state_dim:
         raise SegmentConfigError(
             f"segment.gripper_dim={cfg.gripper_dim} / segment.ee_dims={list(cfg.ee_dims)} index past "
-            f"'{keys.OBS_STATE}' of size {state.shape[1]}")
+            f"'{keys.OBS_STATE}' of size {state_dim}")
+
+
+def resolve_gripper(cfg: SegmentConfig, gripper: list[np.ndarray]) -> tuple[SegmentConfig, str]:
+    """`cfg` with `gripper_closed` (high | low) and `gripper_threshold` decided from the gripper dimension's values
+    of every episode (`gripper`: one (T,) array each) where they are "auto" / None, and one line saying what was
+    decided and from what. Threshold: halfway between the values' 5th and 95th percentiles. Polarity: demonstrations
+    start with the gripper open, so the side of the threshold where the episodes' median first value lies is open."""
+    import dataclasses
+
+    values = np.concatenate([np.asarray(g, np.float64).ravel() for g in gripper]) if gripper else np.zeros(1)
+    lo, hi = (float(v) for v in np.percentile(values, [5, 95]))
+    threshold = cfg.gripper_threshold if cfg.gripper_threshold is not None else (lo + hi) / 2
+    how_threshold = "set" if cfg.gripper_threshold is not None else f"halfway between {lo:.3g} and {hi:.3g}"
+    closed = cfg.gripper_closed
+    if closed == "auto":
+        first = float(np.median([g[0] for g in gripper if len(g)])) if gripper else threshold
+        closed = "low" if first > threshold else "high"
+        how_closed = f"auto: the episodes start at {first:.3g}, open"
+    else:
+        how_closed = "set"
+    line = (f"gripper: {keys.OBS_STATE}[{cfg.gripper_dim}] is closed {'above' if closed == 'high' else 'below'} "
+            f"{threshold:.3g} (threshold {how_threshold}; polarity {how_closed})")
+    return dataclasses.replace(cfg, gripper_closed=closed, gripper_threshold=float(threshold)), line
+
+
+def from_heuristic(episode: int, frames: dict[str, np.ndarray], objects: list[dict[str, Any]],
+                   cfg: SegmentConfig, instruction: str | None = None) -> list[Subtask]:
+    """The sub-tasks of one episode from its gripper events (module docstring). `cfg`'s gripper polarity and
+    threshold come from the whole dataset (`resolve_gripper`); left "auto" / None, this episode's values decide.
+    `instruction`: the episode's own, given to an episode without events (one `move` sub-task)."""
+    state = np.asarray(frames[keys.OBS_STATE], dtype=np.float64)
+    length = len(state)
+    check_state_dims(cfg, state.shape[1])
+    if cfg.gripper_closed == "auto" or cfg.gripper_threshold is None:
+        cfg, _ = resolve_gripper(cfg, [state[:, cfg.gripper_dim]])
     ee = state[:, list(cfg.ee_dims)]
     speed = np.r_[0.0, np.linalg.norm(np.diff(ee, axis=0), axis=1)]
     ref = float(np.percentile(speed, 90)) if length > 1 else 0.0
-    events = gripper_events(state[:, cfg.gripper_dim], cfg.gripper_closed_above, cfg.min_event_frames)
+    sign = 1.0 if cfg.gripper_closed == "high" else -1.0  # "closed below t" is "-value closed above -t"
+    events = gripper_events(sign * state[:, cfg.gripper_dim], sign * cfg.gripper_threshold, cfg.min_event_frames)
     positions = _positions(frames, objects)
 
     cuts: list[tuple[int, str, int]] = []  # (first frame, kind, event frame)
@@ -229,7 +264,7 @@ def from_heuristic(episode: int, frames: dict[str, np.ndarray], objects: list[di
     subtasks: list[Subtask] = []
     if not cuts:
         target = _only_object(objects)
-        return [make_subtask(0, "move", 0, length - 1, target, 0, objects)]
+        return [make_subtask(0, "move", 0, length - 1, target, 0, objects, instruction=instruction or None)]
     target = 0
     for index, (first, kind, event) in enumerate(cuts):
         last = cuts[index + 1][0] - 1 if index + 1 < len(cuts) else length - 1

@@ -21,6 +21,8 @@ from data.segment.temporal import from_heuristic
         ({"sam": SamConfig(model_type="vit_x")}, r"segment.sam.model_type='vit_x' is invalid; allowed: vit_b, vit_l"),
         ({"sam": SamConfig(keyframe_stride=0)}, r"segment.sam.keyframe_stride=0 is invalid; allowed: an integer >= 1"),
         ({"max_area_jump": float("nan")}, r"segment.max_area_jump=nan is invalid"),
+        ({"gripper_closed": "up"}, r"segment.gripper_closed='up' is invalid; allowed: auto, high, low"),
+        ({"gripper_threshold": float("inf")}, r"segment.gripper_threshold=inf is invalid"),
     ],
 )
 def test_bad_settings(change, match):

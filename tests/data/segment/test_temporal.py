@@ -9,7 +9,7 @@ from data import keys
 from data.segment import SegmentConfig, segment_dataset
 from data.segment.layout import read_segments, read_summary
 from data.segment.source import SIDECAR, SourceDataset
-from data.segment.temporal import from_heuristic, gripper_events
+from data.segment.temporal import from_heuristic, gripper_events, resolve_gripper
 
 # The heuristic must land within this many frames of the expert's own phase boundaries.
 MAX_BOUNDARY_ERROR = 3
@@ -70,6 +70,42 @@ def test_heuristic_through_the_stage_without_positions(external, tmp_path):
         assert [s.kind for s in ep.subtasks] == ["grasp", "place"]
         assert ep.subtasks[0].instruction == "grasp object 1" and ep.subtasks[0].local_goal == "object 1 lifted"
         assert ep.subtasks[1].relevant_ids == [1]
+
+
+@pytest.mark.parametrize(
+    ("convention", "to_theirs", "closed"),
+    [
+        ("ours: closure 0 open .. 1 shut", lambda g: g, "high"),
+        ("1 means open", lambda g: 1.0 - g, "low"),
+        ("finger opening in metres", lambda g: 0.08 * (1.0 - g), "low"),
+    ],
+)
+def test_the_gripper_s_polarity_and_threshold_come_from_the_data(tabletop, convention, to_theirs, closed):
+    """Another robot's gripper convention: the heuristic finds the same sub-tasks as on ours, with no setting."""
+    root = tabletop("pick_place")
+    source = SourceDataset.open(root, "local/tabletop")
+    episodes = []
+    for ep, meta in enumerate(_sidecar(root)):
+        frames = source.columns(ep, [keys.OBS_STATE, keys.GT_OBJECT_POSITIONS])
+        frames[keys.OBS_STATE][:, 3] = to_theirs(frames[keys.OBS_STATE][:, 3])
+        episodes.append((ep, frames, meta))
+    cfg, line = resolve_gripper(SegmentConfig(), [f[keys.OBS_STATE][:, 3] for _, f, _ in episodes])
+    assert cfg.gripper_closed == closed, (convention, line)
+    assert f"is closed {'above' if closed == 'high' else 'below'}" in line and "auto" in line
+    for ep, frames, meta in episodes:
+        found = from_heuristic(ep, frames, meta["objects"], cfg)
+        assert [s.kind for s in found] == [m["kind"] for m in meta["subtasks"]], convention
+
+
+def test_an_episode_without_gripper_events_keeps_its_own_instruction_and_is_counted(external, tmp_path):
+    root, _ = external
+    cfg = SegmentConfig(gripper_closed="high", gripper_threshold=10.0)  # a threshold the gripper never reaches
+    summary = segment_dataset(tmp_path / "seg", cfg, root, repo_id="local/external")
+    episodes = read_segments(tmp_path / "seg")
+    assert summary["episodes_without_gripper_events"] == len(episodes) > 0
+    for ep in episodes:
+        assert [s.kind for s in ep.subtasks] == ["move"]
+        assert ep.subtasks[0].instruction == ep.instruction != ""
 
 
 def test_gripper_events_debounce():
