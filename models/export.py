@@ -158,6 +158,8 @@ def export_policy(checkpoint: Path, out: Path, card: dict[str, Any], use_ema: bo
         "format_version": FORMAT_VERSION,
         "policy": record["policy"],
         "config": config,
+        # What the policy was trained on (fit's checkpoint record; {} in checkpoints written before it had one).
+        "data": record.get("data", {}),
         "source": {"checkpoint": str(checkpoint), "weights": weights},
         "weights_in_folders": {"keys": sorted(in_folders), "sha256": _digest({k: state[k] for k in in_folders})},
     }

@@ -58,6 +58,19 @@ from models.chunking import CompletionChecker, TemporalEnsembler, align_index, a
 from models.observation import check_observation, chunk_arrays, observation_batch, privileged_inputs
 
 EXECUTIONS = ("naive", "ensemble", "align", "shift")
+# Modes that compare the end effector in the state with the actions' first dims: they need absolute targets.
+STATE_ALIGNED = ("align", "shift")
+
+
+def check_execution_fits(execution: str, meta: dict[str, Any], where: str) -> None:
+    """ValueError naming `where` (the setting) when `execution` compares the state with actions the export says are
+    deltas (meta["data"]["action_space"], recorded by fit; an export without it is not checked)."""
+    space = (meta.get("data") or {}).get("action_space")
+    if execution in STATE_ALIGNED and space == "delta":
+        raise ValueError(
+            f"{where}: {execution} compares the end-effector pose in the state with the actions, and this policy's "
+            f"actions are deltas (detected from its training data); allowed: naive, ensemble"
+        )
 SWITCHINGS = ("mask", "fixed")
 ON_NAN = ("raise", "hold")
 
@@ -95,6 +108,7 @@ class InferencePolicy:
         from models.export import load_exported  # imported here: export pulls in the checkpoint code
 
         policy, meta = load_exported(path, device=device)
+        check_execution_fits(execution, meta, where=f"execution={execution!r}")
         # The policy was loaded for this wrapper alone and is never trained again: its weights are fixed.
         if merge_adapters:
             merge(policy)

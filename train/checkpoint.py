@@ -1,7 +1,8 @@
 """Training checkpoints as data: safetensors for tensors, JSON for everything else. Never pickles.
 
     DIR/fit/checkpoints/<step:06d>/
-        pretrained_model/config.json          {"format_version", "policy", "config"}: enough to rebuild the policy
+        pretrained_model/config.json          {"format_version", "policy", "config", "data"}: enough to rebuild the
+                                              policy; `data`: what it was trained on (action_space)
         pretrained_model/model.safetensors    weights, normalisation buffers included
         pretrained_model/ema.safetensors      EMA weights (if EMA is on)
         training_state/optimizer.safetensors  optimizer tensors, keyed "<param index>.<name>"
@@ -112,10 +113,12 @@ def save_checkpoint(
     extra: dict[str, Any] | None = None,
     ema_state: dict[str, torch.Tensor] | None = None,
     keep_last: int | None = None,
+    data: dict[str, Any] | None = None,
 ) -> Path:
     """Write checkpoint `step` atomically and point `last` at it; returns its folder. A full disk stops the run with
     one line (CheckpointError: which file, how much space the checkpoint needs and how much is free) and leaves the
-    previous checkpoint as `last`."""
+    previous checkpoint as `last`. `data`: what the policy was trained on that its users must respect (e.g.
+    {"action_space": "delta"}), kept beside the policy config and carried into the export."""
     root = Path(run_dir) / "checkpoints"
     root.mkdir(parents=True, exist_ok=True)
     name = f"{step:06d}"
@@ -123,7 +126,7 @@ def save_checkpoint(
     try:
         return _write_checkpoint(
             root, name, tmp, step, policy_name, policy_config, model_state, optimizer, scheduler, extra, ema_state,
-            keep_last,
+            keep_last, data,
         )
     except (OSError, SafetensorError) as err:
         shutil.rmtree(tmp, ignore_errors=True)
@@ -162,11 +165,12 @@ def _write_checkpoint(
     extra: dict[str, Any] | None,
     ema_state: dict[str, torch.Tensor] | None,
     keep_last: int | None,
+    data: dict[str, Any] | None,
 ) -> Path:
     shutil.rmtree(tmp, ignore_errors=True)
     (tmp / MODEL_DIR).mkdir(parents=True)
     (tmp / STATE_DIR).mkdir()
-    config = {"format_version": FORMAT_VERSION, "policy": policy_name, "config": policy_config}
+    config = {"format_version": FORMAT_VERSION, "policy": policy_name, "config": policy_config, "data": data or {}}
     (tmp / MODEL_DIR / "config.json").write_text(json.dumps(config, indent=2))
     save_file(_contiguous(model_state), tmp / MODEL_DIR / "model.safetensors")
     if ema_state is not None:

@@ -263,6 +263,7 @@ def fit(
                     scheduler,
                     ema_state=ema.state if ema else None,
                     keep_last=cfg.keep_last,
+                    data={"action_space": train_set.action_space},
                 )
             if world.main and rollout_now:
                 closed_loop = rollouts(done, last_checkpoint(run_dir))

@@ -204,6 +204,12 @@ def run_evaluate(cfg: Config) -> StageOutput:
     validate_env(cfg.env)
     validate_eval(eval_cfg)
     checkpoint = resolve_checkpoint(cfg)
+    try:
+        from models.inference import check_execution_fits
+
+        check_execution_fits(eval_cfg.execution, json.loads((checkpoint / CONFIG).read_text()), "eval.execution")
+    except ValueError as err:
+        raise ConfigError(str(err)) from None
     settings = {
         "seed": cfg.seed,
         "checkpoint": str(checkpoint),

@@ -53,7 +53,7 @@ from data.training.episode_split import episode_groups, split_episodes
 from data.training.focus_targets import SubtaskTargets, load_instances, mask_cameras, subtask_targets
 from data.training.frame_cache import FrameStore
 from data.training.sample_views import OBJECT_CROP_SIDE, focus_masks, object_crop, random_shift, view_of_frame
-from data.training.stats import lerobot_stats
+from data.training.stats import action_space, lerobot_stats
 from data.training.views import mask_image_keys, resolve_cameras, resolve_view_keys, uniform
 from data.triplets.index import read_index
 from data.triplets.sample_augment import OBJECT_OPS, SampleAugmenter
@@ -246,6 +246,13 @@ class ChunkDataset(torch.utils.data.Dataset):
     def cache_bytes(self) -> int:
         """RAM held by the frame cache (0 with cache=false)."""
         return self._frames.nbytes
+
+    @property
+    def action_space(self) -> str:
+        """"absolute" | "delta" (data/training/stats.py: action_space): what the actions' first three dims are, which
+        the export records so that execution modes that compare them with the state refuse delta actions."""
+        cols = self.columns
+        return action_space(cols.state, cols.action[cols.chunk_at])
 
     @property
     def stats(self) -> dict[str, dict[str, np.ndarray]]:

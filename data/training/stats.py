@@ -21,3 +21,19 @@ def lerobot_stats(values: np.ndarray) -> dict[str, np.ndarray]:
     for q in QUANTILES:
         stats[f"q{int(round(q * 100)):02d}"] = np.quantile(values, q, axis=0)
     return {k: v.astype(np.float32) if k != "count" else v for k, v in stats.items()}
+
+
+ACTION_SPACES = ("absolute", "delta")
+
+
+def action_space(state: np.ndarray, action: np.ndarray, dims: tuple[int, ...] = (0, 1, 2)) -> str:
+    """"absolute" where the actions' `dims` are targets in the state's frame (each near the state it is taken in),
+    "delta" where they are changes (each smaller than its distance to the state). state (N, S), action (N, D): the
+    action taken at each state. Datasets whose state or action has fewer dims are called absolute (nothing to
+    compare)."""
+    if state.shape[1] <= max(dims) or action.shape[1] <= max(dims) or not len(state):
+        return "absolute"
+    s, a = state[:, list(dims)].astype(np.float64), action[:, list(dims)].astype(np.float64)
+    to_state = float(np.median(np.linalg.norm(a - s, axis=1)))
+    size = float(np.median(np.linalg.norm(a, axis=1)))
+    return "delta" if size < to_state else "absolute"

@@ -311,3 +311,21 @@ def test_a_truncated_weights_file_is_one_line_naming_it(exported, tmp_path, trai
     assert proc.returncode == 2, proc.stderr
     lines = _stderr_lines(proc)
     assert len(lines) == 1 and lines[0].startswith(f"error: {weights}: not a readable safetensors file"), proc.stderr
+
+
+def test_the_export_records_its_action_space_and_align_on_delta_actions_is_one_line(exported, tmp_path, train_cli):
+    import json
+
+    assert json.loads((exported / "config.json").read_text())["data"] == {"action_space": "absolute"}  # our tabletop
+    delta = tmp_path / "delta"
+    shutil.copytree(exported, delta)
+    meta = json.loads((delta / "config.json").read_text())
+    (delta / "config.json").write_text(json.dumps({**meta, "data": {"action_space": "delta"}}))
+    proc = train_cli(
+        "stage=evaluate", f"checkpoint={delta}", "eval.execution=align", f"workdir={tmp_path / 'w'}", cwd=tmp_path
+    )
+    assert proc.returncode == 2, proc.stderr
+    lines = _stderr_lines(proc)
+    assert len(lines) == 1 and lines[0].startswith("error: eval.execution: align compares"), proc.stderr
+    assert "actions are deltas" in lines[0] and "allowed: naive, ensemble" in lines[0]
+    assert not (tmp_path / "w" / "evaluate").exists()  # before any rollout

@@ -60,7 +60,7 @@ def test_checkpoint_is_data_not_pickle(tmp_path):
         "training_state/rng.safetensors",
         "training_state/state.json",
     ]
-    assert read_policy_config(folder) == {"format_version": 1, "policy": "toy", "config": {"width": 8}}
+    assert read_policy_config(folder) == {"format_version": 1, "policy": "toy", "config": {"width": 8}, "data": {}}
     json.loads((folder / "training_state" / "state.json").read_text())
 
 

@@ -384,3 +384,18 @@ def test_random_shift_runs_on_training_samples_only(roots):
     assert moved >= 0.8 * len(range(0, train.num_frames, 7))
     # Reproducible: the same sample of the same epoch is shifted the same way.
     assert torch.equal(train[3][keys.image_key("wrist")], train[3][keys.image_key("wrist")])
+
+
+def test_the_action_space_is_told_from_the_data(roots):
+    """The tabletop's actions are end-effector targets; the same trajectories recorded as deltas are told apart."""
+    from data.training.stats import action_space
+
+    src = SourceDataset.open(roots["collect"], COLLECT_ID)
+    cols = src.columns(0, [keys.OBS_STATE, keys.ACTION])
+    state, action = cols[keys.OBS_STATE], cols[keys.ACTION]
+    assert action_space(state, action) == "absolute"
+    delta = action.copy()
+    delta[:, :3] = action[:, :3] - state[:, :3]
+    assert action_space(state, delta) == "delta"
+    train, _ = train_val_datasets(roots["collect"], COLLECT_ID, TrainingSetConfig(chunk_size=K), seed=0)
+    assert train.action_space == "absolute"
