@@ -93,12 +93,11 @@
     - [triplets, object+photo+geo, clean, false, 600, 3000]
     - [full, object+photo+geo, clean, true, 600, 3000]
     - [full, none, randomised, false, 600, 3000]
-    - [full, none, clean, false, 600, 6000]
     - [full, object+photo+geo, clean, false, 600, 6000]
     - [full, object+photo+geo, clean, false, 2000, 14000]
   reproduce:
     - .venv/bin/python -m train -m +experiment=shift_oracle,shift_full,shift_masked,shift_crop,shift_triplets,shift_object,shift_photo_geo,shift_all,shift_triplets_all,shift_all_robot,shift_randomised
-    - .venv/bin/python -m train -m +experiment=shift_full,shift_all fit.steps=6000
+    - .venv/bin/python -m train -m +experiment=shift_all fit.steps=6000
     - .venv/bin/python -m train -m +experiment=recipe
   notes: >-
     The main job's policy (the focus ACT with localisation supervision, configs/policy/act.yaml), data (600
