@@ -116,7 +116,18 @@
     tells the position head where a camera looks). No training sample is rendered under a preset
     or reads its values. `top px (all)`: the focus backbone's target keypoint, median pixel error against the true
     mask centroid in the top camera on `all` (in brackets: share of policy calls 8 px or more off;
-    evaluation/localisation.py). Every cell is evaluated on the same 50 layouts per preset.
+    evaluation/localisation.py). Every cell is evaluated on the same 50 layouts per preset, with align execution
+    (offset 2, the default when they ran). Which lever moved which preset (2026-12-21, differences against `full /
+    none` with Newcombe 95 % intervals): the oracle rung is 50/50 on every preset, so every loss under shift is
+    perception. Photometric + geometric augmentation moved `lighting` (+0.30 [+0.11, +0.46]; the keypoint error
+    there 19.5 -> 2.4 px) and object-level augmentation moved `table` (+0.20 [+0.01, +0.37]; 17.4 -> 6.2 px); all of
+    them together moved `all` by +0.14 [-0.02, +0.29] and cost `clean` -0.24 [-0.40, -0.06] at this budget. Paper
+    002's views did the opposite of its claim here: `+masked` keeps `clean` (-0.04 [-0.19, +0.11]) but loses `table`
+    (-0.28 [-0.42, -0.13]), and triplets lose `all` (-0.14 [-0.26, -0.04]) and `clean` (-0.24): a masked or
+    cropped sample shows the backbone a frame whose background is already gone, while at run time it always sees
+    the full frame, so the views teach it nothing about ignoring a new table or light (their keypoints on `table`
+    and `lighting` are 24-36 px off, against 17-20 for full views). Paper 002 reports 20 % -> 70-85 %; on this
+    tabletop, at 600 demonstrations and 3000 steps, no lever reaches the issue's targets (`all` >= 70 %).
 
 - name: shift_diagnosis
   results: shift
