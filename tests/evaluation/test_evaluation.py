@@ -143,7 +143,8 @@ def exported(tmp_path_factory) -> Path:
     return export_policy(last_checkpoint(base / "fit"), base / "demo", {"name": "demo"})
 
 
-SMALL = dict(episodes=2, presets=["clean", "all"], max_steps=25, videos=1, trajectory_steps=16)
+# align, not the default ensemble: chunks with boundaries and interiors, so every jump metric has values.
+SMALL = dict(episodes=2, presets=["clean", "all"], max_steps=25, videos=1, trajectory_steps=16, execution="align")
 
 
 @pytest.fixture(scope="module")

@@ -77,7 +77,7 @@ def test_cli_debug_fit_exports_and_evaluates_with_align_and_the_checker(triplets
     )
     assert proc.returncode == 0, proc.stderr[-3000:]
     metrics = json.loads(Path(proc.stdout.strip().splitlines()[-1]).read_text())
-    assert metrics["policy"] == "pi" and metrics["eval"]["execution"] == "ensemble"
+    assert metrics["policy"] == "pi" and metrics["eval"]["execution"] == "align"
     clean = metrics["presets"]["clean"]
     assert clean["episodes"] == 1 and clean["latency_s"]["n"] > 0
     # The completion checker moved the plan on (grasp -> place) from the pi policy's validity probabilities.
