@@ -122,12 +122,17 @@
     perception. Photometric + geometric augmentation moved `lighting` (+0.30 [+0.11, +0.46]; the keypoint error
     there 19.5 -> 2.4 px) and object-level augmentation moved `table` (+0.20 [+0.01, +0.37]; 17.4 -> 6.2 px); all of
     them together moved `all` by +0.14 [-0.02, +0.29] and cost `clean` -0.24 [-0.40, -0.06] at this budget. Paper
-    002's views did the opposite of its claim here: `+masked` keeps `clean` (-0.04 [-0.19, +0.11]) but loses `table`
+    002's views did the opposite of its claim here (below). Trained twice as long (6000 steps, rollouts 11/20 ->
+    13/20 clean, 6/20 -> 7-9/20 `all` from step 3000 to 5000), every augmentation lifts `all` by +0.22 [+0.05, +0.38],
+    `table` +0.22 and `lighting` +0.40 [+0.21, +0.55], and its keypoints are 1.6-3.1 px off on every single preset
+    and 6.8 px on `all` (full views: 25.5): finding the objects is solved there, yet clean success stays at 31/50
+    (-0.22) and the single presets at 52-62 %, so what is left is the decoder (the oracle, reading true positions,
+    is 50/50). Paper 002's views: `+masked` keeps `clean` (-0.04 [-0.19, +0.11]) but loses `table`
     (-0.28 [-0.42, -0.13]), and triplets lose `all` (-0.14 [-0.26, -0.04]) and `clean` (-0.24): a masked or
     cropped sample shows the backbone a frame whose background is already gone, while at run time it always sees
     the full frame, so the views teach it nothing about ignoring a new table or light (their keypoints on `table`
     and `lighting` are 24-36 px off, against 17-20 for full views). Paper 002 reports 20 % -> 70-85 %; on this
-    tabletop, at 600 demonstrations and 3000 steps, no lever reaches the issue's targets (`all` >= 70 %).
+    tabletop, at 600 demonstrations and 3000-6000 steps, no lever reaches the issue's targets (`all` >= 70 %).
 
 - name: shift_diagnosis
   results: shift
