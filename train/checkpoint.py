@@ -21,6 +21,8 @@ import json
 import os
 import random
 import shutil
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -123,22 +125,60 @@ def save_checkpoint(
     root.mkdir(parents=True, exist_ok=True)
     name = f"{step:06d}"
     tmp = root / f".{name}.tmp"
+    with _one_line_when_the_disk_is_full(Path(run_dir), step, tmp, (model_state, ema_state or {}, optimizer)):
+        shutil.rmtree(tmp, ignore_errors=True)
+        (tmp / MODEL_DIR).mkdir(parents=True)
+        (tmp / STATE_DIR).mkdir()
+        config = {"format_version": FORMAT_VERSION, "policy": policy_name, "config": policy_config, "data": data or {}}
+        (tmp / MODEL_DIR / "config.json").write_text(json.dumps(config, indent=2))
+        save_file(_contiguous(model_state), tmp / MODEL_DIR / "model.safetensors")
+        if ema_state is not None:
+            save_file(_contiguous(ema_state), tmp / MODEL_DIR / "ema.safetensors")
+        opt_tensors, opt_data = optimizer_to_data(optimizer)
+        save_file(opt_tensors, tmp / STATE_DIR / "optimizer.safetensors")
+        rng_tensors, rng_data = rng_to_data()
+        save_file(_contiguous(rng_tensors), tmp / STATE_DIR / "rng.safetensors")
+        state = {
+            "step": step,
+            "optimizer": opt_data,
+            "scheduler": scheduler.state_dict(),
+            "rng": rng_data,
+            "extra": extra or {},
+        }
+        (tmp / STATE_DIR / "state.json").write_text(json.dumps(state, indent=2, default=_json_default))
+        final = root / name
+        if final.exists():
+            shutil.rmtree(final)
+        tmp.rename(final)
+        pointer = root / f".{LAST}.tmp"
+        pointer.write_text(name)
+        os.replace(pointer, root / LAST)
+        if keep_last:
+            done = sorted(p for p in root.iterdir() if p.is_dir() and p.name.isdigit())
+            for old in done[:-keep_last]:
+                shutil.rmtree(old)
+    return final
+
+
+@contextmanager
+def _one_line_when_the_disk_is_full(
+    run_dir: Path, step: int, tmp: Path, contents: tuple[dict[str, torch.Tensor], dict[str, torch.Tensor], Any]
+) -> Iterator[None]:
+    """Around a checkpoint's writes: any OS error removes the half-written `tmp`; a full disk becomes one
+    CheckpointError line (which file, about how much the checkpoint needs, how much is free, what is kept)."""
     try:
-        return _write_checkpoint(
-            root, name, tmp, step, policy_name, policy_config, model_state, optimizer, scheduler, extra, ema_state,
-            keep_last, data,
-        )
+        yield
     except (OSError, SafetensorError) as err:
         shutil.rmtree(tmp, ignore_errors=True)
         if not _is_disk_full(err):
             raise
-        tensors = (model_state, ema_state or {}, optimizer_to_data(optimizer)[0])
-        needed = sum(_tensor_bytes(t) for t in tensors)
-        free = shutil.disk_usage(root).free
-        kept = last_checkpoint(Path(run_dir))
+        model_state, ema_state, optimizer = contents
+        needed = sum(_tensor_bytes(t) for t in (model_state, ema_state, optimizer_to_data(optimizer)[0]))
+        free = shutil.disk_usage(tmp.parent).free
+        kept = last_checkpoint(run_dir)
         raise CheckpointError(
             f"no space left on the device writing {getattr(err, 'filename', None) or tmp}: checkpoint {step} needs "
-            f"about {needed / 2**20:.0f} MB and {free / 2**20:.0f} MB are free on {root}; "
+            f"about {needed / 2**20:.0f} MB and {free / 2**20:.0f} MB are free on {tmp.parent}; "
             + (f"the last checkpoint ({kept.name}) is kept" if kept else "no checkpoint was written")
         ) from None
 
@@ -150,55 +190,6 @@ def _is_disk_full(err: BaseException) -> bool:
 
 def _tensor_bytes(tensors: dict[str, torch.Tensor]) -> int:
     return sum(t.numel() * t.element_size() for t in tensors.values())
-
-
-def _write_checkpoint(
-    root: Path,
-    name: str,
-    tmp: Path,
-    step: int,
-    policy_name: str,
-    policy_config: dict[str, Any],
-    model_state: dict[str, torch.Tensor],
-    optimizer: torch.optim.Optimizer,
-    scheduler: torch.optim.lr_scheduler.LRScheduler,
-    extra: dict[str, Any] | None,
-    ema_state: dict[str, torch.Tensor] | None,
-    keep_last: int | None,
-    data: dict[str, Any] | None,
-) -> Path:
-    shutil.rmtree(tmp, ignore_errors=True)
-    (tmp / MODEL_DIR).mkdir(parents=True)
-    (tmp / STATE_DIR).mkdir()
-    config = {"format_version": FORMAT_VERSION, "policy": policy_name, "config": policy_config, "data": data or {}}
-    (tmp / MODEL_DIR / "config.json").write_text(json.dumps(config, indent=2))
-    save_file(_contiguous(model_state), tmp / MODEL_DIR / "model.safetensors")
-    if ema_state is not None:
-        save_file(_contiguous(ema_state), tmp / MODEL_DIR / "ema.safetensors")
-    opt_tensors, opt_data = optimizer_to_data(optimizer)
-    save_file(opt_tensors, tmp / STATE_DIR / "optimizer.safetensors")
-    rng_tensors, rng_data = rng_to_data()
-    save_file(_contiguous(rng_tensors), tmp / STATE_DIR / "rng.safetensors")
-    state = {
-        "step": step,
-        "optimizer": opt_data,
-        "scheduler": scheduler.state_dict(),
-        "rng": rng_data,
-        "extra": extra or {},
-    }
-    (tmp / STATE_DIR / "state.json").write_text(json.dumps(state, indent=2, default=_json_default))
-    final = root / name
-    if final.exists():
-        shutil.rmtree(final)
-    tmp.rename(final)
-    pointer = root / f".{LAST}.tmp"
-    pointer.write_text(name)
-    os.replace(pointer, root / LAST)
-    if keep_last:
-        done = sorted(p for p in root.iterdir() if p.is_dir() and p.name.isdigit())
-        for old in done[:-keep_last]:
-            shutil.rmtree(old)
-    return final
 
 
 def _json_default(value):

@@ -131,6 +131,8 @@ def fit(
         dataset_root, cfg.repo_id, data_cfg, seed=seed, segments=segments, dataset_setting=setting
     )
     train_eps, val_eps = list(train_set.episodes), list(val_set.episodes) if val_set is not None else []
+    # What the policy's users must respect, recorded in every checkpoint (and so in the export).
+    trained_on = {"action_space": train_set.action_space}
 
     policy_cfg = _fill_policy_config(policy_cfg, train_set)
     policy = make_policy(policy_name, policy_cfg, train_set.stats).to(device)
@@ -263,7 +265,7 @@ def fit(
                     scheduler,
                     ema_state=ema.state if ema else None,
                     keep_last=cfg.keep_last,
-                    data={"action_space": train_set.action_space},
+                    data=trained_on,
                 )
             if world.main and rollout_now:
                 closed_loop = rollouts(done, last_checkpoint(run_dir))

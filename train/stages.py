@@ -204,17 +204,18 @@ def run_evaluate(cfg: Config) -> StageOutput:
     validate_env(cfg.env)
     validate_eval(eval_cfg)
     checkpoint = resolve_checkpoint(cfg)
+    export_meta = json.loads((checkpoint / CONFIG).read_text())
     try:
         from models.inference import check_execution_fits
 
-        check_execution_fits(eval_cfg.execution, json.loads((checkpoint / CONFIG).read_text()), "eval.execution")
+        check_execution_fits(eval_cfg.execution, export_meta, "eval.execution")
     except ValueError as err:
         raise ConfigError(str(err)) from None
     settings = {
         "seed": cfg.seed,
         "checkpoint": str(checkpoint),
         # The export's config.json and weights' time: a re-export invalidates the metrics.
-        "checkpoint_config": json.loads((checkpoint / CONFIG).read_text()),
+        "checkpoint_config": export_meta,
         "checkpoint_mtime": (checkpoint / "model.safetensors").stat().st_mtime,
         "env": dataclasses.asdict(cfg.env),
         # Episodes are seeded by index: the worker count does not change the results.

@@ -94,6 +94,11 @@ class SourceDataset:
             if k.startswith(keys.OBS_IMAGES + ".") and f["dtype"] in ("video", "image")
         ]
 
+    def mask_image_keys(self, named: list[str] | tuple[str, ...] = ()) -> set[str]:
+        """The image keys that hold masks, not camera frames: those `named` (segment.mask_keys' values, or the ones
+        a segment output recorded) and any `observation.images.*_mask` key (the naming rule). Never a camera."""
+        return {k for k in self.visual_keys() if k.endswith("_mask")} | set(named)
+
     def image_shape(self, key: str) -> tuple[int, int]:
         """(H, W) of an image/video key, from the feature's declared shape and names."""
         feature = self.features[key]

@@ -45,8 +45,8 @@ class Plan:
 def resolve_plan(cfg: SegmentConfig, source: SourceDataset) -> Plan:
     """Settings x source keys -> Plan, or a SegmentConfigError naming the setting or key."""
     visual = source.visual_keys()
-    explicit_masks = set(cfg.mask_keys.values())
-    all_cameras = [camera_name(k) for k in visual if k not in explicit_masks and not k.endswith("_mask")]
+    masks = source.mask_image_keys(list(cfg.mask_keys.values()))
+    all_cameras = [camera_name(k) for k in visual if k not in masks]
 
     # temporal
     if cfg.temporal == "auto":
@@ -182,7 +182,7 @@ def segment_dataset(out: Path, cfg: SegmentConfig, source_root: Path, repo_id: s
         "fps": source.fps,
         "episodes": list(range(n_episodes)),
         # Image keys of the source that hold masks, not camera frames (triplets does not carry them over).
-        "mask_keys": sorted(k for k in source.visual_keys() if k in set(cfg.mask_keys.values()) or k.endswith("_mask")),
+        "mask_keys": sorted(source.mask_image_keys(list(cfg.mask_keys.values())) & set(source.visual_keys())),
         "ee_dims": list(cfg.ee_dims),
     })
     episodes: list[layout.EpisodeSegments] = []

@@ -54,7 +54,7 @@ from data.training.focus_targets import SubtaskTargets, load_instances, mask_cam
 from data.training.frame_cache import FrameStore
 from data.training.sample_views import OBJECT_CROP_SIDE, focus_masks, object_crop, random_shift, view_of_frame
 from data.training.stats import action_space, lerobot_stats
-from data.training.views import mask_image_keys, resolve_cameras, resolve_view_keys, uniform
+from data.training.views import resolve_cameras, resolve_view_keys, uniform
 from data.triplets.index import read_index
 from data.triplets.sample_augment import OBJECT_OPS, SampleAugmenter
 
@@ -144,7 +144,7 @@ class ChunkDataset(torch.utils.data.Dataset):
                 f"(longest: {int(lengths.max())} frames); every chunk would be padded"
             )
         segment_masks = read_source(self.segment_root).get("mask_keys", []) if self.segment_root is not None else []
-        self._cameras = resolve_cameras(src, cfg.cameras, mask_image_keys(src, segment_masks))
+        self._cameras = resolve_cameras(src, cfg.cameras, src.mask_image_keys(segment_masks))
         for cam in self._cameras:
             check_shift_pad_setting(cfg.shift_pad, src.image_shape(keys.image_key(cam)))
         self._view_keys = resolve_view_keys(src, self._cameras, self.segment_root is not None)

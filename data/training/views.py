@@ -14,12 +14,6 @@ from data.segment.source import SourceDataset, camera_name
 from data.training.config import KEY
 
 
-def mask_image_keys(source: SourceDataset, segment_mask_keys: list[str] | tuple[str, ...] = ()) -> set[str]:
-    """The image keys of `source` that hold masks, not camera frames: those stage=segment read as masks
-    (`segment_mask_keys`, from its source.json) and any `observation.images.*_mask` key (segment's naming rule)."""
-    return {k for k in source.visual_keys() if k.endswith("_mask")} | set(segment_mask_keys)
-
-
 def resolve_cameras(source: SourceDataset, wanted: list[str], mask_keys: set[str] = frozenset()) -> list[str]:
     """`fit.data.cameras` (empty = every camera that is not the _masked / _crop view of another one). A mask key
     (`mask_keys`) is never a camera: a robot has no target mask at run time, so a policy must not learn from one."""
