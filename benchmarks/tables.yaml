@@ -278,6 +278,33 @@
     all) with a third of naive execution's jerk (3.7 against 9.8 m/s³), for a policy call every step (6.7 ms a step
     against 0.9 ms, 1 thread): the evaluation default is now `ensemble`.
 
+- name: fusion
+  title: '4. Encoders and fusion on the focus ACT (paper 003, Table 2b/c)'
+  source: 'issue 26: does the instruction need DoRA, TSA and BCA to ground the named object?'
+  rows: [text, tsa, bca]
+  columns:
+    - {header: success (clean), metric: success, preset: clean}
+    - {header: grasp sub-task (clean), metric: subtask:0, preset: clean}
+    - {header: steps to success (clean), metric: steps, preset: clean}
+    - {header: success (all), metric: success, preset: all}
+  order:
+    text: [frozen, dora, none]
+    tsa: [true, false]
+    bca: [true, false]
+  planned:
+    - [frozen, true, true]
+    - [dora, true, true]
+    - [none, true, false]
+    - [frozen, false, true]
+    - [frozen, true, false]
+  reproduce:
+    - .venv/bin/python -m train -m +experiment=fusion_frozen,fusion_dora,fusion_no_text,fusion_no_tsa,fusion_no_bca
+  notes: >-
+    The main job's data and budget (600 demonstrations, 3 distractors, 3000 steps, ensemble execution), one change
+    per cell: the MiniLM's features frozen (the main job's default; its own export is this cell) or fine-tuned with
+    DoRA, no instruction at all (BCA off with it), the focus backbone's temperature-scaled spatial attention off, the
+    bidirectional cross-attention between visual and text tokens off.
+
 - name: chunking
   history: true  # the ResNet-18 era: every cell 0/50, no claim of either paper tested
   title: 2. Chunk execution
