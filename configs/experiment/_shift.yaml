@@ -33,3 +33,5 @@ results:
     steps: ${fit.steps}
     collect: clean  # the collection's look: clean (the training range) or randomised (collect.shift=randomised)
     robot: ${policy.vision.robot_slot}  # the focus backbone's gripper slot (vision.robot_slot)
+    # what the decoder reads from the cameras / what the position head reads (vision.tokens / vision.position_from)
+    reads: ${policy.vision.tokens}/${policy.vision.position_from}

@@ -39,6 +39,11 @@ vision:
   position_state: true
   # focus: a heat map and slot for the gripper too (trained on the masks' robot pixels): a landmark for a moved camera
   robot_slot: false
+  # focus: what the ACT encoder reads from the cameras: all (slot, map and position tokens) | positions (the position
+  # tokens only: the oracle rung's input, estimated; issue 25)
+  tokens: all
+  # focus: what the position head reads: slots (slot tokens, appearance included) | keypoints (keypoint + visibility)
+  position_from: slots
   weights: null  # resnet18: a local ImageNet file (.pth/.safetensors), `imagenet` (torchvision's cache), or random
   use_tsa: true
   tsa_temperature: 1.0

@@ -71,6 +71,20 @@ class VisionConfig:
     # ROBOT_INSTANCE): the robot state says where the gripper is, so its keypoint tells the position head where a
     # camera looks, and a moved camera moves it and the objects' keypoints alike. False for checkpoints before it.
     robot_slot: bool = False
+    # Focus only: what the ACT encoder reads from the cameras (issue 25). "all": every camera's keypoint slot tokens
+    # and coarse map tokens, then the position tokens. "positions": the position tokens only, the oracle rung's
+    # input made from the estimate: the decoder then never reads appearance, so a new table or light can cost
+    # success only through where the heads say the objects are (the oracle rung is 50/50 on every preset).
+    tokens: str = "all"
+    # Focus only: what the position head reads. "slots": every camera's slot tokens (keypoint, visibility and the
+    # features pooled under the heat map: appearance). "keypoints": each slot's keypoint and visibility only (and the
+    # state with position_state), so a position moves only when a keypoint moves.
+    position_from: str = "slots"
+
+
+# The values of VisionConfig.tokens and VisionConfig.position_from (models/common/focus.FocusEncoder).
+VISION_TOKENS = ("all", "positions")
+POSITION_INPUTS = ("slots", "keypoints")
 
 
 def _default_text() -> TextEncoderConfig:
@@ -165,6 +179,20 @@ class ActConfig(PolicyConfig):
         need(
             not self.vision.robot_slot or self.vision.backbone == "focus",
             f"vision.robot_slot=true is a slot of the focus backbone, not of '{self.vision.backbone}'",
+        )
+        need(
+            self.vision.tokens in VISION_TOKENS,
+            f"vision.tokens must be one of {list(VISION_TOKENS)}, got {self.vision.tokens!r}",
+        )
+        need(
+            self.vision.position_from in POSITION_INPUTS,
+            f"vision.position_from must be one of {list(POSITION_INPUTS)}, got {self.vision.position_from!r}",
+        )
+        need(
+            self.vision.tokens == "all" or (self.vision.backbone == "focus" and self.vision.position_tokens),
+            f"vision.tokens='positions' reads the focus backbone's position tokens; it needs vision.backbone=focus and "
+            f"vision.position_tokens=true, got backbone={self.vision.backbone!r}, "
+            f"position_tokens={self.vision.position_tokens}",
         )
         need(
             0.0 <= self.vision.position_teacher <= 1.0,

@@ -128,6 +128,8 @@ class ActModel(nn.Module):
                 object_embedding=c.localization.object_embedding_weight > 0,
                 state_dim=c.state_dim if c.vision.position_state else 0,
                 robot_slot=c.vision.robot_slot,
+                tokens=c.vision.tokens,
+                position_from=c.vision.position_from,
             )
         else:
             self.vision = VisionBackbone(

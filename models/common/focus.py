@@ -235,7 +235,7 @@ class FocusEncoder(nn.Module):
     forward(images: one (B, 3, H, W) normalised tensor per camera, cond: (B, cond_dim) or None)
       -> tokens (B, T, D), pos (B, T, D), aux {"focus": the backbone's dict over the n_cam*B images (camera-major),
          "positions": (B, K, 3) m, the position head's estimate}.
-    T = n_cam * (K + map cells) (+ K position tokens). The FiLM condition of camera c is cond projected to
+    T = n_cam * (K + map cells) (+ K position tokens); with tokens="positions", the K position tokens only. The FiLM condition of camera c is cond projected to
     dim_model plus c's embedding (one trunk serves views as different as a top and a wrist camera).
     """
 
@@ -255,11 +255,19 @@ class FocusEncoder(nn.Module):
         *,
         state_dim: int = 0,
         robot_slot: bool = False,
+        tokens: str = "all",
+        position_from: str = "slots",
     ):
         super().__init__()
+        if tokens not in ("all", "positions") or (tokens == "positions" and not position_tokens):
+            raise ValueError(f"tokens={tokens!r} must be 'all', or 'positions' with position_tokens=True")
+        if position_from not in ("slots", "keypoints"):
+            raise ValueError(f"position_from={position_from!r} must be 'slots' or 'keypoints'")
         k = len(FOCUS_SLOTS)
         self.state_dim = state_dim
         self.robot_slot = robot_slot
+        self.tokens = tokens
+        self.position_from = position_from
         heat_slots = k + int(robot_slot)  # the objects' slots, then the gripper's
         self.backbone = FocusBackbone(
             dim_model, dim_model, channels, map_pool, use_tsa, tsa_temperature, tsa_kernel_size, peak_window,
@@ -270,8 +278,10 @@ class FocusEncoder(nn.Module):
         # Every slot's 3-D position from all cameras' slot tokens (trained by localization.position_weight), and with
         # state_dim > 0 from the robot state too: a wrist camera moves with the end effector, so its keypoints say
         # where an object is only together with where the camera is.
+        # position_from="keypoints": 3 numbers per camera and slot (x, y, visibility) instead of a slot token.
+        per_slot = 3 if position_from == "keypoints" else dim_model
         self.position_head = nn.Sequential(
-            nn.Linear(n_cameras * heat_slots * dim_model + state_dim, dim_model), nn.ReLU(), nn.Linear(dim_model, k * 3)
+            nn.Linear(n_cameras * heat_slots * per_slot + state_dim, dim_model), nn.ReLU(), nn.Linear(dim_model, k * 3)
         )
         self.position_tokens = PositionTokens(dim_model) if position_tokens else None
         # Training only (LocalizationConfig.object_embedding_weight): the crop encoder and the slot's projection.
@@ -302,7 +312,13 @@ class FocusEncoder(nn.Module):
         tokens = out["tokens"].view(n_cam, b, n, -1) + self.camera_embed.weight[:, None, None, :]
         tokens = tokens.permute(1, 0, 2, 3).reshape(b, n_cam * n, -1)  # camera-major
         pos = out["pos"].repeat(1, n_cam, 1).expand(b, -1, -1)
-        slots = out["slot_features"].view(n_cam, b, -1).permute(1, 0, 2).reshape(b, -1)
+        if self.position_from == "keypoints":
+            # Geometry only: where each camera's maps peak and how sure they are, never what the pixels look like.
+            seen_all = torch.sigmoid(out["visibility_logits"].float())[..., None]
+            per_slot = torch.cat([out["keypoints"].float(), seen_all], dim=-1).to(out["slot_features"].dtype)
+        else:
+            per_slot = out["slot_features"]
+        slots = per_slot.reshape(n_cam, b, -1).permute(1, 0, 2).reshape(b, -1)
         if self.state_dim:
             if state is None or state.shape != (b, self.state_dim):
                 got = None if state is None else tuple(state.shape)
@@ -322,7 +338,11 @@ class FocusEncoder(nn.Module):
                 taught = torch.rand(b, device=slots.device) < teacher_prob
                 slots = torch.where(taught[:, None, None], teacher.to(slots.dtype), slots)
             extra, extra_pos = self.position_tokens(slots)
-            tokens, pos = torch.cat([tokens, extra.to(tokens.dtype)], 1), torch.cat([pos, extra_pos.to(pos.dtype)], 1)
+            if self.tokens == "positions":
+                tokens, pos = extra.to(tokens.dtype), extra_pos.to(pos.dtype)
+            else:
+                tokens = torch.cat([tokens, extra.to(tokens.dtype)], 1)
+                pos = torch.cat([pos, extra_pos.to(pos.dtype)], 1)
         return tokens, pos, aux
 
 

@@ -38,6 +38,9 @@ def test_defaults_are_the_paper_setting_and_round_trip_through_json():
         ({"vision": {"feature_layer": 2}}, "vision.feature_layer must be 3 or 4, got 2"),
         ({"vision": {"norm": "batch"}}, "vision.norm must be one of ['frozen_bn', 'group'], got 'batch'"),
         ({"dropout": 1.0}, "dropout must be in [0, 1), got 1.0"),
+        ({"vision": {"tokens": "maps"}}, "vision.tokens must be one of ['all', 'positions'], got 'maps'"),
+        ({"vision": {"tokens": "positions"}}, "vision.tokens='positions' reads the focus backbone's position tokens"),
+        ({"vision": {"position_from": "pixels"}}, "vision.position_from must be one of ['slots', 'keypoints']"),
     ],
 )
 def test_invalid_values_raise_naming_them(overrides, message):

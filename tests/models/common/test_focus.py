@@ -154,3 +154,31 @@ def test_the_robot_slot_adds_a_supervised_gripper_map_and_feeds_the_position_hea
     assert torch.isfinite(without) and torch.isfinite(with_robot) and not torch.allclose(without, with_robot)
     with_robot.backward()
     assert enc.backbone.heat.weight.grad[K].abs().sum() > 0  # the robot map's own filter is trained
+
+
+def test_positions_only_tokens_are_the_position_tokens_of_the_estimate():
+    torch.manual_seed(0)
+    images, cond = [torch.randn(3, 3, 48, 64) for _ in range(2)], torch.randn(3, 16)
+    enc = FocusEncoder(dim_model=32, cond_dim=16, n_cameras=2, channels=16, map_pool=4, tokens="positions").eval()
+    tokens, pos, aux = enc(images, cond)
+    assert tokens.shape == (3, K, 32) and pos.shape == (3, K, 32)
+    seen = torch.sigmoid(aux["focus"]["visibility_logits"].float()).view(2, 3, K).amax(0)
+    expected, _ = enc.position_tokens(torch.cat([aux["positions"], seen[..., None]], -1))
+    torch.testing.assert_close(tokens, expected)
+    with pytest.raises(ValueError, match="position_tokens=True"):
+        FocusEncoder(dim_model=32, cond_dim=16, n_cameras=2, position_tokens=False, tokens="positions")
+
+
+def test_a_keypoint_position_head_reads_no_appearance():
+    torch.manual_seed(0)
+    images, cond = [torch.randn(2, 3, 48, 64) for _ in range(2)], torch.randn(2, 16)
+    enc = FocusEncoder(dim_model=32, cond_dim=16, n_cameras=2, channels=16, map_pool=4, position_from="keypoints")
+    assert enc.position_head[0].in_features == 2 * K * 3  # (x, y, visibility) per camera and slot
+    positions = enc(images, cond)[2]["positions"]
+    positions.sum().backward()
+    # Nothing of the pooled features reaches the estimate: the slot tokens' projection gets no gradient from it ...
+    assert enc.backbone.slot_proj.weight.grad is None
+    # ... while the heat maps that place the keypoints do.
+    assert enc.backbone.heat.weight.grad.abs().sum() > 0
+    with pytest.raises(ValueError, match="position_from"):
+        FocusEncoder(dim_model=32, cond_dim=16, n_cameras=2, position_from="pixels")
