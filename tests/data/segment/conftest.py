@@ -32,10 +32,20 @@ def tabletop(tmp_path_factory):
     return get
 
 
-def write_external(root: Path, source: Path, mask_dtypes: dict[str, str], mask_suffix: str = "_mask") -> dict:
+def write_external(
+    root: Path,
+    source: Path,
+    mask_dtypes: dict[str, str],
+    mask_suffix: str = "_mask",
+    *,
+    open_gripper_high: bool = False,
+    delta_actions: bool = False,
+) -> dict:
     """Re-write a tabletop dataset as 'any LeRobotDataset': cameras, state, action and task only, plus the
     sub-task target's binary mask (0/255 RGB) under `observation.images.<cam><mask_suffix>` for each camera of
     `mask_dtypes` (camera -> "image" | "video"). No sub-task labels, no ground truth, no sidecar.
+    open_gripper_high: the gripper dimension (state and action) becomes a finger opening, 1 - closure (high = open,
+    the other polarity of ours). delta_actions: the xyz actions become changes from the state's end effector.
     Returns {episode: {cam: (T, H, W) bool target mask}}."""
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
@@ -64,8 +74,12 @@ def write_external(root: Path, source: Path, mask_dtypes: dict[str, str], mask_s
             for c in cams:
                 binary = truth[ep][c][t][..., None] * np.uint8(255)
                 frame[f"{keys.image_key(c)}{mask_suffix}"] = np.repeat(binary, 3, axis=2)
-            frame[keys.OBS_STATE] = cols[keys.OBS_STATE][t]
-            frame[keys.ACTION] = cols[keys.ACTION][t]
+            state, action = cols[keys.OBS_STATE][t].copy(), cols[keys.ACTION][t].copy()
+            if open_gripper_high:
+                state[3], action[3] = 1.0 - state[3], 1.0 - action[3]
+            if delta_actions:
+                action[:3] = action[:3] - cols[keys.OBS_STATE][t][:3]
+            frame[keys.OBS_STATE], frame[keys.ACTION] = state, action
             frame[keys.TASK] = src.episode_instruction(ep)
             ds.add_frame(frame)
         ds.save_episode(parallel_encoding=False)
@@ -88,4 +102,17 @@ def external_target_masks(tabletop, tmp_path_factory):
     `observation.images.<cam>_target_mask` (video), and no true object positions."""
     root = tmp_path_factory.mktemp("external_target") / "ds"
     write_external(root, tabletop("pick_place"), {"top": "video", "wrist": "video"}, mask_suffix="_target_mask")
+    return root
+
+
+@pytest.fixture(scope="session")
+def external_foreign(tabletop, tmp_path_factory):
+    """Root of an external dataset with every foreign convention at once: one camera's masks under the user's own
+    key (`<cam>_target_mask`), a gripper whose high value means open, xyz-delta actions, one instruction per episode,
+    no sub-task labels and no true object positions."""
+    root = tmp_path_factory.mktemp("external_foreign") / "ds"
+    write_external(
+        root, tabletop("pick_place"), {"top": "video", "wrist": "video"}, mask_suffix="_target_mask",
+        open_gripper_high=True, delta_actions=True,
+    )  # fmt: skip
     return root

@@ -54,3 +54,29 @@ def test_a_dataset_recorded_elsewhere_fits_with_the_defaults_and_its_masks_never
     config = json.loads((tmp_path / "export" / "config.json").read_text())
     cameras = config.get("config", config).get("cameras")
     assert cameras == ["top", "wrist"], cameras
+
+
+@pytest.mark.slow
+def test_every_foreign_convention_at_once_fits_with_the_defaults(external_foreign, tmp_path, train_cli):
+    """Issue 27's dataset recorded elsewhere: masks under the user's key, a gripper where high means open, xyz-delta
+    actions, one instruction per episode, no positions. segment -> fit -> export with the defaults and the mask keys
+    as the only override: the gripper's polarity is found from the data, the episodes still split into grasp then
+    place, the fit needs no positions, and the export says its actions are deltas and reads the real cameras only."""
+    masks = [f"segment.mask_keys.{cam}={keys.image_key(cam)}_target_mask" for cam in ("top", "wrist")]
+
+    def run(*args):
+        proc = train_cli(*args, f"workdir={tmp_path}")
+        assert proc.returncode == 0, proc.stderr[-3000:]
+        return proc
+
+    run("stage=segment", f"source={external_foreign}", *masks)
+    summary = read_summary(tmp_path / "segment")
+    assert "is closed below" in summary["gripper"], summary["gripper"]  # high = open: closed is the low side
+    assert summary["episodes_without_gripper_events"] == 0
+    assert all([s.kind for s in ep.subtasks] == ["grasp", "place"] for ep in read_segments(tmp_path / "segment"))
+    fit = run("stage=fit", "debug=true")
+    assert "has no ground_truth.object_positions: localisation from the masks alone" in fit.stdout
+    run("stage=export", "debug=true", f"export.checkpoints_dir={tmp_path / 'checkpoints'}")
+    exported = json.loads((tmp_path / "export" / "config.json").read_text())
+    assert exported["data"]["action_space"] == "delta", exported.get("data")
+    assert exported.get("config", exported)["cameras"] == ["top", "wrist"]
