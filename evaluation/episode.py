@@ -39,6 +39,9 @@ class EpisodeResult:
     frames: list[tuple[np.ndarray, list[str], bool]] | None = None
     # eval.localisation: one record per policy call (evaluation/localisation.py: localisation_record).
     localisation: list[dict[str, Any]] | None = None
+    # Switches to the next sub-task before the env had seen the current one succeed (paper 003's premature
+    # switches): the checker or the clock moved on too early.
+    false_switches: int = 0
 
     @property
     def steps(self) -> int:

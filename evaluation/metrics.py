@@ -118,6 +118,7 @@ def episode_summary(result: EpisodeResult) -> dict[str, Any]:
         "subtask_success": result.subtask_success,
         "plan_done": result.plan_done,
         "switches": result.switches,
+        "false_switches": result.false_switches,
         **smoothness(result.actions, result.replanned, result.ee, result.fps),
         "latency_s": latency_stats(result.latency),
     }
@@ -169,6 +170,7 @@ def preset_metrics(results: list[EpisodeResult]) -> dict[str, Any]:
         "latency_s": latency_stats(np.concatenate([r.latency for r in results])),
         "forward_latency_s": latency_stats(forward),
         "switches": switches,
+        "false_switches": sum(r.false_switches for r in results),
         "seeds": [r.seed for r in results],
         **located,
     }

@@ -35,7 +35,8 @@ SUCCESS_PLOTS = {"views": ("views", "demos"), "shift": ("views", "augment", "col
 @dataclass(frozen=True)
 class Column:
     header: str
-    # success | steps | jump | within | jump_ratio | jerk | plan_done | subtask:<i> | loc_px:<camera> | loc_cm:<slot>
+    # success | steps | jump | within | jump_ratio | jerk | plan_done | false_switches | subtask:<i> | loc_px:<camera> |
+    # loc_cm:<slot>
     metric: str
     preset: str = "clean"  # a per_preset table's columns read the row's preset instead
 
@@ -133,6 +134,8 @@ def cell_text(cell: dict[str, Any], column: Column) -> str:
         return _fmt(p["jerk_rms"], 1)
     if column.metric == "plan_done":
         return f"{p['plan_done_rate']:.2f}"
+    if column.metric == "false_switches":  # over all the preset's episodes
+        return _fmt(p.get("false_switches"), 0)
     if column.metric.startswith("subtask:"):
         i = int(column.metric.split(":", 1)[1])
         rates = p["subtask_success"]

@@ -86,6 +86,7 @@ def preset_summary(m: dict[str, Any]) -> dict[str, Any]:
         "within_jump_mean": jump["within"]["mean"],
         "jerk_rms": m["jerk"]["rms"],
         "switches": m["switches"],
+        "false_switches": m.get("false_switches"),  # None in cells recorded before it was counted
         **({"localisation": m["localisation"]} if "localisation" in m else {}),
     }
 

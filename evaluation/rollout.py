@@ -47,7 +47,10 @@ def rollout(
     subtask_success = [False] * len(plan)
     located: list[dict[str, Any]] | None = [] if probe is not None else None
     objects = plan_objects(env) if probe is not None else []
+    false_switches = 0
     for t in range(budget):
+        leaving = policy.subtask_index
+        achieved = list(info.get("subtask_success", []))  # latched: reached at some earlier step
         started = time.perf_counter()
         action = policy(with_object_positions(obs, info) if privileged else obs)
         latency.append(time.perf_counter() - started)
@@ -70,6 +73,7 @@ def rollout(
         forward.append(float(last.get("policy_latency_s", 0.0)))
         if last.get("switched"):
             switches[last["switched"]] = switches.get(last["switched"], 0) + 1
+            false_switches += int(leaving < len(achieved) and not achieved[leaving])
         ee.append(np.asarray(obs[OBS_STATE], dtype=np.float64)[:3])
         subtask_success = list(info.get("subtask_success", [ok]))
         if ok and first_success is None:
@@ -92,6 +96,7 @@ def rollout(
         subtask_success=[bool(s) for s in subtask_success],
         plan_done=bool(policy.done),
         switches=switches,
+        false_switches=false_switches,
         ee=np.stack(ee),
         actions=np.stack(actions) if actions else np.zeros((0, 4)),
         replanned=np.array(replanned, bool),

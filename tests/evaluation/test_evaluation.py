@@ -41,6 +41,7 @@ PRESET_KEYS = {
     "latency_s",
     "forward_latency_s",
     "switches",
+    "false_switches",
     "seeds",
     "video",
 }
@@ -251,7 +252,10 @@ class ExpertAsPolicy:
     def __call__(self, obs):
         action, index, done = self.expert.act()
         replanned = self.t % 4 == 0
-        self.last_info = {"replanned": replanned, "subtask_index": index, "policy_latency_s": 1e-3 * replanned}
+        switched = "expert" if index != self.subtask_index and not self.done else None
+        self.last_info = {
+            "replanned": replanned, "subtask_index": index, "policy_latency_s": 1e-3 * replanned, "switched": switched
+        }  # fmt: skip
         self.t += 1
         self.done = self.done or done
         self.subtask_index = len(self.plan) if self.done else index
@@ -275,6 +279,35 @@ def test_a_successful_rollout_stops_when_the_env_succeeds_and_the_plan_is_done()
     assert [s["success_rate"] for s in m["subtask_success"]] == [1.0, 1.0]
     assert m["forward_latency_s"]["n"] == math.ceil(result.steps / 4) and m["latency_s"]["n"] == result.steps
     assert len(result.ee) == result.steps + 1 and m["jerk"]["n"] == result.steps - 2
+
+
+class SwitchesAtStep(ExpertAsPolicy):
+    """The expert, but it also says it switched sub-task at step `at` (a checker that fired early)."""
+
+    def __init__(self, env, at: int):
+        super().__init__(env)
+        self.at = at
+
+    def __call__(self, obs):
+        action = super().__call__(obs)
+        if self.t - 1 == self.at:
+            self.last_info["switched"] = "mask"
+        return action
+
+
+def test_a_switch_before_the_env_saw_the_sub_task_succeed_is_counted_false():
+    from data.sim import TabletopEnv
+    from evaluation.metrics import preset_metrics
+    from evaluation.rollout import rollout
+
+    env = TabletopEnv(render_masks=False, cameras=("top",))
+    seed = episode_env_seed(0, 10_000)
+    expert = rollout(env, ExpertAsPolicy(env), seed, budget=env.max_steps, preset="clean")
+    # The expert moves on to the place only once its grasp holds: a switch, not a false one.
+    assert expert.switches == {"expert": 1} and expert.false_switches == 0
+    early = rollout(env, SwitchesAtStep(env, at=2), seed, budget=env.max_steps, preset="clean")
+    assert early.switches == {"expert": 1, "mask": 1} and early.false_switches == 1
+    assert preset_metrics([expert, early])["false_switches"] == 1
 
 
 def _stderr_lines(proc) -> list[str]:
