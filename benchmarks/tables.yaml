@@ -168,6 +168,29 @@
     them. A preset whose success falls while these errors stay at `clean`'s fails in control (the decoder reads
     appearance); one whose errors grow fails in finding the objects.
 
+- name: oracle_precision
+  title: '1c. How precise must perception be? The oracle rung reading positions that are off'
+  source: 'issue 25: is the loss under shift the localisation error?'
+  rows: [offset_m]
+  columns:
+    - {header: success (clean), metric: success, preset: clean}
+    - {header: grasp sub-task, metric: 'subtask:0', preset: clean}
+    - {header: place sub-task, metric: 'subtask:1', preset: clean}
+    - {header: steps to success, metric: steps, preset: clean}
+  planned:
+    - [0.0]
+    - [0.01]
+    - [0.02]
+    - [0.03]
+    - [0.04]
+    - [0.06]
+  reproduce:
+    - .venv/bin/python -m train -m +experiment=oracle_precision eval.oracle_offset_m=0,0.01,0.02,0.03,0.04,0.06
+  notes: >-
+    Table 1's oracle export (true object positions, no pixels) on the same 50 clean layouts, every object position
+    it reads moved by `offset_m` metres in a random horizontal direction (one direction per object and episode,
+    `eval.oracle_offset_m`), align execution as in table 1.
+
 - name: tuning
   history: true  # the ResNet-18 era: every cell 0/50, no claim of either paper tested
   title: 0b. The ResNet-18 ACT, in distribution
@@ -282,6 +305,44 @@
     effector's tracking error, and loses 8 episodes. Temporal ensembling ties the best success (40/50 clean, 3/50
     all) with a third of naive execution's jerk (3.7 against 9.8 m/s³), for a policy call every step (6.7 ms a step
     against 0.9 ms, 1 thread): the evaluation default is now `ensemble`.
+
+- name: switching_focus
+  title: '3. Sub-task switching on the focus ACT (paper 003, Table 2d)'
+  source: 'issue 26: does the mask head know when a sub-task is done?'
+  rows: [policy, switching, threshold, window, steps]
+  columns:
+    - {header: success (clean), metric: success, preset: clean}
+    - {header: steps to success, metric: steps, preset: clean}
+    - {header: plan finished, metric: plan_done, preset: clean}
+    - {header: false switches, metric: false_switches, preset: clean}
+    - {header: sub-task 1, metric: 'subtask:0', preset: clean}
+    - {header: sub-task 2, metric: 'subtask:1', preset: clean}
+    - {header: sub-task 3, metric: 'subtask:2', preset: clean}
+    - {header: sub-task 4, metric: 'subtask:3', preset: clean}
+  order:
+    switching: [mask, fixed]
+    steps: [—, mean, '-25 %', '+25 %']
+  planned:
+    - [main job (two_pick_place), mask, 0.75, 3, —]
+    - [main job (two_pick_place), mask, 0.5, 3, —]
+    - [main job (two_pick_place), mask, 0.9, 3, —]
+    - [main job (two_pick_place), mask, 0.75, 1, —]
+    - [main job (two_pick_place), mask, 0.75, 5, —]
+    - [main job (two_pick_place), fixed, —, —, mean]
+    - [main job (two_pick_place), fixed, —, —, '-25 %']
+    - [main job (two_pick_place), fixed, —, —, '+25 %']
+  reproduce:
+    - .venv/bin/python -m train -m +experiment=switching_mask eval.policy_opts.completion_threshold=0.5,0.75,0.9
+    - .venv/bin/python -m train -m +experiment=switching_mask eval.policy_opts.completion_n=1,5
+    - .venv/bin/python -m train -m +experiment=switching_fixed,switching_fixed_short,switching_fixed_long
+  notes: >-
+    The main job's recipe trained on `two_pick_place` (4 sub-tasks: grasp, place, grasp, place; 400
+    demonstrations, 4000 steps; the command is in configs/experiment/_switching.yaml), rolled out on the same 50
+    clean layouts with each way of moving on. `mask`: the completion checker switches the instruction after
+    `window` consecutive executed actions whose invalid probability is above `threshold`; `fixed`: after the
+    demonstrations' mean sub-task length (32, 31, 34, 34 steps), or a quarter less or more. False switches: moves to
+    the next sub-task before the env had seen the current one succeed, summed over the 50 episodes. Sub-task
+    columns: the env's per-sub-task success rate.
 
 - name: fusion
   title: '4. Encoders and fusion on the focus ACT (paper 003, Table 2b/c)'

@@ -43,6 +43,10 @@ class EvalConfig:
     # Diagnostic (evaluation/localisation.py): at every policy call, the focus backbone's keypoints and 3-D estimate
     # against the simulator's true masks and positions (rendered for the measurement only, never a policy input).
     localisation: bool = False
+    # Diagnostic for the oracle rung only (issue 25: how precise must perception be?): every object position the
+    # oracle reads is moved by this many metres in a random horizontal direction, drawn once per object and episode
+    # from the episode's seed (a constant error, like a perception bias under a shift). 0 = the true positions.
+    oracle_offset_m: float = 0.0
 
 
 def validate_eval(cfg: EvalConfig) -> None:
@@ -68,6 +72,8 @@ def validate_eval(cfg: EvalConfig) -> None:
     for name in ("offset", "workers", "videos", "seed_offset", "trajectory_steps"):
         if getattr(cfg, name) < 0:
             raise ConfigError(f"eval.{name}={getattr(cfg, name)} must be >= 0")
+    if cfg.oracle_offset_m < 0:
+        raise ConfigError(f"eval.oracle_offset_m={cfg.oracle_offset_m} must be >= 0 (metres)")
     if cfg.max_steps is not None and cfg.max_steps < 1:
         raise ConfigError(f"eval.max_steps={cfg.max_steps} must be None or >= 1")
     if cfg.align_window is not None and cfg.align_window < 1:

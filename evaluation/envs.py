@@ -67,13 +67,25 @@ def plan_objects(env) -> list[tuple[int, int]]:
     return [tuple(int(i) for i in s.objects) for s in spec.subtasks]
 
 
-def with_object_positions(obs: dict, info: dict) -> dict:
-    """obs + ground_truth.object_positions (the env's info: row i = instance id i + 1)."""
+def with_object_positions(obs: dict, info: dict, offsets: np.ndarray | None = None) -> dict:
+    """obs + ground_truth.object_positions (the env's info: row i = instance id i + 1), each row moved by its row
+    of `offsets` (N, 3) m where given (eval.oracle_offset_m)."""
     from data.keys import GT_OBJECT_POSITIONS
 
     if "object_positions" not in info:
         raise ValueError("the oracle policy needs info['object_positions'] (the tabletop's privileged state)")
-    return {**obs, GT_OBJECT_POSITIONS: np.asarray(info["object_positions"], dtype=np.float32)}
+    positions = np.asarray(info["object_positions"], dtype=np.float32)
+    if offsets is not None:
+        positions = positions + offsets[: len(positions)].astype(np.float32)
+    return {**obs, GT_OBJECT_POSITIONS: positions}
+
+
+def oracle_offsets(seed: int, n_objects: int, metres: float) -> np.ndarray | None:
+    """(n_objects, 3): `metres` in a random horizontal direction per object, from the episode's seed; None at 0."""
+    if metres <= 0:
+        return None
+    angle = np.random.default_rng([seed, 25]).uniform(0, 2 * np.pi, n_objects)
+    return np.stack([np.cos(angle), np.sin(angle), np.zeros(n_objects)], axis=1) * metres
 
 
 def env_fps(env, default: float) -> float:

@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from data.keys import OBS_STATE
-from evaluation.envs import camera_frame, env_fps, plan_objects, subtask_plan, with_object_positions
+from evaluation.envs import camera_frame, env_fps, oracle_offsets, plan_objects, subtask_plan, with_object_positions
 from evaluation.episode import EpisodeResult
 from evaluation.localisation import localisation_record
 
@@ -25,11 +25,13 @@ def rollout(
     stop_when_done: bool = True,
     default_fps: float = 10.0,
     probe=None,
+    oracle_offset_m: float = 0.0,
 ) -> EpisodeResult:
     """One episode: reset(seed), reset(plan), step until the env reports success AND the wrapper finished its
     plan, or the env truncates, or `budget` steps (`stop_when_done=False`: only the last two).
     probe: an evaluation.localisation.FocusProbe on `policy` (its env renders masks): every policy call is checked
-    against the true masks and positions (EpisodeResult.localisation)."""
+    against the true masks and positions (EpisodeResult.localisation). oracle_offset_m: the oracle rung reads every
+    object position that far off (evaluation.envs.oracle_offsets); refused for a policy that reads pixels."""
     obs, info = env.reset(seed=seed)
     plan, kinds = subtask_plan(env, info)
     # The oracle rung reads the true positions of the sub-task's objects (simulator state, tabletop only).
@@ -37,7 +39,11 @@ def rollout(
     if privileged:
         policy.reset(plan=plan, plan_objects=plan_objects(env))
     else:
+        if oracle_offset_m > 0:
+            raise ValueError(f"eval.oracle_offset_m={oracle_offset_m} moves the oracle rung's positions; this policy "
+                             "reads pixels, not positions")
         policy.reset(plan=plan)
+    offsets = oracle_offsets(seed, len(info.get("object_positions", [])), oracle_offset_m) if privileged else None
     fps = env_fps(env, default_fps)
     ee = [np.asarray(obs[OBS_STATE], dtype=np.float64)[:3]]
     actions, replanned, subtask, success, latency, forward = [], [], [], [], [], []
@@ -52,7 +58,7 @@ def rollout(
         leaving = policy.subtask_index
         achieved = list(info.get("subtask_success", []))  # latched: reached at some earlier step
         started = time.perf_counter()
-        action = policy(with_object_positions(obs, info) if privileged else obs)
+        action = policy(with_object_positions(obs, info, offsets) if privileged else obs)
         latency.append(time.perf_counter() - started)
         last = policy.last_info
         index = int(last.get("subtask_index", policy.subtask_index))

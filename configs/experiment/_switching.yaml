@@ -8,7 +8,7 @@
 stage: evaluate
 seed: 0
 workdir: runs/two_pick_place
-evaluate_dir: ${workdir}/evaluate_switching/${eval.switching}_${results.cell.threshold}_${results.cell.window}_${results.cell.steps}
+evaluate_dir: ${workdir}/evaluate_switching/${eval.switching}  # each cell names its own
 eval:
   task: two_pick_place
   episodes: 50

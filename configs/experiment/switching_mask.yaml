@@ -4,6 +4,7 @@
 # and one sweep of each: eval.policy_opts.completion_threshold=0.5,0.9 and eval.policy_opts.completion_n=1,5.
 defaults:
   - _switching
+evaluate_dir: ${workdir}/evaluate_switching/mask_t${eval.policy_opts.completion_threshold}_n${eval.policy_opts.completion_n}
 eval:
   switching: mask
   policy_opts:

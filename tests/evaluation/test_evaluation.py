@@ -122,6 +122,7 @@ def test_evaluation_seeds_are_disjoint_from_collection_and_shared_by_presets():
         ({"execution": "fast"}, "eval.execution='fast'"),
         ({"switching": "never"}, "eval.switching='never'"),
         ({"max_steps": 0}, "eval.max_steps=0"),
+        ({"oracle_offset_m": -0.01}, "eval.oracle_offset_m=-0.01 must be >= 0"),
         ({"policy_opts": {"offset": 3}}, "eval.policy_opts sets"),
     ],
 )
@@ -363,3 +364,26 @@ def test_the_export_records_its_action_space_and_align_on_delta_actions_is_one_l
     assert len(lines) == 1 and lines[0].startswith("error: eval.execution: align compares"), proc.stderr
     assert "actions are deltas" in lines[0] and "allowed: naive, ensemble" in lines[0]
     assert not (tmp_path / "w" / "evaluate").exists()  # before any rollout
+
+
+def test_oracle_offsets_move_every_object_the_same_distance_sideways_and_repeat_per_seed():
+    from evaluation.envs import oracle_offsets, with_object_positions
+
+    offsets = oracle_offsets(seed=7, n_objects=5, metres=0.02)
+    np.testing.assert_allclose(np.linalg.norm(offsets, axis=1), 0.02)
+    assert (offsets[:, 2] == 0).all() and len({tuple(o) for o in offsets.round(6)}) == 5
+    np.testing.assert_array_equal(offsets, oracle_offsets(seed=7, n_objects=5, metres=0.02))
+    assert not np.allclose(offsets, oracle_offsets(seed=8, n_objects=5, metres=0.02))
+    assert oracle_offsets(seed=7, n_objects=5, metres=0.0) is None
+    info = {"object_positions": np.ones((5, 3))}
+    moved = with_object_positions({}, info, offsets)["ground_truth.object_positions"]
+    np.testing.assert_allclose(moved - 1.0, offsets, atol=1e-6)
+
+
+def test_an_oracle_offset_on_a_policy_that_reads_pixels_is_refused():
+    from data.sim import TabletopEnv
+    from evaluation.rollout import rollout
+
+    env = TabletopEnv(render_masks=False, cameras=("top",))
+    with pytest.raises(ValueError, match="eval.oracle_offset_m=0.01 moves the oracle rung's positions"):
+        rollout(env, ExpertAsPolicy(env), episode_env_seed(0, 10_000), budget=5, oracle_offset_m=0.01)
