@@ -135,9 +135,10 @@ LABEL_DEFAULTS: dict[str, dict[str, Any]] = {
     # policy.vision.feature_layer, env.n_distractors, policy.vision.norm and the image size arrived after table 0's
     # first cells; they were 4, 3, frozen BatchNorm and 96x128.
     "tuning": {"features": "layer4", "distractors": 3, "norm": "frozen_bn", "image": "96x128"},
-    # The gripper slot (policy.vision.robot_slot) and what the decoder reads (vision.tokens / position_from) arrived
-    # after the shift table's first cells, which ran without the slot and with every token and the slot tokens.
-    "shift": {"robot": False, "reads": "all/slots"},
+    # The gripper slot (policy.vision.robot_slot), what the decoder reads (vision.tokens / position_from) and the
+    # position loss weight arrived after the shift table's first cells, which ran without the slot, with every token
+    # and the slot tokens, and at localization.position_weight 1.
+    "shift": {"robot": False, "reads": "all/slots", "position_weight": 1.0},
 }
 
 

@@ -35,3 +35,4 @@ results:
     robot: ${policy.vision.robot_slot}  # the focus backbone's gripper slot (vision.robot_slot)
     # what the decoder reads from the cameras / what the position head reads (vision.tokens / vision.position_from)
     reads: ${policy.vision.tokens}/${policy.vision.position_from}
+    position_weight: ${policy.localization.position_weight}  # the 3-D position head's loss weight
