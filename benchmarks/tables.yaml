@@ -190,7 +190,14 @@
   notes: >-
     Table 1's oracle export (true object positions, no pixels) on the same 50 clean layouts, every object position
     it reads moved by `offset_m` metres in a random horizontal direction (one direction per object and episode,
-    `eval.oracle_offset_m`), align execution as in table 1.
+    `eval.oracle_offset_m`), align execution as in table 1. What it says (2026-12-21, 2-core AMD EPYC): the
+    decoder that reads positions keeps 50/50 with every position 1 cm off and 46/50 at 2 cm, then falls off a cliff
+    (17/50 at 3 cm, 12/50 at 4 cm, 0/50 at 6 cm), and it is the grasp that fails (grasp sub-task 0.38 at 3 cm): the
+    fingers close beside the object. The focus policies' target estimates (table 1b) are 0.8-2.4 cm off at the
+    median on clean, with a third to a half of the calls 2 cm or more off, and 4-8 cm on `all`, where this scale
+    predicts 12/50 or fewer (measured: 14-18/50). So what is left under shift is the precision of the 3-D estimate;
+    the decoder that reads the estimated positions only (table 1, `positions/keypoints`) did no better than the one
+    that also reads appearance.
 
 - name: tuning
   history: true  # the ResNet-18 era: every cell 0/50, no claim of either paper tested
