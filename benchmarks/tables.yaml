@@ -1,7 +1,7 @@
 # The README's result tables (evaluation/report.py renders them from benchmarks/results/<name>.json).
 # Per table: name (its JSON file), title, source (the paper table it reproduces), rows (the label keys shown as the
 # first columns), columns (header, metric: success | steps | jump | within | jump_ratio | jerk | plan_done |
-# false_switches | subtask:<i> | loc_px:<camera> | loc_cm:<slot>, preset),
+# false_switches | subtask:<i> | loc_px:<camera> | loc_cm:<slot>[@<sub-task kind>], preset),
 # order (per label key, the order rows appear in; others follow, sorted), planned (every cell the reproduce
 # commands make, as its row labels: a planned cell missing from the JSON shows as "not run"; tests/train/
 # test_experiments.py composes the commands and checks this list), reproduce (the commands), notes (prose).
@@ -147,6 +147,7 @@
     - {header: 'top target px', metric: 'loc_px:top'}
     - {header: 'wrist target px', metric: 'loc_px:wrist'}
     - {header: 'target 3-D cm', metric: 'loc_cm:target'}
+    - {header: 'target 3-D cm, grasping', metric: 'loc_cm:target@grasp'}
     - {header: 'related 3-D cm', metric: 'loc_cm:related'}
   order:
     views: [oracle, full, +masked, +crop, triplets]

@@ -78,8 +78,10 @@ def localisation_record(
     positions: np.ndarray,
     ids: Sequence[int],
     cameras: Sequence[str],
+    kind: str | None = None,
 ) -> dict[str, Any]:
-    """One policy call: {"px": {camera: [error or None per slot]}, "cm": [error or None per slot]}.
+    """One policy call: {"px": {camera: [error or None per slot]}, "cm": [error or None per slot], "kind": the
+    sub-task's kind (grasp, place, ...) or None}.
 
     focus: FocusProbe.take(); masks: camera -> (H, W) instance ids; positions: (N, 3) true positions (row i = id i + 1);
     ids: the sub-task's (target id, related id), 0 = empty slot (no error)."""
@@ -98,7 +100,7 @@ def localisation_record(
         float(np.linalg.norm(focus["positions"][k] - positions[oid - 1]) * 100) if oid > 0 else None
         for k, oid in enumerate(ids)
     ]
-    return {"px": px, "cm": cm}
+    return {"px": px, "cm": cm, "kind": kind}
 
 
 def _pool(values: list[float], lost: float) -> dict[str, Any]:
@@ -110,7 +112,8 @@ def _pool(values: list[float], lost: float) -> dict[str, Any]:
 
 def localisation_summary(records: list[dict[str, Any]]) -> dict[str, Any]:
     """One preset's records pooled: {"px": {camera: {slot: stats}}, "cm": {slot: stats}} (stats: n, median, mean,
-    lost = the share at LOST_PX / LOST_CM or more), with the thresholds."""
+    lost = the share at LOST_PX / LOST_CM or more), with the thresholds, and "cm_by_kind": {sub-task kind: {slot:
+    stats}}: a grasp needs its target within ~2 cm (README table 1c), a place mostly its receptacle."""
     cameras = sorted({cam for r in records for cam in r["px"]})
     px = {
         cam: {
@@ -123,7 +126,17 @@ def localisation_summary(records: list[dict[str, Any]]) -> dict[str, Any]:
         slot: _pool([r["cm"][k] for r in records if r["cm"][k] is not None], LOST_CM)
         for k, slot in enumerate(FOCUS_SLOTS)
     }
-    return {"px": px, "cm": cm, "lost_px": LOST_PX, "lost_cm": LOST_CM, "calls": len(records)}
+    kinds = sorted({r["kind"] for r in records if r.get("kind")})
+    cm_by_kind = {
+        kind: {
+            slot: _pool([r["cm"][k] for r in records if r.get("kind") == kind and r["cm"][k] is not None], LOST_CM)
+            for k, slot in enumerate(FOCUS_SLOTS)
+        }
+        for kind in kinds
+    }
+    return {
+        "px": px, "cm": cm, "cm_by_kind": cm_by_kind, "lost_px": LOST_PX, "lost_cm": LOST_CM, "calls": len(records)
+    }  # fmt: skip
 
 
 __all__ = ["FocusProbe", "localisation_record", "localisation_summary", "mask_centroid"]

@@ -36,7 +36,7 @@ SUCCESS_PLOTS = {"views": ("views", "demos"), "shift": ("views", "augment", "col
 class Column:
     header: str
     # success | steps | jump | within | jump_ratio | jerk | plan_done | false_switches | subtask:<i> | loc_px:<camera> |
-    # loc_cm:<slot>
+    # loc_cm:<slot>[@<sub-task kind>]
     metric: str
     preset: str = "clean"  # a per_preset table's columns read the row's preset instead
 
@@ -147,12 +147,19 @@ def cell_text(cell: dict[str, Any], column: Column) -> str:
 
 def _localisation_text(loc: dict[str, Any] | None, metric: str) -> str:
     """`loc_px:<camera>`: the target keypoint's median error in pixels and the share of calls it was lost;
-    `loc_cm:<slot>`: the slot's median 3-D error in cm and the share beyond the threshold (evaluation/localisation.py).
+    `loc_cm:<slot>`: the slot's median 3-D error in cm and the share beyond the threshold (evaluation/localisation.py);
+    `loc_cm:<slot>@<sub-task kind>`: the same over the calls of that kind of sub-task only ("—" where not recorded).
     """
     if not loc:
         return "—"
     kind, name = metric.split(":", 1)
-    stats = loc["px"].get(name, {}).get("target") if kind == "loc_px" else loc["cm"].get(name)
+    if kind == "loc_px":
+        stats = loc["px"].get(name, {}).get("target")
+    elif "@" in name:
+        slot, subtask = name.split("@", 1)
+        stats = loc.get("cm_by_kind", {}).get(subtask, {}).get(slot)
+    else:
+        stats = loc["cm"].get(name)
     if not stats or not stats.get("n"):
         return "—"
     return f"{stats['median']:.1f} ({100 * stats['lost']:.0f} %)"

@@ -65,7 +65,10 @@ def rollout(
         focus = probe.take() if probe is not None else None
         if focus is not None:
             ids = objects[min(index, len(objects) - 1)]
-            located.append(localisation_record(focus, info["masks"], info["object_positions"], ids, probe.cameras))
+            kind = kinds[min(index, len(kinds) - 1)] if kinds else None
+            located.append(
+                localisation_record(focus, info["masks"], info["object_positions"], ids, probe.cameras, kind)
+            )
         if frames is not None:
             text = plan[min(index, len(plan) - 1)] or "(no instruction)"
             lines = [f"{preset} ep {episode} t={t}", text]

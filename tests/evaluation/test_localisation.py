@@ -42,6 +42,13 @@ def test_a_record_measures_pixels_against_the_mask_centroid_and_cm_against_the_p
     top = summary["px"]["top"]["target"]
     assert top["n"] == 2 and top["median"] == pytest.approx((3.0 + LOST_PX + 1) / 2) and top["lost"] == 0.5
     assert summary["cm"]["target"]["n"] == 2 and summary["calls"] == 2
+    # Split by the sub-task being run: where a grasp's target is off is not where a place's is.
+    grasp = localisation_record(focus, masks, positions, (3, 0), ["top", "wrist"], kind="grasp")
+    place = {**grasp, "kind": "place", "cm": [1.0, None]}
+    by_kind = localisation_summary([grasp, place, record])["cm_by_kind"]
+    assert set(by_kind) == {"grasp", "place"}  # the record without a kind is in neither
+    assert by_kind["grasp"]["target"]["median"] == pytest.approx(3.0, abs=1e-4)
+    assert by_kind["place"]["target"]["median"] == 1.0 and by_kind["place"]["related"]["n"] == 0
 
 
 @pytest.fixture(scope="module")
