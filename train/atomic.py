@@ -55,11 +55,19 @@ def is_complete(path: Path) -> bool:
 
 
 def _settings_diff(old: dict[str, Any], new: dict[str, Any], prefix: str = "") -> list[str]:
+    """The settings that differ, as "key: old -> new". A setting the old output predates (absent from its record)
+    counts as unchanged while it is off (None, false, 0 or empty): a feature added later with an off default did
+    not change what the output holds, so outputs made before it stay reusable. Any other value, and a setting
+    that was removed or renamed, is a difference."""
     diffs = []
     for key in sorted(set(old) | set(new)):
         a, b = old.get(key), new.get(key)
+        if key not in old and isinstance(b, dict):
+            a = {}  # a group of settings added since: each of them judged on its own
         if isinstance(a, dict) and isinstance(b, dict):
             diffs += _settings_diff(a, b, f"{prefix}{key}.")
+        elif key not in old and not b:
+            continue
         elif a != b:
             diffs.append(f"{prefix}{key}: {a!r} -> {b!r}")
     return diffs

@@ -58,6 +58,19 @@ def test_other_settings_refuse_without_overwrite(tmp_path):
         build_atomically(tmp_path, "collect", {"a": 2}, _writer("y", []), log=lambda m: None)
 
 
+def test_a_setting_added_after_the_output_is_a_difference_only_once_it_is_on(tmp_path):
+    quiet = {"log": lambda m: None}
+    build_atomically(tmp_path, "collect", {"a": 1, "old": 0.2}, _writer("x", []), **quiet)
+    # Added since, and off: the output predates it but holds the same thing.
+    added_off = {"a": 1, "old": 0.2, "offset": 0.0, "extra": {"flag": False, "names": []}}
+    assert build_atomically(tmp_path, "collect", added_off, _writer("y", []), **quiet).reused
+    with pytest.raises(StageOutputError, match=r"offset: None -> 0.02"):
+        build_atomically(tmp_path, "collect", {**added_off, "offset": 0.02}, _writer("y", []), **quiet)
+    # A renamed setting is a difference on both sides, whatever its new value.
+    with pytest.raises(StageOutputError, match=r"new: None -> 'auto'; old: 0.2 -> None"):
+        build_atomically(tmp_path, "collect", {"a": 1, "new": "auto"}, _writer("y", []), **quiet)
+
+
 def test_overwrite_replaces(tmp_path):
     build_atomically(tmp_path, "collect", {"a": 1}, _writer("x", []), log=lambda m: None)
     out = build_atomically(tmp_path, "collect", {"a": 2}, _writer("y", []), overwrite=True, log=lambda m: None)
