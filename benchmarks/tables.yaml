@@ -135,6 +135,16 @@
     the full frame, so the views teach it nothing about ignoring a new table or light (their keypoints on `table`
     and `lighting` are 24-36 px off, against 17-20 for full views). Paper 002 reports 20 % -> 70-85 %; on this
     tabletop, at 600 demonstrations and 3000-6000 steps, no lever reaches the issue's targets (`all` >= 70 %).
+    Table 1c then put a scale on "perception": the oracle's decoder keeps 46-50/50 with its positions up to 2 cm
+    off and falls to 17/50 at 3 cm, and the focus policies' 3-D target estimates are 4-8 cm off on `all`, with
+    a third of their calls 2 cm or more off even on `clean`. Two levers aimed at that estimate (2026-12-21):
+    `reads positions/keypoints` (the decoder reads the estimated positions only, made from the keypoints and
+    visibility alone, so appearance can cost success only through where the heads say the objects are) did no
+    better than reading every token (`all` +0.00 [-0.17, +0.17], `clean` -0.14 [-0.32, +0.05]; its `clean` estimate
+    is 2.4 cm off against the slot head's 1.2); `position_weight 5.0` (the 3-D head's loss weighted 5x) brings
+    `all`'s 3-D error from 7.7 to 4.3 cm at 3000 steps, as far as 6000 steps at weight 1 do, but success moves by
+    +0.04 [-0.14, +0.21] on `all` and `clean` alike. Both say the same: below ~2 cm on every call, a better median
+    does not buy grasps; the tail of the estimate (the calls 2 cm or more off) is what fails them.
 
 - name: shift_diagnosis
   results: shift
