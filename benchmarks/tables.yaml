@@ -143,8 +143,11 @@
     better than reading every token (`all` +0.00 [-0.17, +0.17], `clean` -0.14 [-0.32, +0.05]; its `clean` estimate
     is 2.4 cm off against the slot head's 1.2); `position_weight 5.0` (the 3-D head's loss weighted 5x) brings
     `all`'s 3-D error from 7.7 to 4.3 cm at 3000 steps, as far as 6000 steps at weight 1 do, but success moves by
-    +0.04 [-0.14, +0.21] on `all` and `clean` alike. Both say the same: below ~2 cm on every call, a better median
-    does not buy grasps; the tail of the estimate (the calls 2 cm or more off) is what fails them.
+    +0.04 [-0.14, +0.21] on `all` and `clean` alike. What tracks success in every focus cell is not the median
+    but the share of policy calls whose target estimate is within 2 cm (6000 steps: 0.66 and 0.35 of the calls on
+    `clean` and `all`, success 0.62 and 0.36; keypoints only: 0.46 and 0.24, success 0.46 and 0.28), though failed
+    episodes run longer and weigh more in that share. The next lever is that tail: where the calls 2 cm or more off
+    come from (table 1b's grasping column splits them by sub-task).
 
 - name: shift_diagnosis
   results: shift
@@ -388,7 +391,14 @@
     The main job's data and budget (600 demonstrations, 3 distractors, 3000 steps, ensemble execution), one change
     per cell: the MiniLM's features frozen (the main job's default; its own export is this cell) or fine-tuned with
     DoRA, no instruction at all (BCA off with it), the focus backbone's temperature-scaled spatial attention off, the
-    bidirectional cross-attention between visual and text tokens off.
+    bidirectional cross-attention between visual and text tokens off. What the numbers say (2026-12-21, 2-core AMD
+    EPYC): the instruction is what finds the named object among 3 look-alike distractors: without it the policy
+    finishes 5/50 on `clean` against 40/50 (-0.70 [-0.80, -0.53]). TSA off (42/50, +0.04 [-0.11, +0.19]) and BCA
+    off (41/50) change nothing measurable, and `all` is 3-6/50 in every cell: paper 003's TSA and BCA gains did not
+    show on the focus ACT, whose FiLM layers already condition the heat maps on the instruction (that is where the
+    grounding happens here, not in the encoder's attention). Defaults unchanged (frozen features, TSA and BCA on:
+    removing them buys no measured success and would change every other table's policy). The DoRA cell (paper
+    003's setting; ~1.4x the step time of the cached frozen features) is not run yet.
 
 - name: chunking
   history: true  # the ResNet-18 era: every cell 0/50, no claim of either paper tested
