@@ -127,9 +127,9 @@
     002's views did the opposite of its claim here (below). Trained twice as long (6000 steps, rollouts 11/20 ->
     13/20 clean, 6/20 -> 7-9/20 `all` from step 3000 to 5000), every augmentation lifts `all` by +0.22 [+0.05, +0.38],
     `table` +0.22 and `lighting` +0.40 [+0.21, +0.55], and its keypoints are 1.6-3.1 px off on every single preset
-    and 6.8 px on `all` (full views: 25.5): finding the objects is solved there, yet clean success stays at 31/50
-    (-0.22) and the single presets at 52-62 %, so what is left is the decoder (the oracle, reading true positions,
-    is 50/50). Paper 002's views: `+masked` keeps `clean` (-0.04 [-0.19, +0.11]) but loses `table`
+    and 6.8 px on `all` (full views: 25.5): finding the objects looks solved there, yet clean success stays
+    at 31/50 (-0.22) and the single presets at 52-62 % (table 1c below says why: the tail of the 3-D estimate, not
+    the decoder). Paper 002's views: `+masked` keeps `clean` (-0.04 [-0.19, +0.11]) but loses `table`
     (-0.28 [-0.42, -0.13]), and triplets lose `all` (-0.14 [-0.26, -0.04]) and `clean` (-0.24): a masked or
     cropped sample shows the backbone a frame whose background is already gone, while at run time it always sees
     the full frame, so the views teach it nothing about ignoring a new table or light (their keypoints on `table`
@@ -147,7 +147,9 @@
     but the share of policy calls whose target estimate is within 2 cm (6000 steps: 0.66 and 0.35 of the calls on
     `clean` and `all`, success 0.62 and 0.36; keypoints only: 0.46 and 0.24, success 0.46 and 0.28), though failed
     episodes run longer and weigh more in that share. The next lever is that tail: where the calls 2 cm or more off
-    come from (table 1b's grasping column splits them by sub-task).
+    come from: split by sub-task (table 1b's grasping column, 6000 steps), the grasp's target estimate is 1.1 cm
+    off at the median on `clean` but 2 cm or more off in 37 % of the grasp calls (`all`: 3.5 cm, 67 %), so the
+    tail is there in distribution too, in the very sub-task that needs the estimate most.
 
 - name: shift_diagnosis
   results: shift
