@@ -366,7 +366,16 @@
     `window` consecutive executed actions whose invalid probability is above `threshold`; `fixed`: after the
     demonstrations' mean sub-task length (32, 31, 34, 34 steps), or a quarter less or more. False switches: moves to
     the next sub-task before the env had seen the current one succeed, summed over the 50 episodes. Sub-task
-    columns: the env's per-sub-task success rate.
+    columns: the env's per-sub-task success rate. What the numbers say (2026-12-21, 2-core AMD EPYC): paper 003's
+    claim holds here. The mask head's checker finishes 32-34/50 whatever its threshold (0.5-0.9) or window (1-5),
+    against 17/50 for switching after the demonstrations' mean sub-task length (+0.32 [+0.12, +0.48]), 15/50 a
+    quarter later and 0/50 a quarter sooner: the policy runs slower than the expert and unevenly, so a clock
+    cuts the grasps and places short (100 of its 200 switches are false, 183 a quarter sooner) and every sub-task
+    after the first pays for it (0.84, 0.66, 0.48, 0.38), while the checker's sub-task rates stay at 0.76-0.88.
+    The checker's own false switches (31-35 of ~197) all fall in failed episodes (default: 0 in the 33 successes,
+    32 in the 17 failures): when a grasp or a place fails, the mask head still calls the sub-task done and the
+    policy moves on, so a failure is never retried. Its default (threshold 0.75, window 3) stays: the sweep is flat
+    within one or two episodes.
 
 - name: fusion
   title: '4. Encoders and fusion on the focus ACT (paper 003, Table 2b/c)'
