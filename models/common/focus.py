@@ -235,8 +235,9 @@ class FocusEncoder(nn.Module):
     forward(images: one (B, 3, H, W) normalised tensor per camera, cond: (B, cond_dim) or None)
       -> tokens (B, T, D), pos (B, T, D), aux {"focus": the backbone's dict over the n_cam*B images (camera-major),
          "positions": (B, K, 3) m, the position head's estimate}.
-    T = n_cam * (K + map cells) (+ K position tokens); with tokens="positions", the K position tokens only. The FiLM condition of camera c is cond projected to
-    dim_model plus c's embedding (one trunk serves views as different as a top and a wrist camera).
+    T = n_cam * (K + map cells) (+ K position tokens); with tokens="positions", the K position tokens only. The FiLM
+    condition of camera c is cond projected to dim_model plus c's embedding (one trunk serves views as different as a
+    top and a wrist camera).
     """
 
     def __init__(
