@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 from typing import ClassVar
 
 from models.base import PolicyConfig
+from models.common.focus import ENCODER_TOKENS, POSITION_INPUTS
 from models.common.localization import LocalizationConfig
 from models.common.mask_head import MaskHeadConfig
 from models.common.text import TEXT_MODES, TextEncoderConfig
@@ -81,10 +82,6 @@ class VisionConfig:
     # state with position_state), so a position moves only when a keypoint moves.
     position_from: str = "slots"
 
-
-# The values of VisionConfig.tokens and VisionConfig.position_from (models/common/focus.FocusEncoder).
-VISION_TOKENS = ("all", "positions")
-POSITION_INPUTS = ("slots", "keypoints")
 
 
 def _default_text() -> TextEncoderConfig:
@@ -181,8 +178,8 @@ class ActConfig(PolicyConfig):
             f"vision.robot_slot=true is a slot of the focus backbone, not of '{self.vision.backbone}'",
         )
         need(
-            self.vision.tokens in VISION_TOKENS,
-            f"vision.tokens must be one of {list(VISION_TOKENS)}, got {self.vision.tokens!r}",
+            self.vision.tokens in ENCODER_TOKENS,
+            f"vision.tokens must be one of {list(ENCODER_TOKENS)}, got {self.vision.tokens!r}",
         )
         need(
             self.vision.position_from in POSITION_INPUTS,

@@ -36,6 +36,9 @@ FOCUS_SLOTS = ("target", "related")
 # robot's state says where it is in the world, so its keypoint tells the position head where a camera looks (a moved
 # camera moves the gripper's keypoint and the objects' alike; issue 25's `camera` preset).
 ROBOT_SLOT = "robot"
+# What FocusEncoder gives the policy (`tokens`) and what its position head reads (`position_from`); see FocusEncoder.
+ENCODER_TOKENS = ("all", "positions")
+POSITION_INPUTS = ("slots", "keypoints")
 GROUP_CHANNELS = 8  # channels per GroupNorm group
 STRIDE = 4  # input pixels per heat-map cell
 
@@ -260,10 +263,10 @@ class FocusEncoder(nn.Module):
         position_from: str = "slots",
     ):
         super().__init__()
-        if tokens not in ("all", "positions") or (tokens == "positions" and not position_tokens):
+        if tokens not in ENCODER_TOKENS or (tokens == "positions" and not position_tokens):
             raise ValueError(f"tokens={tokens!r} must be 'all', or 'positions' with position_tokens=True")
-        if position_from not in ("slots", "keypoints"):
-            raise ValueError(f"position_from={position_from!r} must be 'slots' or 'keypoints'")
+        if position_from not in POSITION_INPUTS:
+            raise ValueError(f"position_from={position_from!r} must be one of {list(POSITION_INPUTS)}")
         k = len(FOCUS_SLOTS)
         self.state_dim = state_dim
         self.robot_slot = robot_slot
@@ -313,10 +316,10 @@ class FocusEncoder(nn.Module):
         tokens = out["tokens"].view(n_cam, b, n, -1) + self.camera_embed.weight[:, None, None, :]
         tokens = tokens.permute(1, 0, 2, 3).reshape(b, n_cam * n, -1)  # camera-major
         pos = out["pos"].repeat(1, n_cam, 1).expand(b, -1, -1)
+        visible = torch.sigmoid(out["visibility_logits"].float())  # (n_cam*B, heat slots)
         if self.position_from == "keypoints":
             # Geometry only: where each camera's maps peak and how sure they are, never what the pixels look like.
-            seen_all = torch.sigmoid(out["visibility_logits"].float())[..., None]
-            per_slot = torch.cat([out["keypoints"].float(), seen_all], dim=-1).to(out["slot_features"].dtype)
+            per_slot = torch.cat([out["keypoints"].float(), visible[..., None]], dim=-1).to(out["slot_features"].dtype)
         else:
             per_slot = out["slot_features"]
         slots = per_slot.reshape(n_cam, b, -1).permute(1, 0, 2).reshape(b, -1)
@@ -333,7 +336,7 @@ class FocusEncoder(nn.Module):
             aux["slot_embedding"] = F.normalize(self.slot_embedding(target), dim=-1)
         if self.position_tokens is not None:
             # Present where any camera sees the slot's object (a grasp's empty related slot: nowhere).
-            seen = torch.sigmoid(out["visibility_logits"][:, :k].float()).view(n_cam, b, k).amax(0)
+            seen = visible[:, :k].view(n_cam, b, k).amax(0)
             slots = torch.cat([positions, seen[..., None]], dim=-1)
             if teacher is not None and teacher_prob > 0:
                 taught = torch.rand(b, device=slots.device) < teacher_prob
@@ -354,7 +357,9 @@ def masked_mean(tokens: Tensor, pad: Tensor) -> Tensor:
 
 
 __all__ = [
+    "ENCODER_TOKENS",
     "FOCUS_SLOTS",
+    "POSITION_INPUTS",
     "POSITION_SCALE",
     "ROBOT_SLOT",
     "FiLM",
