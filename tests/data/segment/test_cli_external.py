@@ -10,15 +10,25 @@ from data import keys
 from data.segment.layout import read_segments, read_summary
 from data.triplets.build import view_key
 
+# The README's override form for masks under the user's own key names.
+TARGET_MASK_KEYS = [f"segment.mask_keys.{cam}={keys.image_key(cam)}_target_mask" for cam in ("top", "wrist")]
+
+
+def _stages_in(workdir, train_cli):
+    """A runner of `python -m train ... workdir=WORKDIR` that fails the test on a non-zero exit."""
+
+    def run(*args):
+        proc = train_cli(*args, f"workdir={workdir}")
+        assert proc.returncode == 0, proc.stderr[-3000:]
+        return proc
+
+    return run
+
 
 @pytest.mark.slow
 def test_external_dataset_through_segment_and_triplets(external, tmp_path, train_cli):
     source, _ = external
-
-    def run(*args):
-        proc = train_cli(*args, f"workdir={tmp_path}")
-        assert proc.returncode == 0, proc.stderr[-3000:]
-
+    run = _stages_in(tmp_path, train_cli)
     run("stage=segment", f"source={source}", "segment.masks=dataset_key")
     summary = read_summary(tmp_path / "segment")
     assert summary["temporal_source"] == "heuristic" and summary["mask_backend"] == "dataset_key"
@@ -39,14 +49,8 @@ def test_a_dataset_recorded_elsewhere_fits_with_the_defaults_and_its_masks_never
 ):
     """Masks under the user's own key names, no true object positions: segment -> fit -> export with the defaults and
     the mask keys as the only override (in the README's form); the export's cameras are the real cameras only."""
-    masks = [f"segment.mask_keys.{cam}={keys.image_key(cam)}_target_mask" for cam in ("top", "wrist")]
-
-    def run(*args):
-        proc = train_cli(*args, f"workdir={tmp_path}")
-        assert proc.returncode == 0, proc.stderr[-3000:]
-        return proc
-
-    run("stage=segment", f"source={external_target_masks}", *masks)
+    run = _stages_in(tmp_path, train_cli)
+    run("stage=segment", f"source={external_target_masks}", *TARGET_MASK_KEYS)
     assert read_summary(tmp_path / "segment")["mask_backend"] == "dataset_key"
     fit = run("stage=fit", "debug=true")
     assert "has no ground_truth.object_positions: localisation from the masks alone" in fit.stdout
@@ -62,14 +66,8 @@ def test_every_foreign_convention_at_once_fits_with_the_defaults(external_foreig
     actions, one instruction per episode, no positions. segment -> fit -> export with the defaults and the mask keys
     as the only override: the gripper's polarity is found from the data, the episodes still split into grasp then
     place, the fit needs no positions, and the export says its actions are deltas and reads the real cameras only."""
-    masks = [f"segment.mask_keys.{cam}={keys.image_key(cam)}_target_mask" for cam in ("top", "wrist")]
-
-    def run(*args):
-        proc = train_cli(*args, f"workdir={tmp_path}")
-        assert proc.returncode == 0, proc.stderr[-3000:]
-        return proc
-
-    run("stage=segment", f"source={external_foreign}", *masks)
+    run = _stages_in(tmp_path, train_cli)
+    run("stage=segment", f"source={external_foreign}", *TARGET_MASK_KEYS)
     summary = read_summary(tmp_path / "segment")
     assert "is closed below" in summary["gripper"], summary["gripper"]  # high = open: closed is the low side
     assert summary["episodes_without_gripper_events"] == 0
