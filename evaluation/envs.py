@@ -84,6 +84,7 @@ def oracle_offsets(seed: int, n_objects: int, metres: float) -> np.ndarray | Non
     """(n_objects, 3): `metres` in a random horizontal direction per object, from the episode's seed; None at 0."""
     if metres <= 0:
         return None
+    # Its own stream ([seed, 25]: the issue's number), so the episode's env draws stay the same at every offset.
     angle = np.random.default_rng([seed, 25]).uniform(0, 2 * np.pi, n_objects)
     return np.stack([np.cos(angle), np.sin(angle), np.zeros(n_objects)], axis=1) * metres
 
