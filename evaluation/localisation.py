@@ -30,6 +30,9 @@ from models.common.focus import FOCUS_SLOTS, FocusEncoder, pixel_coordinates
 LOST_PX = 8.0
 MIN_VISIBLE_PX = 4
 LOST_CM = 2.0  # half a cube's width: a grasp aimed this far off misses
+# The gripper's distance to the slot's object splits the calls of a sub-task into stages for the tail breakdown:
+# at the object (< 5 cm: the fingers around it, the wrist camera on it), closing in (5-15 cm), approaching (beyond).
+GRIPPER_STAGES_CM = (("at the object", 0.0, 5.0), ("closing in", 5.0, 15.0), ("approaching", 15.0, float("inf")))
 
 
 class FocusProbe:
@@ -79,12 +82,18 @@ def localisation_record(
     ids: Sequence[int],
     cameras: Sequence[str],
     kind: str | None = None,
+    ee: np.ndarray | None = None,
 ) -> dict[str, Any]:
     """One policy call: {"px": {camera: [error or None per slot]}, "cm": [error or None per slot], "kind": the
-    sub-task's kind (grasp, place, ...) or None}.
+    sub-task's kind (grasp, place, ...) or None, "other_cm": [per slot, the estimate's distance to the nearest
+    *other* object, or None], "ee_cm": [per slot, the end effector's distance to that object, or None]}.
+
+    An estimate nearer another object than its own (other_cm < cm) has picked the wrong object; one that is far
+    from every object is imprecise. ee_cm says how close the gripper was: the calls of the approach (far, the object
+    seen only from above) against those of the grasp itself (near, the wrist camera on it, the fingers around it).
 
     focus: FocusProbe.take(); masks: camera -> (H, W) instance ids; positions: (N, 3) true positions (row i = id i + 1);
-    ids: the sub-task's (target id, related id), 0 = empty slot (no error)."""
+    ids: the sub-task's (target id, related id), 0 = empty slot (no error); ee: (3,) the end effector's position."""
     import torch
 
     px: dict[str, list[float | None]] = {}
@@ -100,7 +109,19 @@ def localisation_record(
         float(np.linalg.norm(focus["positions"][k] - positions[oid - 1]) * 100) if oid > 0 else None
         for k, oid in enumerate(ids)
     ]
-    return {"px": px, "cm": cm, "kind": kind}
+    positions = np.asarray(positions, dtype=np.float64)
+    other_cm: list[float | None] = []
+    for k, oid in enumerate(ids):
+        others = np.delete(positions, oid - 1, axis=0) if oid > 0 else positions[:0]
+        distances = np.linalg.norm(others - focus["positions"][k], axis=1) * 100
+        other_cm.append(float(distances.min()) if oid > 0 and len(distances) else None)
+    ee_cm = [
+        float(np.linalg.norm(np.asarray(ee, dtype=np.float64)[:3] - positions[oid - 1]) * 100)
+        if oid > 0 and ee is not None
+        else None
+        for oid in ids
+    ]
+    return {"px": px, "cm": cm, "kind": kind, "other_cm": other_cm, "ee_cm": ee_cm}
 
 
 def _pool(values: list[float], lost: float) -> dict[str, Any]:
@@ -113,7 +134,8 @@ def _pool(values: list[float], lost: float) -> dict[str, Any]:
 def localisation_summary(records: list[dict[str, Any]]) -> dict[str, Any]:
     """One preset's records pooled: {"px": {camera: {slot: stats}}, "cm": {slot: stats}} (stats: n, median, mean,
     lost = the share at LOST_PX / LOST_CM or more), with the thresholds, and "cm_by_kind": {sub-task kind: {slot:
-    stats}}: a grasp needs its target within ~2 cm (README table 1c), a place mostly its receptacle."""
+    stats}}: a grasp needs its target within ~2 cm (README table 1c), a place mostly its receptacle; "tail_by_kind":
+    {sub-task kind: _tail(...)}: where the target's misses fall."""
     cameras = sorted({cam for r in records for cam in r["px"]})
     px = {
         cam: {
@@ -134,9 +156,32 @@ def localisation_summary(records: list[dict[str, Any]]) -> dict[str, Any]:
         }
         for kind in kinds
     }
+    tail_by_kind = {kind: _tail([r for r in records if r.get("kind") == kind], cameras) for kind in kinds}
     return {
-        "px": px, "cm": cm, "cm_by_kind": cm_by_kind, "lost_px": LOST_PX, "lost_cm": LOST_CM, "calls": len(records)
+        "px": px, "cm": cm, "cm_by_kind": cm_by_kind, "tail_by_kind": tail_by_kind, "lost_px": LOST_PX,
+        "lost_cm": LOST_CM, "calls": len(records),
     }  # fmt: skip
+
+
+def _tail(records: list[dict[str, Any]], cameras: list[str]) -> dict[str, Any]:
+    """Where the target slot's 3-D misses fall: per gripper stage (GRIPPER_STAGES_CM) the calls' share, median and
+    lost share, and of the lost calls the share that picked another object (nearer another object than its own)
+    and the share each camera saw the target in. Records without ee_cm / other_cm (older ones) are left out."""
+    rows = [r for r in records if r["cm"][0] is not None and r.get("ee_cm", [None])[0] is not None]
+    out: dict[str, Any] = {"n": len(rows)}
+    for name, low, high in GRIPPER_STAGES_CM:
+        stage = [r for r in rows if low <= r["ee_cm"][0] < high]
+        lost = [r for r in stage if r["cm"][0] >= LOST_CM]
+        out[name] = {
+            **_pool([r["cm"][0] for r in stage], LOST_CM),
+            "share": len(stage) / len(rows) if rows else None,
+            "lost_wrong_object": sum(r["other_cm"][0] < r["cm"][0] for r in lost) / len(lost) if lost else None,
+            "lost_seen_by": {
+                cam: sum(r["px"].get(cam, [None])[0] is not None for r in lost) / len(lost) if lost else None
+                for cam in cameras
+            },
+        }
+    return out
 
 
 __all__ = ["FocusProbe", "localisation_record", "localisation_summary", "mask_centroid"]

@@ -40,8 +40,10 @@ def rollout(
         policy.reset(plan=plan, plan_objects=plan_objects(env))
     else:
         if oracle_offset_m > 0:
-            raise ValueError(f"eval.oracle_offset_m={oracle_offset_m} moves the oracle rung's positions; this policy "
-                             "reads pixels, not positions")
+            raise ValueError(
+                f"eval.oracle_offset_m={oracle_offset_m} moves the oracle rung's positions; this policy "
+                "reads pixels, not positions"
+            )
         policy.reset(plan=plan)
     offsets = oracle_offsets(seed, len(info.get("object_positions", [])), oracle_offset_m) if privileged else None
     fps = env_fps(env, default_fps)
@@ -67,7 +69,12 @@ def rollout(
             ids = objects[min(index, len(objects) - 1)]
             kind = kinds[min(index, len(kinds) - 1)] if kinds else None
             located.append(
-                localisation_record(focus, info["masks"], info["object_positions"], ids, probe.cameras, kind)
+                {
+                    **localisation_record(
+                        focus, info["masks"], info["object_positions"], ids, probe.cameras, kind, ee=ee[-1]
+                    ),
+                    "t": t,
+                }
             )
         if frames is not None:
             text = plan[min(index, len(plan) - 1)] or "(no instruction)"

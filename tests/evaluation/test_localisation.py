@@ -51,6 +51,33 @@ def test_a_record_measures_pixels_against_the_mask_centroid_and_cm_against_the_p
     assert by_kind["place"]["target"]["median"] == 1.0 and by_kind["place"]["related"]["n"] == 0
 
 
+def test_the_tail_says_whether_a_miss_picked_another_object_and_how_close_the_gripper_was():
+    masks = {"top": np.zeros((48, 64), np.uint8), "wrist": np.zeros((48, 64), np.uint8)}
+    masks["top"][10:20, 30:40] = 3
+    focus = {
+        "keypoints": np.zeros((2, 2, 2), np.float32),
+        "positions": np.array([[0.1, 0.0, 0.02], [0.0, 0.0, 0.0]], np.float32),
+    }
+    positions = np.full((16, 3), 9.0, np.float32)  # absent instances far away
+    positions[2] = (0.1, 0.03, 0.02)  # the target (instance 3): 3 cm from the estimate
+    positions[4] = (0.1, 0.01, 0.02)  # a distractor 1 cm from the estimate: the estimate picked it
+    near = localisation_record(
+        focus, masks, positions, (3, 0), ["top", "wrist"], "grasp", ee=np.array([0.1, 0.0, 0.05])
+    )
+    assert near["other_cm"][0] == pytest.approx(1.0, abs=1e-4) and near["other_cm"][1] is None
+    assert near["ee_cm"][0] == pytest.approx(np.hypot(3.0, 3.0), abs=1e-4) and near["ee_cm"][1] is None
+    positions[4] = 9.0  # no distractor near: the same miss is imprecise, not the wrong object
+    far = localisation_record(focus, masks, positions, (3, 0), ["top", "wrist"], "grasp", ee=np.array([0.3, 0.0, 0.2]))
+    hit = {**far, "cm": [0.5, None]}
+    tail = localisation_summary([near, far, hit])["tail_by_kind"]["grasp"]
+    assert tail["n"] == 3
+    assert tail["at the object"]["n"] == 1 and tail["at the object"]["lost_wrong_object"] == 1.0
+    assert tail["approaching"]["n"] == 2 and tail["approaching"]["lost"] == 0.5
+    assert tail["approaching"]["lost_wrong_object"] == 0.0 and tail["approaching"]["share"] == pytest.approx(2 / 3)
+    assert tail["approaching"]["lost_seen_by"] == {"top": 1.0, "wrist": 0.0}
+    assert tail["closing in"]["n"] == 0 and tail["closing in"]["lost_wrong_object"] is None
+
+
 @pytest.fixture(scope="module")
 def focus_export(tmp_path_factory) -> Path:
     base = tmp_path_factory.mktemp("localisation")
