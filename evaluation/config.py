@@ -11,6 +11,7 @@ from data.sim.limits import SHIFT_PRESETS, TASK_FAMILIES
 
 METRICS = "metrics.json"
 TRAJECTORY_PNG = "trajectory_naive_vs_align.png"
+LOCALISATION_LOG = "localisation.jsonl"  # eval.localisation: every policy call checked against the truth
 
 
 @dataclass

@@ -6,6 +6,8 @@ Output folder:
     metrics.json                     per preset: success (95 % Wilson interval), per-sub-task success, steps and
                                      seconds to success, chunk-boundary jumps, jerk, latency; settings on top
     episodes.jsonl                   one line per episode (seed, success, steps, its own jump / jerk numbers)
+    localisation.jsonl               eval.localisation only: one line per policy call (evaluation/localisation.py's
+                                     record with its preset, episode, step t and the episode's success)
     rollouts/<preset>.npz            the per-step records every number is computed from (see `EpisodeResult`)
     videos/<preset>.mp4              the first `videos` episodes, top camera, sub-task instruction overlaid
     trajectory_naive_vs_align.png    end-effector path of one episode under naive and align execution,
@@ -30,7 +32,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from evaluation.config import METRICS, TRAJECTORY_PNG, EvalConfig, validate_eval
+from evaluation.config import LOCALISATION_LOG, METRICS, TRAJECTORY_PNG, EvalConfig, validate_eval
 from evaluation.envs import episode_env_seed
 from evaluation.episode import EpisodeResult
 from evaluation.media import overlay_text, plot_trajectories, write_video
@@ -127,11 +129,17 @@ def evaluate_policy(checkpoint: Path, cfg: EvalConfig, env_cfg, out_dir: Path, s
         "presets": {},
     }
     episodes_log = []
+    located_log = []  # eval.localisation: every policy call's record, with its episode's outcome
     codec = None
     for group in groups:
         runs = sorted(results[group], key=lambda r: r.episode)
         metrics["presets"][group] = preset_metrics(runs)
         episodes_log += [episode_summary(r) for r in runs]
+        located_log += [
+            {"preset": group, "episode": r.episode, "success": r.success, **x}
+            for r in runs
+            for x in r.localisation or []
+        ]
         save_rollouts(runs, out_dir / "rollouts" / f"{group}.npz")
         frames = [overlay_text(*f) for r in runs if r.frames for f in r.frames]
         video = None
@@ -153,6 +161,10 @@ def evaluate_policy(checkpoint: Path, cfg: EvalConfig, env_cfg, out_dir: Path, s
     with open(out_dir / "episodes.jsonl", "w") as handle:
         for line in episodes_log:
             handle.write(json.dumps(line) + "\n")
+    if located_log:
+        with open(out_dir / LOCALISATION_LOG, "w") as handle:
+            for line in located_log:
+                handle.write(json.dumps(line) + "\n")
     path = out_dir / METRICS
     path.write_text(json.dumps(metrics, indent=2))
     return path

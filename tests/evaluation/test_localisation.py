@@ -104,6 +104,12 @@ def test_an_evaluation_with_localisation_checks_every_policy_call(focus_export, 
         ).read_text()
     )
     assert "localisation" not in plain["presets"]["clean"]
+    # Every call's record is kept, with its episode's outcome and step, for questions the summary does not answer.
+    calls = [json.loads(line) for line in (tmp_path / "e" / "localisation.jsonl").read_text().splitlines()]
+    assert len(calls) == loc["calls"] and [c["t"] for c in calls] == sorted({c["t"] for c in calls})
+    assert {(c["preset"], c["episode"]) for c in calls} == {("clean", 0)} and calls[0]["t"] == 0
+    assert all(c["ee_cm"][0] is not None and c["other_cm"][0] is not None for c in calls)
+    assert not (tmp_path / "p" / "localisation.jsonl").exists()
     # The diagnostic never changes what the policy does: the same actions with and without it.
     a = np.load(tmp_path / "e" / "rollouts" / "clean.npz")["ep000/actions"]
     b = np.load(tmp_path / "p" / "rollouts" / "clean.npz")["ep000/actions"]
