@@ -36,3 +36,4 @@ results:
     # what the decoder reads from the cameras / what the position head reads (vision.tokens / vision.position_from)
     reads: ${policy.vision.tokens}/${policy.vision.position_from}
     position_weight: ${policy.localization.position_weight}  # the 3-D position head's loss weight
+    object_embedding: ${policy.localization.object_embedding_weight}  # paper 002's object embedding loss weight
