@@ -1,6 +1,8 @@
 """eval.localisation: the focus backbone's keypoints and 3-D estimate against the simulator's truth, per policy call."""
 
 import json
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -9,6 +11,7 @@ import pytest
 from data.collect.demonstrations import CollectConfig, collect_demonstrations
 from data.sim.config import EnvConfig
 from evaluation.config import EvalConfig
+from evaluation.failures import failure_breakdown
 from evaluation.localisation import LOST_PX, FocusProbe, localisation_record, localisation_summary
 from evaluation.run import evaluate_policy
 from models.export import export_policy
@@ -16,6 +19,7 @@ from models.tiny import FROM_DATASET, TINY_ACT
 from train.checkpoint import last_checkpoint
 from train.loop import FitConfig, fit
 
+ROOT = Path(__file__).resolve().parents[2]
 FOCUS = {**TINY_ACT, **FROM_DATASET, "text": {"mode": "none"}, "vision": {"backbone": "focus", "channels": 8}}
 
 
@@ -110,6 +114,23 @@ def test_an_evaluation_with_localisation_checks_every_policy_call(focus_export, 
     assert {(c["preset"], c["episode"]) for c in calls} == {("clean", 0)} and calls[0]["t"] == 0
     assert all(c["ee_cm"][0] is not None and c["other_cm"][0] is not None for c in calls)
     assert not (tmp_path / "p" / "localisation.jsonl").exists()
+    # The failure breakdown reads them back: the episode's first grasp call and its layout's look-alikes.
+    breakdown = failure_breakdown(tmp_path / "e")["clean"]
+    outcome = "success" if metrics["presets"]["clean"]["successes"] else "failure"
+    first = next(c for c in calls if c["kind"] == "grasp")
+    assert breakdown[outcome]["episodes"] == 1 and breakdown[outcome]["first_cm"] == pytest.approx(first["cm"][0])
+    assert breakdown[outcome]["same_colour_distractors"] in (0.0, 1.0, 2.0, 3.0)
+    assert breakdown["success" if outcome == "failure" else "failure"]["episodes"] == 0
+    with pytest.raises(FileNotFoundError, match="evaluate with eval.localisation=true first"):
+        failure_breakdown(tmp_path / "p")
+    # The README's command: the same numbers, printed and written beside the evaluation.
+    done = subprocess.run(
+        [sys.executable, "scripts/diagnose_failures.py", str(tmp_path / "e")],
+        cwd=ROOT, capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert json.loads((tmp_path / "e" / "failures.json").read_text()) == {"clean": breakdown}
+    assert f"clean        {outcome:8s}        1" in done.stdout
     # The diagnostic never changes what the policy does: the same actions with and without it.
     a = np.load(tmp_path / "e" / "rollouts" / "clean.npz")["ep000/actions"]
     b = np.load(tmp_path / "p" / "rollouts" / "clean.npz")["ep000/actions"]
