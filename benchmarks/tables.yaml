@@ -68,7 +68,7 @@
 - name: shift
   title: '1. Object-centric views and augmentation under visual shift (paper 002, Table 2, on the focus ACT)'
   source: 'issue 25: does object-centric supervision buy robustness?'
-  rows: [views, augment, collect, robot, reads, position_weight, object_embedding, demos, steps]
+  rows: [views, augment, collect, robot, reads, position_weight, object_embedding, text, image, demos, steps]
   columns:
     - {header: clean, metric: success, preset: clean}
     - {header: distractors, metric: success, preset: distractors}
@@ -82,24 +82,26 @@
     augment: [none, object, photo+geo, object+photo+geo]
     collect: [clean, randomised]
   planned:
-    - [oracle, none, clean, false, all/slots, 1.0, 0.0, 600, 3000]
-    - [full, none, clean, false, all/slots, 1.0, 0.0, 600, 3000]
-    - [+masked, none, clean, false, all/slots, 1.0, 0.0, 600, 3000]
-    - [+crop, none, clean, false, all/slots, 1.0, 0.0, 600, 3000]
-    - [triplets, none, clean, false, all/slots, 1.0, 0.0, 600, 3000]
-    - [full, object, clean, false, all/slots, 1.0, 0.0, 600, 3000]
-    - [full, photo+geo, clean, false, all/slots, 1.0, 0.0, 600, 3000]
-    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, 600, 3000]
-    - [triplets, object+photo+geo, clean, false, all/slots, 1.0, 0.0, 600, 3000]
-    - [full, object+photo+geo, clean, true, all/slots, 1.0, 0.0, 600, 3000]
-    - [full, none, randomised, false, all/slots, 1.0, 0.0, 600, 3000]
-    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, 600, 6000]
-    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, 2000, 14000]
-    - [full, object+photo+geo, clean, false, positions/keypoints, 1.0, 0.0, 600, 3000]
-    - [full, object+photo+geo, clean, false, all/slots, 5.0, 0.0, 600, 3000]
-    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.5, 600, 3000]
+    - [oracle, none, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 600, 3000]
+    - [full, none, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 600, 3000]
+    - [+masked, none, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 600, 3000]
+    - [+crop, none, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 600, 3000]
+    - [triplets, none, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 600, 3000]
+    - [full, object, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 600, 3000]
+    - [full, photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 600, 3000]
+    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 600, 3000]
+    - [triplets, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 600, 3000]
+    - [full, object+photo+geo, clean, true, all/slots, 1.0, 0.0, frozen, 96x128, 600, 3000]
+    - [full, none, randomised, false, all/slots, 1.0, 0.0, frozen, 96x128, 600, 3000]
+    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 600, 6000]
+    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 2000, 14000]
+    - [full, object+photo+geo, clean, false, positions/keypoints, 1.0, 0.0, frozen, 96x128, 600, 3000]
+    - [full, object+photo+geo, clean, false, all/slots, 5.0, 0.0, frozen, 96x128, 600, 3000]
+    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.5, frozen, 96x128, 600, 3000]
+    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, dora, 96x128, 600, 3000]
+    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 120x160, 600, 3000]
   reproduce:
-    - .venv/bin/python -m train -m +experiment=shift_oracle,shift_full,shift_masked,shift_crop,shift_triplets,shift_object,shift_photo_geo,shift_all,shift_triplets_all,shift_all_robot,shift_randomised,shift_all_positions,shift_all_position_weight,shift_all_object_embedding
+    - .venv/bin/python -m train -m +experiment=shift_oracle,shift_full,shift_masked,shift_crop,shift_triplets,shift_object,shift_photo_geo,shift_all,shift_triplets_all,shift_all_robot,shift_randomised,shift_all_positions,shift_all_position_weight,shift_all_object_embedding,shift_all_dora,shift_all_image
     - .venv/bin/python -m train -m +experiment=shift_all fit.steps=6000
     - .venv/bin/python -m train -m +experiment=recipe
   notes: >-
@@ -150,13 +152,24 @@
     episodes run longer and weigh more in that share. The next lever is that tail: where the calls 2 cm or more off
     come from: split by sub-task (table 1b's grasping column, 6000 steps), the grasp's target estimate is 1.1 cm
     off at the median on `clean` but 2 cm or more off in 37 % of the grasp calls (`all`: 3.5 cm, 67 %), so the
-    tail is there in distribution too, in the very sub-task that needs the estimate most.
+    tail is there in distribution too, in the very sub-task that needs the estimate most. Where that tail comes from
+    (`scripts/diagnose_failures.py` on the 6000-step cell's evaluation, every policy call kept in its
+    localisation.jsonl; 2026-12-21): the episodes are lost at their first call and never recovered. On `clean` the
+    failed episodes' first grasp estimate is 7.6 cm off at the median (successful ones: 1.1 cm), 37 % of them nearer
+    another object than the target, the top camera's keypoint 14.6 px away (1.5), and their last grasp call is still
+    9.6 cm off; `all` and `camera` alike (9.1 and 8.2 cm first, 47 % and 38 % on another object). The failed layouts
+    hold 0.42 distractors of the target's colour on average against 0.13 for the successful ones (`all` 0.28 /
+    0.17, `camera` 0.33 / 0.15), while same-shape distractors do not separate them (0.47 / 0.71): the policy
+    finds the named colour and confuses the shape (a cube, cylinder or sphere of one colour is ~8 px wide in the
+    96x128 top camera). The lever aimed at that: paper 002's object embedding (`object_embedding 0.5`: a crop encoder
+    of the target, contrastive against the target slot's features, crops of two objects of one colour and two shapes
+    each other's negatives).
 
 - name: shift_diagnosis
   results: shift
   title: '1b. Why each preset fails: the oracle, the policy, and where its focus backbone looks'
   source: 'issue 25: perception or control?'
-  rows: [views, augment, collect, robot, reads, position_weight, object_embedding, demos, steps]
+  rows: [views, augment, collect, robot, reads, position_weight, object_embedding, text, image, demos, steps]
   per_preset: [clean, distractors, table, lighting, camera, all]
   columns:
     - {header: success, metric: success}
@@ -169,10 +182,10 @@
     views: [oracle, full, +masked, +crop, triplets]
     augment: [none, object, photo+geo, object+photo+geo]
   planned:
-    - [oracle, none, clean, false, all/slots, 1.0, 0.0, 600, 3000]
-    - [full, none, clean, false, all/slots, 1.0, 0.0, 600, 3000]
-    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, 600, 6000]
-    - [full, object+photo+geo, clean, false, positions/keypoints, 1.0, 0.0, 600, 3000]
+    - [oracle, none, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 600, 3000]
+    - [full, none, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 600, 3000]
+    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 600, 6000]
+    - [full, object+photo+geo, clean, false, positions/keypoints, 1.0, 0.0, frozen, 96x128, 600, 3000]
   reproduce:
     - .venv/bin/python -m train -m +experiment=shift_oracle,shift_full
     - .venv/bin/python -m train -m +experiment=shift_all fit.steps=6000

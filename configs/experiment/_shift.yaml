@@ -37,3 +37,5 @@ results:
     reads: ${policy.vision.tokens}/${policy.vision.position_from}
     position_weight: ${policy.localization.position_weight}  # the 3-D position head's loss weight
     object_embedding: ${policy.localization.object_embedding_weight}  # paper 002's object embedding loss weight
+    text: ${policy.text.mode}  # the instruction's encoder: frozen MiniLM features or DoRA-adapted
+    image: ${env.height}x${env.width}  # the cameras' resolution in collect, fit and evaluation alike
