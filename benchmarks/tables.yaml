@@ -161,9 +161,12 @@
     hold 0.42 distractors of the target's colour on average against 0.13 for the successful ones (`all` 0.28 /
     0.17, `camera` 0.33 / 0.15), while same-shape distractors do not separate them (0.47 / 0.71): the policy
     finds the named colour and confuses the shape (a cube, cylinder or sphere of one colour is ~8 px wide in the
-    96x128 top camera). The lever aimed at that: paper 002's object embedding (`object_embedding 0.5`: a crop encoder
-    of the target, contrastive against the target slot's features, crops of two objects of one colour and two shapes
-    each other's negatives).
+    96x128 top camera). The first lever aimed at that, paper 002's object embedding (`object_embedding 0.5`: a crop
+    encoder of the target, contrastive against the target slot's features, so that crops of two objects of one
+    colour and two shapes are each other's negatives), did not move it: 28/22/22/23/24/17 of 50 against the
+    every-augmentation cell's 30/30/22/23/24/14 (`clean` -0.04 [-0.22, +0.15], `all` +0.06 [-0.12, +0.23]), and its
+    failures still sit on the same-colour layouts (0.36 against 0.14 on `clean`), their first estimate 10.6 cm off,
+    59 % on another object: a loss on the slot's features does not make the heat map pick the other shape.
 
 - name: shift_diagnosis
   results: shift
@@ -422,8 +425,16 @@
     off (41/50) change nothing measurable, and `all` is 3-6/50 in every cell: paper 003's TSA and BCA gains did not
     show on the focus ACT, whose FiLM layers already condition the heat maps on the instruction (that is where the
     grounding happens here, not in the encoder's attention). Defaults unchanged (frozen features, TSA and BCA on:
-    removing them buys no measured success and would change every other table's policy). The DoRA cell (paper
-    003's setting; ~1.4x the step time of the cached frozen features) is not run yet.
+    removing them buys no measured success and would change every other table's policy). The MiniLM fine-tuned
+    with DoRA (paper 003's setting) finished 44/50 on `clean` (+0.08 [-0.07, +0.23] against frozen) and 5/50 on
+    `all` (+0.04 [-0.08, +0.16]), at 39 samples/s against the frozen cells' 66-70 (1 thread each beside another
+    fit): the direction paper 003 reports, not separable from chance at 50 episodes, for 1.7x the step time; the main
+    job keeps the frozen features (its 25-minute budget), and the shift table measures DoRA with every augmentation
+    (`text dora`). Where the episodes fail (`scripts/diagnose_failures.py`, 50 `clean` episodes of each export with
+    `eval.localisation=true`): frozen, 10 failures whose first grasp estimate is 8.5 cm off (40 % nearer another
+    object) on layouts with 0.50 distractors of the target's colour (successes: 0.17); DoRA, 6 failures, 0.67 (0.18):
+    both find the colour and confuse the shape, DoRA on fewer layouts without a same-colour distractor (2 of ~38
+    against 5).
 
 - name: chunking
   history: true  # the ResNet-18 era: every cell 0/50, no claim of either paper tested
