@@ -79,7 +79,7 @@
     - {header: 'top px (all)', metric: 'loc_px:top', preset: all}
   order:
     views: [oracle, full, +masked, +crop, triplets]
-    augment: [none, object, photo+geo, object+photo+geo]
+    augment: [none, object, photo+geo, object+photo+geo, object+lookalikes+photo+geo]
     collect: [clean, randomised]
   planned:
     - [oracle, none, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 600, 3000]
@@ -100,8 +100,9 @@
     - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.5, frozen, 96x128, 600, 3000]
     - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, dora, 96x128, 600, 3000]
     - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 120x160, 600, 3000]
+    - [full, object+lookalikes+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 600, 3000]
   reproduce:
-    - .venv/bin/python -m train -m +experiment=shift_oracle,shift_full,shift_masked,shift_crop,shift_triplets,shift_object,shift_photo_geo,shift_all,shift_triplets_all,shift_all_robot,shift_randomised,shift_all_positions,shift_all_position_weight,shift_all_object_embedding,shift_all_dora,shift_all_image
+    - .venv/bin/python -m train -m +experiment=shift_oracle,shift_full,shift_masked,shift_crop,shift_triplets,shift_object,shift_photo_geo,shift_all,shift_triplets_all,shift_all_robot,shift_randomised,shift_all_positions,shift_all_position_weight,shift_all_object_embedding,shift_all_dora,shift_all_image,shift_all_lookalikes
     - .venv/bin/python -m train -m +experiment=shift_all fit.steps=6000
     - .venv/bin/python -m train -m +experiment=recipe
   notes: >-

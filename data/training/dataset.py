@@ -189,6 +189,12 @@ class ChunkDataset(torch.utils.data.Dataset):
         if self._segments:
             with_positions = cfg.focus and src.has(keys.GT_OBJECT_POSITIONS)
             self._targets = subtask_targets(src, self._segments, cols.episode_of, cols.subtask, with_positions)
+        if train and "lookalikes" in cfg.augment.ops and not (self._targets and any(self._targets.lookalikes)):
+            raise ConfigError(
+                f"{KEY}.augment.ops: lookalikes paints other objects in the target's colour and needs the objects' "
+                f"colour and shape in stage=segment's output; {src.root}'s sub-tasks have no object of another colour "
+                "and shape than their target"
+            )
         self._frames = FrameStore(src, self._cache_keys(), episodes, cols, cfg.cache)
         # camera -> (N, H, W) uint8 instance ids of every frame, from the segment masks (small: no colour).
         self._instances: dict[str, np.ndarray] = {}
@@ -323,7 +329,7 @@ class ChunkDataset(torch.utils.data.Dataset):
             if cam in self._instances:
                 instances = self._instances[cam][g]
                 if hwc:  # on the full frame, before a masked / crop view is cut from it
-                    pixels = augmenter.objects(pixels, instances, targets.relevant[sub])
+                    pixels = augmenter.objects(pixels, instances, targets.relevant[sub], targets.lookalikes[sub])
                 if self.cfg.focus:
                     # The slots' masks and, after them, the robot's: every view and augmentation moves them alike.
                     focus = focus_masks(instances, (*targets.objects[sub], keys.ROBOT_INSTANCE))

@@ -29,6 +29,10 @@ class SubtaskTargets:
     target_name: list[int]  # index into object_names, -1 where the target is unnamed
     object_names: list[str]
     positions: np.ndarray | None  # (N, 2, 3) float32 of the focus slots, or None
+    # Per sub-task, the other movable objects that `lookalikes` augmentation may paint in the target's colour: of
+    # another shape and another colour than the target (so the instruction still names exactly one object); empty
+    # where segment's objects carry no colour and shape.
+    lookalikes: list[list[int]]
 
 
 def subtask_targets(
@@ -43,6 +47,7 @@ def subtask_targets(
     objects: list[tuple[int, int]] = []
     relevant: list[list[int]] = []
     target_name: list[int] = []
+    lookalikes: list[list[int]] = []
     object_names: dict[str, int] = {}
     sub_of = np.empty(len(episode_of), np.int64)
     starts = np.flatnonzero(np.r_[True, episode_of[1:] != episode_of[:-1], True])
@@ -56,8 +61,25 @@ def subtask_targets(
             target_name.append(object_names.setdefault(name, len(object_names)) if informative else -1)
             objects.append((int(sub.target_id), int(sub.related_id)))
             relevant.append([int(i) for i in sub.relevant_ids] or [int(sub.target_id)])
+            lookalikes.append(_lookalikes(seg.objects, int(sub.target_id), relevant[-1]))
     positions = _slot_positions(source, episode_of, sub_of, objects) if with_positions else None
-    return SubtaskTargets(sub_of, objects, relevant, target_name, list(object_names), positions)
+    return SubtaskTargets(sub_of, objects, relevant, target_name, list(object_names), positions, lookalikes)
+
+
+def _lookalikes(scene: list[dict], target_id: int, relevant: list[int]) -> list[int]:
+    """The movable objects besides `relevant` whose shape and colour both differ from the target's."""
+    target = next((o for o in scene if int(o["instance_id"]) == target_id), None)
+    if target is None or not target.get("colour") or not target.get("shape"):
+        return []
+    return [
+        int(o["instance_id"])
+        for o in scene
+        if o.get("kind", "object") == "object"
+        and int(o["instance_id"]) not in relevant
+        and o.get("shape") and o.get("colour")
+        and o["shape"] != target["shape"]
+        and o["colour"] != target["colour"]
+    ]  # fmt: skip
 
 
 def _slot_positions(

@@ -10,6 +10,13 @@ order, each to a sample with probability `fit.data.augment.prob`):
     table        the table recoloured (random colour, often textured) with its shading and shadows kept
     distractors  the other objects recoloured, and up to `blobs` random blobs drawn on the table; a new colour is
                  never near the target's own hue (the instruction names it: "the red cube")
+    lookalikes   the other movable objects of another shape recoloured to the target's own colour (shading
+                 kept), so that the sample shows "the red cube" beside a red cylinder: the instruction's shape
+                 word must be read, not only its colour. Why: the failed episodes' first estimate lands on an
+                 object of the target's colour and another shape (scripts/diagnose_failures.py), and `background`
+                 / `distractors` remove such look-alikes from the samples they touch. The look-alikes survive
+                 `background` and `distractors` (they are kept and not recoloured away). Needs the objects' colour
+                 and shape in stage=segment's output (the tabletop's collect writes them).
     photometric  the whole frame's exposure, contrast, white balance and a smooth light gradient (every camera
                  of a sample the same light; identity-keeping: the relative colours of objects survive)
     geometric    per camera a small rotation, scale, shift and perspective (a re-mounted camera); the focus masks
@@ -35,8 +42,8 @@ import numpy as np
 from data.errors import ConfigError
 from data.keys import ROBOT_INSTANCE
 
-AUGMENT_OPS = ("background", "table", "distractors", "photometric", "geometric")
-OBJECT_OPS = ("background", "table", "distractors")  # these read the instance masks
+AUGMENT_OPS = ("background", "table", "distractors", "lookalikes", "photometric", "geometric")
+OBJECT_OPS = ("background", "table", "distractors", "lookalikes")  # these read the instance masks
 KEY = "fit.data.augment"
 # A new distractor / blob hue keeps at least this far (degrees) from the target's hue; below MIN_SATURATION the
 # target is grey / white / black and its "colour" is its lightness, so new colours are then saturated ones.
@@ -128,6 +135,15 @@ def _relative(lum: np.ndarray, where: np.ndarray) -> np.ndarray:
 def _hsv_colour(hue_deg: float, sat: float, val: float) -> np.ndarray:
     pixel = np.array([[[hue_deg, sat, val]]], np.float32)
     return cv2.cvtColor(pixel, cv2.COLOR_HSV2RGB)[0, 0] * 255.0
+
+
+def target_colour(image: np.ndarray, target: np.ndarray) -> np.ndarray | None:
+    """The target's mean colour (3,) float32 in 0..255, or None where it is not in view: recolour_objects paints
+    it scaled by each pixel's luminance relative to the painted object's mean, so a look-alike gets the target's
+    colour under its own shading."""
+    if not target.any():
+        return None
+    return image[target].astype(np.float32).mean(0)
 
 
 def target_hue(image: np.ndarray, target: np.ndarray) -> tuple[float, float] | None:
@@ -344,10 +360,12 @@ class SampleAugmenter:
         self._light = draw_light(self.cfg, rng) if "photometric" in self._on else None
         self._colours: dict[int, np.ndarray] = {}
         self._reference = None
+        self._target_rgb: np.ndarray | None = None
         if self._on & set(OBJECT_OPS):
             for frame, target in target_views:
                 if target.any():
                     self._reference = target_hue(frame.transpose(1, 2, 0), target)
+                    self._target_rgb = target_colour(frame.transpose(1, 2, 0), target)
                     break
 
     @property
@@ -355,12 +373,20 @@ class SampleAugmenter:
         """The operations drawn for the current sample."""
         return set(self._on)
 
-    def objects(self, hwc: np.ndarray, instances: np.ndarray, relevant_ids: list[int]) -> np.ndarray:
-        """hwc (H, W, 3) uint8 full view, instances (H, W) ids -> the frame after the object-level operations."""
+    def objects(
+        self, hwc: np.ndarray, instances: np.ndarray, relevant_ids: list[int], lookalike_ids: list[int] = ()
+    ) -> np.ndarray:
+        """hwc (H, W, 3) uint8 full view, instances (H, W) ids -> the frame after the object-level operations.
+        lookalike_ids: the objects `lookalikes` may paint in the target's colour (SubtaskTargets.lookalikes)."""
         on, rng, reference = self._on, self._rng, self._reference
         if not on & set(OBJECT_OPS):
             return hwc
-        keep = keep_mask(instances, relevant_ids)
+        lookalikes = list(lookalike_ids) if "lookalikes" in on and self._target_rgb is not None else []
+        keep = keep_mask(instances, [*relevant_ids, *lookalikes])
+        if lookalikes:
+            # Painted first: `background` then keeps them and `distractors` leaves them alone.
+            colours = {oid: self._target_rgb for oid in lookalikes}
+            hwc = recolour_objects(hwc, instances, lookalikes, rng, reference, colours)
         if "background" in on:
             hwc = replace_background(hwc, keep, rng)
         else:
@@ -368,7 +394,8 @@ class SampleAugmenter:
                 hwc = recolour_table(hwc, instances == 0, rng, reference)
             if "distractors" in on:
                 present = np.flatnonzero(np.bincount(instances.ravel(), minlength=ROBOT_INSTANCE + 1))
-                others = [int(i) for i in present if 0 < i < ROBOT_INSTANCE and i not in relevant_ids]
+                skip = {*relevant_ids, *lookalikes}
+                others = [int(i) for i in present if 0 < i < ROBOT_INSTANCE and i not in skip]
                 hwc = recolour_objects(hwc, instances, others, rng, reference, self._colours)
                 hwc = draw_blobs(hwc, instances == 0, rng, self.cfg.blobs, reference)
         return hwc

@@ -88,6 +88,27 @@ def test_new_distractor_colours_keep_away_from_the_target_hue():
     assert 3 in colours and not np.array_equal(out[instances == 3], image[instances == 3])
 
 
+def test_lookalikes_paint_the_named_objects_in_the_target_colour_and_survive_background_and_distractors():
+    image, instances = _scene()
+    target = instances == 1
+    for ops in (["lookalikes"], ["lookalikes", "background"], ["lookalikes", "distractors"]):
+        augmenter = SampleAugmenter(SampleAugmentConfig(ops=ops, prob=1.0))
+        augmenter.begin(np.random.default_rng(0), [(image.transpose(2, 0, 1), target)])
+        out = augmenter.objects(image.copy(), instances, [1], [3])
+        np.testing.assert_array_equal(out[target], image[target])  # the target itself is never touched
+        # The look-alike (a green object) now has the red target's colour under its own (flat) shading.
+        np.testing.assert_allclose(out[instances == 3].mean(0), image[target].mean(0), atol=1.5)
+        if ops == ["lookalikes"]:  # alone it changes nothing else
+            np.testing.assert_array_equal(out[instances != 3], image[instances != 3])
+    # Not drawn for this sample (prob 0), or no target in view: nothing is painted.
+    off = SampleAugmenter(SampleAugmentConfig(ops=["lookalikes"], prob=0.0))
+    off.begin(np.random.default_rng(0), [(image.transpose(2, 0, 1), target)])
+    np.testing.assert_array_equal(off.objects(image.copy(), instances, [1], [3]), image)
+    unseen = SampleAugmenter(SampleAugmentConfig(ops=["lookalikes"], prob=1.0))
+    unseen.begin(np.random.default_rng(0), [(image.transpose(2, 0, 1), np.zeros_like(target))])
+    np.testing.assert_array_equal(unseen.objects(image.copy(), instances, [1], [3]), image)
+
+
 def test_geometric_augmentation_moves_the_mask_and_the_image_together():
     image, instances = _scene()
     mask = (instances == 1).astype(np.uint8)
@@ -196,3 +217,37 @@ def test_object_level_augmentation_without_masks_is_refused_before_any_work(root
     cfg = TrainingSetConfig(chunk_size=8, augment=SampleAugmentConfig(ops=["photometric", "geometric"]))
     train, _ = train_val_datasets(roots["collect"], COLLECT_ID, cfg)
     assert train[0][keys.image_key("top")].shape == (3, 48, 64)
+
+
+def test_lookalikes_are_the_objects_of_another_shape_and_colour_and_need_them_in_the_segment_output(roots, tmp_path):
+    import json
+    import shutil
+
+    from data.segment.layout import read_segments
+
+    ds = _dataset(roots, ops=["lookalikes"], prob=1.0)
+    targets = ds._targets
+    scenes = {s.episode_index: s for s in read_segments(roots["segment"])}
+    found = 0
+    for j, (target_id, _) in enumerate(targets.objects):
+        episode = int(ds.columns.episode_of[np.flatnonzero(targets.sub_of == j)[0]])
+        objects = {int(o["instance_id"]): o for o in scenes[episode].objects}
+        target = objects[target_id]
+        for oid, o in objects.items():
+            other = o["kind"] == "object" and oid not in targets.relevant[j]
+            unlike = o["shape"] != target["shape"] and o["colour"] != target["colour"]
+            assert (oid in targets.lookalikes[j]) == (other and unlike), (j, o["name"], target["name"])
+        found += len(targets.lookalikes[j])
+    assert found > 0
+    # Segment output whose objects carry names only (as a foreign dataset's might): refused before any work.
+    bare = tmp_path / "segment"
+    shutil.copytree(roots["segment"], bare)
+    lines = []
+    for line in (bare / "segments.jsonl").read_text().splitlines():
+        episode = json.loads(line)
+        episode["objects"] = [{k: v for k, v in o.items() if k not in ("colour", "shape")} for o in episode["objects"]]
+        lines.append(json.dumps(episode))
+    (bare / "segments.jsonl").write_text("\n".join(lines) + "\n")
+    cfg = TrainingSetConfig(chunk_size=8, views="full", shift_pad=0, augment=SampleAugmentConfig(ops=["lookalikes"]))
+    with pytest.raises(ConfigError, match="lookalikes paints other objects in the target's colour and needs"):
+        ChunkDataset(roots["collect"], COLLECT_ID, cfg, [0, 1], train=True, segments=bare)
