@@ -167,7 +167,16 @@
     colour and two shapes are each other's negatives), did not move it: 28/22/22/23/24/17 of 50 against the
     every-augmentation cell's 30/30/22/23/24/14 (`clean` -0.04 [-0.22, +0.15], `all` +0.06 [-0.12, +0.23]), and its
     failures still sit on the same-colour layouts (0.36 against 0.14 on `clean`), their first estimate 10.6 cm off,
-    59 % on another object: a loss on the slot's features does not make the heat map pick the other shape.
+    59 % on another object: a loss on the slot's features does not make the heat map pick the other shape. Nor did
+    the two other levers on the same data and budget: DoRA-adapted text features (`text dora`: 25/24/23/21/23/10,
+    `clean` -0.10 [-0.28, +0.09], `all` -0.08 [-0.24, +0.09]) and 120x160 cameras in collect, fit and evaluation
+    (`image 120x160`, objects ~10 px instead of ~8: 23/22/18/22/18/12, `clean` -0.14 [-0.32, +0.05]); in both the
+    failed layouts still hold about three times the same-colour distractors of the successful ones (0.36-0.37
+    against 0.09-0.12 on `clean`). What none of these cells changes is their training data: `background` and
+    `distractors` (in every one of them) remove or recolour the same-colour look-alikes from the half of the samples
+    they touch, so the training can be passed by colour alone. The lever built for that and not yet measured:
+    `lookalikes` (the other objects of another shape and colour painted in the target's colour, kept through
+    `background` and `distractors`; `+experiment=shift_all_lookalikes`).
 
 - name: shift_diagnosis
   results: shift
