@@ -140,7 +140,8 @@ def test_bad_fill_is_named(segment_root, tmp_path):
 @pytest.mark.slow
 def test_cli_collect_segment_triplets(tmp_path, train_cli):
     def run(*args):
-        proc = train_cli(*args, f"workdir={tmp_path}")
+        # In tmp_path, as the other CLI tests: stage=export publishes to ./checkpoints/<name>, never the repo's.
+        proc = train_cli(*args, f"workdir={tmp_path}", cwd=tmp_path)
         assert proc.returncode == 0, proc.stderr[-3000:]
         return proc
 
