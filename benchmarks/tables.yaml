@@ -174,9 +174,12 @@
     failed layouts still hold about three times the same-colour distractors of the successful ones (0.36-0.37
     against 0.09-0.12 on `clean`). What none of these cells changes is their training data: `background` and
     `distractors` (in every one of them) remove or recolour the same-colour look-alikes from the half of the samples
-    they touch, so the training can be passed by colour alone. The lever built for that and not yet measured:
-    `lookalikes` (the other objects of another shape and colour painted in the target's colour, kept through
-    `background` and `distractors`; `+experiment=shift_all_lookalikes`).
+    they touch, so the training can be passed by colour alone. The lever built for that, `lookalikes` (the other
+    objects of another shape and colour painted in the target's colour on half the samples, kept through
+    `background` and `distractors`; `+experiment=shift_all_lookalikes`), narrows the gap (failed layouts 0.29
+    same-colour distractors against 0.18) but makes the task harder to learn at this budget: 22/23/18/22/17/9
+    (`clean` -0.16 [-0.34, +0.03], `all` -0.10 [-0.26, +0.07]; rollouts 3/20 -> 5/20 clean at steps 1000-2000
+    against 9-11/20 for the other cells), so 3000 steps is no verdict on it; it needs the longer budget.
 
 - name: shift_diagnosis
   results: shift
