@@ -28,20 +28,21 @@ def _median(values: list[float]) -> float | None:
     return float(np.median(values)) if values else None
 
 
-def _look_alikes(task: str, n_distractors: int, preset: str, seeds: dict[int, int]) -> dict[int, tuple[int, int]]:
-    """episode -> (distractors of the first target's colour, of its shape) on that episode's layout."""
+def _look_alikes(task: str, n_distractors: int, seeds: set[int]) -> dict[int, tuple[int, int]]:
+    """seed -> (distractors of the first target's colour, of its shape) on that seed's layout. The layout is the
+    same under every preset (paired layouts; a preset's decoys are not task objects), so it is drawn once."""
     from data.sim import TabletopEnv
 
-    env = TabletopEnv(task=task, n_distractors=n_distractors, shift=preset, render_masks=False)
+    env = TabletopEnv(task=task, n_distractors=n_distractors, shift="clean", render_masks=False)
     out = {}
     try:
-        for episode, seed in seeds.items():
+        for seed in sorted(seeds):
             env.reset(seed=seed)
             target_id = env.task_spec.subtasks[0].objects[0]
             target = next(o for o in env.objects if o.instance_id == target_id)
             others = [o for o in env.objects if o.role == "distractor" and o.kind == "object"]
             colour = sum(o.colour == target.colour for o in others)
-            out[episode] = (colour, sum(o.shape == target.shape for o in others))
+            out[seed] = (colour, sum(o.shape == target.shape for o in others))
     finally:
         env.close()
     return out
@@ -76,14 +77,14 @@ def failure_breakdown(eval_dir: Path, kind: str = "grasp") -> dict[str, dict[str
         if record.get("kind") == kind and record["cm"][0] is not None and record.get("other_cm", [None])[0] is not None:
             calls[(record["preset"], record["episode"])].append(record)
     episodes = [json.loads(line) for line in (eval_dir / "episodes.jsonl").read_text().splitlines()]
+    look = _look_alikes(env["task"], env["n_distractors"], {e["seed"] for e in episodes})
     out: dict[str, dict[str, Any]] = {}
     for preset in dict.fromkeys(e["preset"] for e in episodes):
         mine = [e for e in episodes if e["preset"] == preset]
-        look = _look_alikes(env["task"], env["n_distractors"], preset, {e["episode"]: e["seed"] for e in mine})
         out[preset] = {
             outcome: _stats(
                 [sorted(calls[(preset, e["episode"])], key=lambda r: r["t"]) for e in mine if e["success"] == ok],
-                [look[e["episode"]] for e in mine if e["success"] == ok],
+                [look[e["seed"]] for e in mine if e["success"] == ok],
             )
             for outcome, ok in (("success", True), ("failure", False))
         }

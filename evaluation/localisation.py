@@ -112,9 +112,11 @@ def localisation_record(
     positions = np.asarray(positions, dtype=np.float64)
     other_cm: list[float | None] = []
     for k, oid in enumerate(ids):
-        others = np.delete(positions, oid - 1, axis=0) if oid > 0 else positions[:0]
-        distances = np.linalg.norm(others - focus["positions"][k], axis=1) * 100
-        other_cm.append(float(distances.min()) if oid > 0 and len(distances) else None)
+        others = np.delete(positions, oid - 1, axis=0) if oid > 0 else None
+        other_cm.append(
+            None if others is None or not len(others)
+            else float(np.linalg.norm(others - focus["positions"][k], axis=1).min() * 100)
+        )  # fmt: skip
     ee_cm = [
         float(np.linalg.norm(np.asarray(ee, dtype=np.float64)[:3] - positions[oid - 1]) * 100)
         if oid > 0 and ee is not None
@@ -163,6 +165,12 @@ def localisation_summary(records: list[dict[str, Any]]) -> dict[str, Any]:
     }  # fmt: skip
 
 
+def _wrong_object(record: dict[str, Any]) -> bool:
+    """The target slot's estimate lies nearer another object than the target (False with no other object)."""
+    other = record.get("other_cm", [None])[0]
+    return other is not None and other < record["cm"][0]
+
+
 def _tail(records: list[dict[str, Any]], cameras: list[str]) -> dict[str, Any]:
     """Where the target slot's 3-D misses fall: per gripper stage (GRIPPER_STAGES_CM) the calls' share, median and
     lost share, and of the lost calls the share that picked another object (nearer another object than its own)
@@ -175,7 +183,7 @@ def _tail(records: list[dict[str, Any]], cameras: list[str]) -> dict[str, Any]:
         out[name] = {
             **_pool([r["cm"][0] for r in stage], LOST_CM),
             "share": len(stage) / len(rows) if rows else None,
-            "lost_wrong_object": sum(r["other_cm"][0] < r["cm"][0] for r in lost) / len(lost) if lost else None,
+            "lost_wrong_object": sum(_wrong_object(r) for r in lost) / len(lost) if lost else None,
             "lost_seen_by": {
                 cam: sum(r["px"].get(cam, [None])[0] is not None for r in lost) / len(lost) if lost else None
                 for cam in cameras

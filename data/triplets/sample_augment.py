@@ -365,7 +365,8 @@ class SampleAugmenter:
             for frame, target in target_views:
                 if target.any():
                     self._reference = target_hue(frame.transpose(1, 2, 0), target)
-                    self._target_rgb = target_colour(frame.transpose(1, 2, 0), target)
+                    if "lookalikes" in self._on:
+                        self._target_rgb = target_colour(frame.transpose(1, 2, 0), target)
                     break
 
     @property

@@ -83,7 +83,6 @@ class VisionConfig:
     position_from: str = "slots"
 
 
-
 def _default_text() -> TextEncoderConfig:
     # Offline-safe default: no text. GPU configs name the SigLIP2 text tower and mode="dora".
     return TextEncoderConfig(name_or_path=None, mode="none")
