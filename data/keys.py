@@ -70,11 +70,21 @@ FOCUS_OBJECT_CROP_VALID = "focus.object_crop_valid"
 # () int64: which object the target is, by name (index into the training set's names; -1 unknown): crops of the same
 # object are not one another's negatives in the embedding's contrastive loss.
 FOCUS_OBJECT_NAME = "focus.object_name"
+# str: a referral of a training sample (fit.data.referral; training only): its sub-task's instruction with the target's
+# name replaced by another movable object's of the scene ("" where the sample has none), whose masks are in
+# `focus.referral.<camera>`.
+FOCUS_REFERRAL_TASK = "focus.referral_task"
 
 
 def focus_mask_key(camera: str) -> str:
     """``focus.masks.<camera>``: (K, H, W) uint8 {0, 1}, pixels of slot k's object in that camera's frame."""
     return f"{FOCUS_PREFIX}.masks.{camera}"
+
+
+def focus_referral_key(camera: str) -> str:
+    """``focus.referral.<camera>``: (K, H, W) uint8 {0, 1}, like ``focus.masks.<camera>`` for the sample's referral
+    (slot 0: the object it names instead of the target; slot 1: the sub-task's related object); zeros without one."""
+    return f"{FOCUS_PREFIX}.referral.{camera}"
 
 
 def focus_robot_key(camera: str) -> str:

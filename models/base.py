@@ -23,8 +23,8 @@ from typing import TYPE_CHECKING, Any, ClassVar
 import torch
 from torch import Tensor, nn
 
-from data.keys import ACTION, ACTION_IS_PAD, OBS_STATE, TASK, image_key
-from models.common.localization import localization_terms
+from data.keys import ACTION, ACTION_IS_PAD, FOCUS_REFERRAL_TASK, OBS_STATE, TASK, image_key
+from models.common.localization import localization_terms, referral_terms
 from models.common.mask_head import mask_loss
 from models.common.nested import from_mapping
 from models.common.normalize import Normalizer
@@ -255,7 +255,22 @@ class Policy(nn.Module, abc.ABC):
             c.localization, batch, aux, c.cameras, self.device, encoder, normalize_image
         )
         metrics.update(loc_metrics)
+        if FOCUS_REFERRAL_TASK in batch:
+            images = [normalize_image(batch[image_key(cam)].to(self.device)) for cam in c.cameras]
+            ref, ref_metrics = referral_terms(
+                c.localization, batch, c.cameras, self.device, encoder, images, self.focus_condition
+            )
+            if ref is not None:
+                loc = loc + ref
+                metrics.update(ref_metrics)
         return loss + loc
+
+    def focus_condition(self, texts: list[str]) -> Tensor:
+        """(B, cond_dim): what this policy's focus backbone is conditioned on for these B instructions, through the
+        same text path as the instruction it acts on (for a referral's heat maps, fit.data.referral)."""
+        raise ValueError(
+            f"policy {self.name!r} does not train on referrals (fit.data.referral); set fit.data.referral=0"
+        )
 
     # ---- outputs --------------------------------------------------------------------------------------------
 

@@ -39,3 +39,4 @@ results:
     object_embedding: ${policy.localization.object_embedding_weight}  # paper 002's object embedding loss weight
     text: ${policy.text.mode}  # the instruction's encoder: frozen MiniLM features or DoRA-adapted
     image: ${env.height}x${env.width}  # the cameras' resolution in collect, fit and evaluation alike
+    referral: ${fit.data.referral}  # the share of samples that also learn to find an object named instead (fit.data)

@@ -79,3 +79,5 @@ localization:
   # Paper 002 §3.2's object embedding as a training signal (a crop encoder, contrastive against the target slot);
   # 0 = off, no encoder built (README, table 0, for what it does)
   object_embedding_weight: 0.0
+  # The heat maps' loss on fit.data.referral's samples (another object named instead of the target), x weight
+  referral_weight: 1.0

@@ -44,6 +44,13 @@ class TrainingSetConfig:
     # Per-sample appearance and geometry augmentation of training samples (data/triplets/sample_augment.py; issue
     # 25): the operations in `augment.ops` (background, table, distractors need stage=segment's masks). Empty = off.
     augment: SampleAugmentConfig = field(default_factory=SampleAugmentConfig)
+    # Beyond both papers (issue 25): the share of full-view training samples that also carry a referral, the
+    # sub-task's instruction naming another movable object of the scene instead of its target, with that object's
+    # masks (keys.FOCUS_REFERRAL_TASK, focus_referral_key). A focus policy's backbone then also learns to find the
+    # object a referral names (policy.localization.referral_weight), on the same pixels: a demonstration shows one
+    # target per layout, from which the backbone learned to follow the named colour and the gripper, not the shape
+    # (scripts/diagnose_failures.py). 0 = off. Needs stage=segment's masks and named objects.
+    referral: float = 0.0
 
 
 def validate_training_set(cfg: TrainingSetConfig) -> None:
@@ -65,6 +72,9 @@ def validate_training_set(cfg: TrainingSetConfig) -> None:
     if cfg.pad_at not in PAD_AT:
         raise ConfigError(f"{KEY}.pad_at='{cfg.pad_at}' is not valid; allowed: {', '.join(PAD_AT)}")
     check_shift_pad_setting(cfg.shift_pad)
+    r = cfg.referral
+    if isinstance(r, bool) or not isinstance(r, int | float) or not 0 <= r <= 1:
+        raise ConfigError(f"{KEY}.referral={r!r} is out of range; allowed: a number in [0, 1] (0 = off)")
     validate_sample_augment(cfg.augment)
 
 

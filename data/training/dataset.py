@@ -60,6 +60,7 @@ from data.triplets.sample_augment import OBJECT_OPS, SampleAugmenter
 
 VIEW_INDEX = "view_index"
 AUGMENT_STREAM = 1  # the augmentation's random stream of a sample, apart from the random shift's
+REFERRAL_STREAM = 2  # the referral's draw (fit.data.referral)
 EPISODE_INDEX = "episode_index"
 
 
@@ -195,6 +196,12 @@ class ChunkDataset(torch.utils.data.Dataset):
                 f"colour and shape in stage=segment's output; {src.root}'s sub-tasks have no object of another colour "
                 "and shape than their target"
             )
+        self._referral = float(cfg.referral) if train and cfg.focus else 0.0
+        if self._referral > 0 and not (self._mask_cameras and self._targets and any(self._targets.referrals)):
+            raise ConfigError(
+                f"{KEY}.referral={cfg.referral}: a referral names another movable object of the scene and needs "
+                f"stage=segment's masks and named objects in the instructions; {src.root}'s sub-tasks have none"
+            )
         self._frames = FrameStore(src, self._cache_keys(), episodes, cols, cfg.cache)
         # camera -> (N, H, W) uint8 instance ids of every frame, from the segment masks (small: no colour).
         self._instances: dict[str, np.ndarray] = {}
@@ -296,6 +303,17 @@ class ChunkDataset(torch.utils.data.Dataset):
         return i, self._views[-1]
 
     # ------------------------------------------------------------------ samples
+    def _draw_referral(self, sub: int, i: int) -> tuple[int, str] | None:
+        """(object id, instruction) of sample i's referral, or None: with probability fit.data.referral, one of the
+        sub-task's other named movable objects, uniformly; a function of (seed, epoch, i) like every other draw."""
+        choices = self._targets.referrals[sub] if self._targets is not None and sub >= 0 else []
+        if not choices:
+            return None
+        rng = np.random.default_rng([self.seed, int(self._epoch), i, REFERRAL_STREAM])
+        if rng.random() >= self._referral:
+            return None
+        return choices[int(rng.integers(len(choices)))]
+
     def __len__(self) -> int:
         return self.columns.n_frames * (len(self._views) if self._mode == "all" else 1)
 
@@ -312,6 +330,9 @@ class ChunkDataset(torch.utils.data.Dataset):
         rng = np.random.default_rng([self.seed, int(self._epoch), i]) if shift else None
         sub = int(targets.sub_of[g]) if targets is not None else -1
         augmenter = self._augmenter
+        # A referral (fit.data.referral): on full views only, as the masked and crop views keep the target's objects.
+        referral = self._draw_referral(sub, i) if self._referral > 0 and view == 0 else None
+        kept = [] if referral is None else [referral[0]]
         if augmenter is not None:
             target = targets.objects[sub][0] if targets is not None else 0
             seen = [(self._frames.frame(self._view_keys[c][0], g), self._instances[c][g] == target)
@@ -328,11 +349,14 @@ class ChunkDataset(torch.utils.data.Dataset):
             focus = None
             if cam in self._instances:
                 instances = self._instances[cam][g]
-                if hwc:  # on the full frame, before a masked / crop view is cut from it
-                    pixels = augmenter.objects(pixels, instances, targets.relevant[sub], targets.lookalikes[sub])
+                if hwc:  # on the full frame, before a masked / crop view is cut from it; a referral's object is kept
+                    lookalikes = [o for o in targets.lookalikes[sub] if o not in kept]
+                    pixels = augmenter.objects(pixels, instances, [*targets.relevant[sub], *kept], lookalikes)
                 if self.cfg.focus:
-                    # The slots' masks and, after them, the robot's: every view and augmentation moves them alike.
-                    focus = focus_masks(instances, (*targets.objects[sub], keys.ROBOT_INSTANCE))
+                    # The slots' masks, the referral's (when the set draws them) and, last, the robot's: every view and
+                    # augmentation moves them alike.
+                    referred = () if not self._referral else (kept[0] if kept else 0, targets.objects[sub][1])
+                    focus = focus_masks(instances, (*targets.objects[sub], *referred, keys.ROBOT_INSTANCE))
                 if focus is not None and crop is None:
                     crop = object_crop(pixels if not hwc else pixels.transpose(2, 0, 1), focus[0])
                 pixels, focus = view_of_frame(pixels, instances, targets.relevant[sub], VIEWS[view], focus, hwc)
@@ -342,7 +366,11 @@ class ChunkDataset(torch.utils.data.Dataset):
             arrays = random_shift([pixels] if focus is None else [pixels, focus], shift, rng)
             sample[keys.image_key(cam)] = torch.from_numpy(arrays[0])
             if focus is not None:
-                sample[keys.focus_mask_key(cam)] = torch.from_numpy(np.ascontiguousarray(arrays[1][:-1]))
+                k = len(targets.objects[sub])
+                sample[keys.focus_mask_key(cam)] = torch.from_numpy(np.ascontiguousarray(arrays[1][:k]))
+                if self._referral:
+                    referral_masks = arrays[1][k : 2 * k] if kept else np.zeros_like(arrays[1][:k])
+                    sample[keys.focus_referral_key(cam)] = torch.from_numpy(np.ascontiguousarray(referral_masks))
                 sample[keys.focus_robot_key(cam)] = torch.from_numpy(np.ascontiguousarray(arrays[1][-1:]))
         if targets is not None and targets.positions is not None:
             sample[keys.FOCUS_POSITIONS] = torch.from_numpy(targets.positions[g].copy())
@@ -353,6 +381,8 @@ class ChunkDataset(torch.utils.data.Dataset):
                 sample[keys.FOCUS_OBJECT_CROP] = torch.from_numpy(crop if crop is not None else blank)
                 sample[keys.FOCUS_OBJECT_CROP_VALID] = torch.tensor(crop is not None)
                 sample[keys.FOCUS_OBJECT_NAME] = torch.tensor(targets.target_name[sub], dtype=torch.int64)
+        if self._referral:
+            sample[keys.FOCUS_REFERRAL_TASK] = referral[1] if referral is not None else ""
         c, k = int(cols.chunk_at[g]), self.cfg.chunk_size
         task = int(cols.task_index[g])
         sample[VIEW_INDEX] = torch.tensor(view, dtype=torch.int64)

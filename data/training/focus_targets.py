@@ -33,6 +33,10 @@ class SubtaskTargets:
     # another shape and another colour than the target (so the instruction still names exactly one object); empty
     # where segment's objects carry no colour and shape.
     lookalikes: list[list[int]]
+    # Per sub-task, what `fit.data.referral` may name instead of its target: (instance id, instruction) for every other
+    # movable object with a name of its own in the scene, the instruction being the sub-task's with the target's name
+    # replaced by that object's; empty where the instruction does not contain the target's name.
+    referrals: list[list[tuple[int, str]]]
 
 
 def subtask_targets(
@@ -48,6 +52,7 @@ def subtask_targets(
     relevant: list[list[int]] = []
     target_name: list[int] = []
     lookalikes: list[list[int]] = []
+    referrals: list[list[tuple[int, str]]] = []
     object_names: dict[str, int] = {}
     sub_of = np.empty(len(episode_of), np.int64)
     starts = np.flatnonzero(np.r_[True, episode_of[1:] != episode_of[:-1], True])
@@ -62,8 +67,29 @@ def subtask_targets(
             objects.append((int(sub.target_id), int(sub.related_id)))
             relevant.append([int(i) for i in sub.relevant_ids] or [int(sub.target_id)])
             lookalikes.append(_lookalikes(seg.objects, int(sub.target_id), relevant[-1]))
+            referrals.append(_referrals(seg.objects, sub.target_id, sub.related_id, sub.instruction))
     positions = _slot_positions(source, episode_of, sub_of, objects) if with_positions else None
-    return SubtaskTargets(sub_of, objects, relevant, target_name, list(object_names), positions, lookalikes)
+    return SubtaskTargets(
+        sub_of, objects, relevant, target_name, list(object_names), positions, lookalikes, referrals
+    )
+
+
+def _referrals(scene: list[dict], target_id: int, related_id: int, instruction: str) -> list[tuple[int, str]]:
+    """(id, instruction naming it) for the scene's other movable objects; a name that two objects share would make
+    the referral ambiguous, and an unnamed object ("object 3") says nothing, so neither is named."""
+    names = [str(o.get("name", "")) for o in scene]
+    target = next((o for o in scene if int(o["instance_id"]) == int(target_id)), None)
+    name = str(target.get("name", "")) if target is not None else ""
+    if not name or is_unnamed({"name": name}) or name not in instruction:
+        return []
+    return [
+        (int(o["instance_id"]), instruction.replace(name, str(o["name"])))
+        for o in scene
+        if o.get("kind", "object") == "object"
+        and int(o["instance_id"]) not in (int(target_id), int(related_id))
+        and o.get("name") and not is_unnamed(o)
+        and names.count(str(o["name"])) == 1 and str(o["name"]) != name
+    ]  # fmt: skip
 
 
 def _lookalikes(scene: list[dict], target_id: int, relevant: list[int]) -> list[int]:

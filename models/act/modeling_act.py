@@ -351,6 +351,13 @@ class ActPolicy(Policy):
         metrics["loss"] = loss.item()
         return loss, metrics
 
+    def focus_condition(self, texts: list[str]) -> Tensor:
+        """The FiLM condition ActModel gives the focus backbone: the mean of the instruction's text tokens."""
+        if self.model.text is None:
+            raise ValueError("fit.data.referral needs a policy that reads its instruction (policy.text.mode != none)")
+        txt, txt_pad = self.model.text(texts)
+        return masked_mean(txt, txt_pad)
+
     @torch.no_grad()
     def predict_action_chunk(self, batch: dict) -> dict[str, Tensor]:
         """{"action": (B, k, D) unnormalised, "valid_prob": (B, k)} with z = 0. Call `eval()` first."""

@@ -297,6 +297,14 @@ class FocusEncoder(nn.Module):
         `fit.lr` with the rest of the policy."""
         return []
 
+    def focus_maps(self, images: list[Tensor], cond: Tensor | None) -> dict[str, Tensor]:
+        """The backbone's dict over every camera's images (camera-major), each conditioned on cond and its camera:
+        the heat maps alone, e.g. for an instruction other than the one the policy acts on (a referral)."""
+        n_cam, b = len(images), images[0].shape[0]
+        camera = self.camera_embed.weight[:, None, :].expand(n_cam, b, -1)
+        film = camera + self.cond_proj(cond.to(camera.dtype))[None] if cond is not None else camera
+        return self.backbone(torch.cat(images, dim=0), film.reshape(n_cam * b, -1))
+
     def forward(
         self,
         images: list[Tensor],
@@ -309,9 +317,7 @@ class FocusEncoder(nn.Module):
         position tokens are made from it instead of the estimate (training only; the caller passes 0 otherwise).
         state: (B, state_dim) normalised robot state, required when the encoder was built with state_dim > 0."""
         n_cam, b, k = len(images), images[0].shape[0], len(FOCUS_SLOTS)
-        camera = self.camera_embed.weight[:, None, :].expand(n_cam, b, -1)
-        film = camera + self.cond_proj(cond.to(camera.dtype))[None] if cond is not None else camera
-        out = self.backbone(torch.cat(images, dim=0), film.reshape(n_cam * b, -1))
+        out = self.focus_maps(images, cond)
         n = out["tokens"].shape[1]
         tokens = out["tokens"].view(n_cam, b, n, -1) + self.camera_embed.weight[:, None, None, :]
         tokens = tokens.permute(1, 0, 2, 3).reshape(b, n_cam * n, -1)  # camera-major

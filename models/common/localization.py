@@ -23,7 +23,9 @@ from data.keys import (
     FOCUS_OBJECT_NAME,
     FOCUS_POSITIONS,
     FOCUS_PRESENT,
+    FOCUS_REFERRAL_TASK,
     focus_mask_key,
+    focus_referral_key,
     focus_robot_key,
 )
 from models.common.focus import POSITION_SCALE, FocusEncoder, pixel_coordinates
@@ -49,13 +51,17 @@ class LocalizationConfig:
     # crops in the batch (supervised contrastive, crops of the same named object are positives). 0 = off (no
     # encoder is built). See README, results table 0, for whether it helps.
     object_embedding_weight: float = 0.0
+    # The heat maps' loss on the referrals a training set draws (fit.data.referral: another object of the scene named
+    # instead of the target; one more backbone pass over those samples), as a multiple of `weight`. Off while the
+    # data carry no referrals.
+    referral_weight: float = 1.0
 
     def errors(self) -> list[str]:
         out = []
-        weights = (self.weight, self.position_weight, self.object_embedding_weight)
+        weights = (self.weight, self.position_weight, self.object_embedding_weight, self.referral_weight)
         if not all(w >= 0 for w in weights):
             out.append(
-                "localization.weight, position_weight and object_embedding_weight must be >= 0, got "
+                "localization.weight, position_weight, object_embedding_weight and referral_weight must be >= 0, got "
                 + ", ".join(str(w) for w in weights)
             )
         return out
@@ -127,6 +133,58 @@ def localization_loss(out: dict[str, Tensor], masks: Tensor) -> tuple[Tensor, di
     return loss, metrics
 
 
+def _slot_loss(
+    focus: dict[str, Tensor], batch: Mapping[str, Any], mask_keys: list[str], cameras: list[str], device,
+    rows: Tensor | None = None,
+) -> tuple[Tensor, dict[str, float]]:
+    """localization_loss of a backbone output against the batch's masks under `mask_keys` (one per camera), with the
+    robot's where the backbone has a robot slot; rows: the batch rows `focus` was computed on (None = all)."""
+
+    def gather(key: str) -> Tensor:
+        t = batch[key].to(device)
+        return t if rows is None else t[rows]
+
+    masks = torch.cat([gather(k) for k in mask_keys], dim=0)  # camera-major, like the images
+    if focus["heat_logits"].shape[1] > masks.shape[1]:  # a robot slot (vision.robot_slot)
+        robot_keys = [focus_robot_key(cam) for cam in cameras]
+        if all(k in batch for k in robot_keys):
+            robot = torch.cat([gather(k) for k in robot_keys], dim=0)
+            masks = torch.cat([masks, robot.to(masks.dtype)], dim=1)
+        else:  # no robot masks in this data: the object slots alone are supervised
+            k = masks.shape[1]
+            focus = {**focus, **{n: focus[n][:, :k] for n in ("heat_logits", "keypoints", "visibility_logits")}}
+    return localization_loss(focus, masks)
+
+
+def referral_terms(
+    cfg: LocalizationConfig,
+    batch: Mapping[str, Any],
+    cameras: list[str],
+    device,
+    encoder: FocusEncoder,
+    images: list[Tensor],
+    condition: Callable[[list[str]], Tensor],
+) -> tuple[Tensor | None, dict[str, float]]:
+    """The heat maps' loss on the batch's referrals (fit.data.referral), weighted by cfg.weight * referral_weight:
+    the backbone runs once more on the samples that carry one, conditioned on the referral's instruction
+    (`condition`: B' instructions -> (B', cond_dim), the policy's own text path), against its masks. images: the
+    policy's normalised camera images of the whole batch. (None, {}) without referrals or with the weight at 0."""
+    referral_keys = [focus_referral_key(cam) for cam in cameras]
+    if cfg.weight * cfg.referral_weight <= 0 or FOCUS_REFERRAL_TASK not in batch:
+        return None, {}
+    if not all(k in batch for k in referral_keys):
+        return None, {}
+    texts = list(batch[FOCUS_REFERRAL_TASK])
+    picked = [i for i, t in enumerate(texts) if t]
+    if not picked:
+        return None, {}
+    rows = torch.tensor(picked, device=device)
+    out = encoder.focus_maps([img[rows] for img in images], condition([texts[i] for i in picked]))
+    loc, metrics = _slot_loss(out, batch, referral_keys, cameras, device, rows)
+    named = {"loc_ref_ce": metrics["loc_ce"], "loc_ref_px": metrics["loc_px"]}
+    return cfg.weight * cfg.referral_weight * loc, named
+
+
 def localization_terms(
     cfg: LocalizationConfig,
     batch: Mapping[str, Any],
@@ -143,17 +201,7 @@ def localization_terms(
     metrics: dict[str, float] = {}
     mask_keys = [focus_mask_key(cam) for cam in cameras]
     if cfg.weight > 0 and all(k in batch for k in mask_keys):
-        masks = torch.cat([batch[k].to(device) for k in mask_keys], dim=0)  # camera-major, like the images
-        focus = aux["focus"]
-        if focus["heat_logits"].shape[1] > masks.shape[1]:  # a robot slot (vision.robot_slot)
-            robot_keys = [focus_robot_key(cam) for cam in cameras]
-            if all(k in batch for k in robot_keys):
-                robot = torch.cat([batch[k].to(device) for k in robot_keys], dim=0)
-                masks = torch.cat([masks, robot.to(masks.dtype)], dim=1)
-            else:  # no robot masks in this data: the object slots alone are supervised
-                k = masks.shape[1]
-                focus = {**focus, **{n: focus[n][:, :k] for n in ("heat_logits", "keypoints", "visibility_logits")}}
-        loc, metrics = localization_loss(focus, masks)
+        loc, metrics = _slot_loss(aux["focus"], batch, mask_keys, cameras, device)
         loss = loss + cfg.weight * loc
     if cfg.position_weight > 0 and FOCUS_POSITIONS in batch and FOCUS_PRESENT in batch:
         pos_l1 = position_loss(aux["positions"], batch[FOCUS_POSITIONS].to(device), batch[FOCUS_PRESENT].to(device))
@@ -179,4 +227,5 @@ __all__ = [
     "mask_targets",
     "object_embedding_loss",
     "position_loss",
+    "referral_terms",
 ]

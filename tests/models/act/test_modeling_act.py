@@ -192,3 +192,35 @@ def test_focus_act_trains_its_localisation_and_the_position_teacher_needs_positi
     policy.eval()
     out = policy.predict_action_chunk(episodes.batch(FRAMES, seed=0))
     assert out["action"].shape == (4, 8, 3)
+
+
+def test_referrals_train_the_heat_maps_on_the_named_object_under_its_own_instruction(make_config, episodes):
+    from data.keys import FOCUS_REFERRAL_TASK, focus_referral_key
+
+    focus = {"backbone": "focus", "channels": 16, "map_pool": 4, "position_teacher": 0.0}
+    policy = _policy(make_config, episodes, text=True, vision=focus, localization={"enabled": True}).train()
+    batch = _focus_batch(episodes.batch(FRAMES, seed=0))
+    b = batch[ACTION].shape[0]
+    referral = torch.zeros(b, 2, 64, 64, dtype=torch.uint8)
+    referral[:, 0, 40:50, 40:50] = 1
+    with_referral = {**batch, FOCUS_REFERRAL_TASK: ["grasp the green cube", "", "grasp the red sphere", ""],
+                     focus_referral_key("top"): referral}  # fmt: skip
+    torch.manual_seed(0)
+    plain_loss, plain = policy(batch, step=0)
+    torch.manual_seed(0)
+    loss, metrics = policy(with_referral, step=0)
+    assert {"loc_ref_ce", "loc_ref_px"} <= set(metrics) and "loc_ref_ce" not in plain
+    assert loss > plain_loss  # the referral's term is added to the rest, which it leaves as it was
+    assert metrics["loc_ce"] == pytest.approx(plain["loc_ce"])
+    # Only the rows that carry a referral count: a mask under an empty referral changes nothing.
+    moved = referral.clone()
+    moved[1, 0, 0:10, 0:10] = 1
+    torch.manual_seed(0)
+    again, _ = policy({**with_referral, focus_referral_key("top"): moved}, step=0)
+    assert again.item() == pytest.approx(loss.item())
+    (loss - plain_loss).backward()  # the referral's term alone reaches the FiLM layers, through its own instruction
+    assert policy.model.vision.backbone.film2.proj.weight.grad.abs().sum() > 0
+    # No referral in the batch: nothing added.
+    torch.manual_seed(0)
+    none, none_metrics = policy({**with_referral, FOCUS_REFERRAL_TASK: [""] * b}, step=0)
+    assert none.item() == pytest.approx(plain_loss.item()) and "loc_ref_ce" not in none_metrics

@@ -1,0 +1,125 @@
+"""fit.data.referral: training samples that also name another object of the scene, with that object's masks."""
+
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from data import keys
+from data.collect.demonstrations import collect_demonstrations
+from data.errors import ConfigError
+from data.segment import SegmentConfig, segment_dataset
+from data.segment.layout import read_episode_masks, read_segments
+from data.training.config import TrainingSetConfig
+from data.training.dataset import ChunkDataset
+from data.triplets.sample_augment import SampleAugmentConfig
+from train.config import CollectConfig, EnvConfig
+
+COLLECT_ID = "local/tabletop"
+CAMERAS = ("top", "wrist")
+
+
+@pytest.fixture(scope="module")
+def roots(tmp_path_factory) -> dict[str, Path]:
+    base = tmp_path_factory.mktemp("referral")
+    env = EnvConfig(height=48, width=64)
+    collect_demonstrations(base / "collect", CollectConfig(task="pick_place", episodes=2, workers=0), env, seed=5)
+    segment_dataset(base / "segment", SegmentConfig(), base / "collect")
+    return {"collect": base / "collect", "segment": base / "segment"}
+
+
+def _dataset(roots, referral, train=True, segments=None, **augment) -> ChunkDataset:
+    cfg = TrainingSetConfig(
+        chunk_size=8, views="full", shift_pad=0, referral=referral, augment=SampleAugmentConfig(**augment)
+    )
+    return ChunkDataset(
+        roots["collect"], COLLECT_ID, cfg, [0, 1], train=train, segments=segments or roots["segment"]
+    )
+
+
+def test_a_referral_names_another_movable_object_and_carries_its_masks(roots):
+    scenes = {s.episode_index: s for s in read_segments(roots["segment"])}
+    masks = {e: read_episode_masks(roots["segment"], e) for e in scenes}
+    ds = _dataset(roots, referral=1.0)
+    carried = 0
+    for g in range(0, ds.num_frames, 3):
+        sample = ds[g]
+        episode, t = int(sample["episode_index"]), int(sample["frame_index"])
+        seg = scenes[episode]
+        sub = seg.subtask_at(t)
+        objects = {int(o["instance_id"]): o for o in seg.objects}
+        target = objects[sub.target_id]["name"]
+        text = sample[keys.FOCUS_REFERRAL_TASK]
+        assert sample[keys.TASK] == sub.instruction  # the policy still acts on its own instruction
+        named = [oid for oid, o in objects.items() if text == sub.instruction.replace(target, o["name"])]
+        assert len(named) == 1, (text, sub.instruction)  # exactly one object of the scene, never the target
+        oid = named[0]
+        assert oid not in (sub.target_id, sub.related_id) and objects[oid]["kind"] == "object"
+        for cam in CAMERAS:
+            got = sample[keys.focus_referral_key(cam)].numpy()
+            np.testing.assert_array_equal(got[0], masks[episode][cam][t] == oid)
+            np.testing.assert_array_equal(got[1], (masks[episode][cam][t] == sub.related_id) & (sub.related_id > 0))
+            # The sample's own focus masks stay the target's.
+            own = sample[keys.focus_mask_key(cam)].numpy()[0]
+            np.testing.assert_array_equal(own, masks[episode][cam][t] == sub.target_id)
+        carried += 1
+    assert carried > 10
+    # Reproducible: a function of (seed, epoch, sample), so another instance (a DataLoader worker) draws the same.
+    again = _dataset(roots, referral=1.0)
+    assert [again[g][keys.FOCUS_REFERRAL_TASK] for g in range(9)] == [ds[g][keys.FOCUS_REFERRAL_TASK] for g in range(9)]
+
+
+def test_the_share_follows_the_setting_and_validation_and_off_carry_none(roots):
+    half = _dataset(roots, referral=0.5)
+    texts = [half[g][keys.FOCUS_REFERRAL_TASK] for g in range(half.num_frames)]
+    share = np.mean([bool(t) for t in texts])
+    assert 0.35 < share < 0.65, share
+    empty = next(g for g, t in enumerate(texts) if not t)
+    assert all(not half[empty][keys.focus_referral_key(c)].any() for c in CAMERAS)  # no referral: zero masks
+    for ds in (_dataset(roots, referral=0.5, train=False), _dataset(roots, referral=0.0)):
+        sample = ds[0]
+        assert keys.FOCUS_REFERRAL_TASK not in sample and keys.focus_referral_key("top") not in sample
+
+
+def test_background_replacement_keeps_the_referred_object(roots):
+    ds = _dataset(roots, referral=1.0, ops=["background", "lookalikes"], prob=1.0)
+    checked = 0
+    for g in range(0, ds.num_frames, 7):
+        sample = ds[g]
+        episode, t = int(sample["episode_index"]), int(sample["frame_index"])
+        frame = ds.source.frames(episode, keys.image_key("top"))[t]  # (H, W, 3)
+        seen = sample[keys.focus_referral_key("top")].numpy()[0].astype(bool)
+        out = sample[keys.image_key("top")].permute(1, 2, 0).numpy()
+        # Neither replaced nor painted in the target's colour: the object the referral names looks as it does.
+        np.testing.assert_array_equal(out[seen], frame[seen])
+        checked += int(seen.sum() > 0)
+    assert checked > 3
+
+
+@pytest.mark.parametrize("value", [-0.1, 1.5, True, "half"])
+def test_an_out_of_range_share_is_one_line_naming_the_setting(roots, value):
+    allowed = r"fit\.data\.referral=.* is out of range; allowed: a number in \[0, 1\]"
+    with pytest.raises(ConfigError, match=allowed) as err:
+        _dataset(roots, referral=value)
+    assert "\n" not in str(err.value)
+
+
+def test_referrals_need_named_objects_and_masks(roots, tmp_path):
+    cfg = TrainingSetConfig(chunk_size=8, views="full", shift_pad=0, referral=0.5)
+    with pytest.raises(ConfigError, match="fit.data.referral=0.5: a referral names another movable object"):
+        ChunkDataset(roots["collect"], COLLECT_ID, cfg, [0, 1], train=True)  # no segment output: no masks
+    # Objects without names of their own (a foreign dataset's "object 3"): nothing to name.
+    bare = tmp_path / "segment"
+    shutil.copytree(roots["segment"], bare)
+    lines = []
+    for line in (bare / "segments.jsonl").read_text().splitlines():
+        episode = json.loads(line)
+        for o in episode["objects"]:
+            if o["kind"] == "object" and o["role"] != "target":
+                o["name"] = f"object {o['instance_id']}"
+        lines.append(json.dumps(episode))
+    (bare / "segments.jsonl").write_text("\n".join(lines) + "\n")
+    with pytest.raises(ConfigError, match="sub-tasks have none"):
+        _dataset(roots, referral=0.5, segments=bare)
