@@ -7,6 +7,7 @@
 # target, so colour and the gripper's approach were enough to pass training. See _shift.yaml.
 defaults:
   - _shift
+workdir: runs/shift/full_object+photo+geo_referral${fit.data.referral}_d${collect.episodes}_s${fit.steps}
 fit:
   data:
     views: full
