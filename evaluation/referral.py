@@ -6,10 +6,12 @@ On the evaluation's own layouts (the same seeds, so the same objects and poses a
 policy call (the arm at home, nothing but the instruction says which object is meant), the first sub-task's
 instruction is given once naming its target and once naming each other movable object of the scene instead ("grasp
 the red cube" -> "grasp the green sphere"). A call is a hit in a camera where the peak of the target slot's heat map
-lies on the named object (within HIT_MARGIN_PX of its true mask). The named objects are grouped by how they differ
-from the episode's target: `target` (its own instruction), `other colour` (a colour of their own), `same colour`
-(the target's colour, another shape). A backbone that reads the whole instruction finds all three; one that learned
-to follow the named colour and the gripper's approach finds `other colour` and misses `same colour`.
+lies on the named object (within HIT_MARGIN_PX of its true mask); a keypoint hit where the slot's keypoint (the
+soft-argmax the policy reads, pulled between two peaks where the map is split) does. The named objects are grouped
+by how they differ from the episode's target: `target` (its own instruction), `other colour` (a colour of their
+own), `same colour` (the target's colour, another shape). A backbone that reads the whole instruction finds all
+three; one that learned to follow the named colour and the gripper's approach finds `other colour` and misses
+`same colour`.
 
 The masks are rendered for this measurement only; the policy acts on nothing here (no step is taken).
 """
@@ -26,7 +28,7 @@ import torch
 from data.keys import image_key
 from evaluation.envs import episode_env_seed
 from evaluation.metrics import wilson_interval
-from models.common.focus import FocusEncoder
+from models.common.focus import FocusEncoder, pixel_coordinates
 from models.observation import observation_batch
 
 RELATIONS = ("target", "other colour", "same colour")
@@ -62,9 +64,26 @@ def peak_hits(heat: np.ndarray, masks: np.ndarray, named: Sequence[int]) -> list
     return out
 
 
-def _pool(hits: list[bool]) -> dict[str, Any]:
-    k, n = int(sum(hits)), len(hits)
-    return {"hits": k, "n": n, "rate": k / n if n else None, "ci": list(wilson_interval(k, n)) if n else None}
+def keypoint_hits(points: np.ndarray, masks: np.ndarray, named: Sequence[int]) -> list[bool | None]:
+    """points (N, 2) keypoints in pixels (x, y), masks (H, W) instance ids, named: N ids -> per row, whether the
+    keypoint lies within HIT_MARGIN_PX of the named object's pixels; None where it is not in view."""
+    out: list[bool | None] = []
+    for (x, y), oid in zip(points, named, strict=True):
+        ys, xs = np.nonzero(masks == oid)
+        if len(ys) < MIN_VISIBLE_PX:
+            out.append(None)
+            continue
+        out.append(bool(np.hypot(xs - x, ys - y).min() <= HIT_MARGIN_PX))
+    return out
+
+
+def _pool(hits: list[tuple[bool, bool]]) -> dict[str, Any]:
+    k, n = int(sum(h for h, _ in hits)), len(hits)
+    kp = int(sum(h for _, h in hits))
+    return {
+        "hits": k, "n": n, "rate": k / n if n else None, "ci": list(wilson_interval(k, n)) if n else None,
+        "keypoint_hits": kp, "keypoint_rate": kp / n if n else None,
+    }  # fmt: skip
 
 
 @torch.inference_mode()
@@ -95,7 +114,7 @@ def referral_accuracy(
             task=task, n_distractors=n_distractors, shift=preset, height=int(height), width=int(width),
             cameras=tuple(cameras), render_masks=True,
         )  # fmt: skip
-        hits: dict[str, dict[str, list[bool]]] = {c: {r: [] for r in RELATIONS} for c in cameras}
+        hits: dict[str, dict[str, list[tuple[bool, bool]]]] = {c: {r: [] for r in RELATIONS} for c in cameras}
         try:
             for e in range(layouts):
                 obs, info = env.reset(seed=episode_env_seed(seed, seed_offset + e))
@@ -109,17 +128,22 @@ def referral_accuracy(
                 batch = observation_batch(obs, cameras, first.instruction, policy.device)
                 images = [policy.processor.normalize_image(batch[image_key(c)]).expand(len(texts), -1, -1, -1)
                           for c in cameras]  # fmt: skip
-                heat = encoder.focus_maps(images, policy.focus_condition(texts))["heat_logits"][:, 0].float()
+                out = encoder.focus_maps(images, policy.focus_condition(texts))
+                heat = out["heat_logits"][:, 0].float()
                 heat = heat.view(len(cameras), len(texts), *heat.shape[-2:]).cpu().numpy()
+                points = pixel_coordinates(out["keypoints"][:, 0].float(), int(height), int(width))
+                points = points.view(len(cameras), len(texts), 2).cpu().numpy()
+                ids = [o.instance_id for o, _ in named]
                 for ci, cam in enumerate(cameras):
-                    found = peak_hits(heat[ci], info["masks"][cam], [o.instance_id for o, _ in named])
-                    for (_, relation), hit in zip(named, found, strict=True):
+                    found = peak_hits(heat[ci], info["masks"][cam], ids)
+                    near = keypoint_hits(points[ci], info["masks"][cam], ids)
+                    for (_, relation), hit, kp in zip(named, found, near, strict=True):
                         if hit is not None:
-                            hits[cam][relation].append(hit)
+                            hits[cam][relation].append((hit, bool(kp)))
         finally:
             env.close()
         result[preset] = {cam: {r: _pool(h) for r, h in by.items()} for cam, by in hits.items()}
     return result
 
 
-__all__ = ["HIT_MARGIN_PX", "RELATIONS", "peak_hits", "referral_accuracy"]
+__all__ = ["HIT_MARGIN_PX", "RELATIONS", "keypoint_hits", "peak_hits", "referral_accuracy"]

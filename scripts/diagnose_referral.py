@@ -5,7 +5,8 @@
 On the evaluation's first 50 layouts, at the first policy call, the first sub-task's instruction names its target
 and then each other movable object of the scene in turn; prints per preset and camera how often the target heat
 map's peak lies on the object named: the target itself, objects of another colour, objects of the target's colour
-and another shape. Writes the numbers as JSON to --out (default EXPORT_DIR/../evaluate/referral.json).
+and another shape (in brackets: how often the keypoint the policy reads lies on it). Writes the numbers as JSON to
+--out (default EXPORT_DIR/../evaluate/referral.json).
 """
 
 from __future__ import annotations
@@ -23,6 +24,12 @@ ensure_gl()
 from evaluation.referral import RELATIONS, referral_accuracy  # noqa: E402
 
 
+def _cell(s: dict) -> str:
+    if not s["n"]:
+        return "-"
+    return f"{s['hits']:>4d}/{s['n']:<4d} = {s['rate']:.2f} ({s['keypoint_rate']:.2f})"
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("export_dir", type=Path)
@@ -38,14 +45,11 @@ def main(argv: list[str] | None = None) -> int:
         result = referral_accuracy(args.export_dir, args.presets, args.layouts, args.task, args.distractors)
     except (FileNotFoundError, ValueError) as error:
         parser.error(str(error))
-    print("preset       camera  " + "  ".join(f"{r:>22s}" for r in RELATIONS))
+    print("preset       camera  " + "  ".join(f"{r:>29s}" for r in RELATIONS))
     for preset, cams in result.items():
         for cam, by in cams.items():
-            cells = []
-            for r in RELATIONS:
-                s = by[r]
-                cells.append(f"{s['hits']:>4d}/{s['n']:<4d} = {s['rate']:.2f}" if s["n"] else "-")
-            print(f"{preset:12s} {cam:7s} " + "  ".join(f"{c:>22s}" for c in cells))
+            cells = [_cell(by[r]) for r in RELATIONS]
+            print(f"{preset:12s} {cam:7s} " + "  ".join(f"{c:>29s}" for c in cells))
     out = args.out or args.export_dir.resolve().parent / "evaluate" / "referral.json"
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result, indent=2))

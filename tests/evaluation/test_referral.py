@@ -10,7 +10,7 @@ import pytest
 
 from data.collect.demonstrations import CollectConfig, collect_demonstrations
 from data.sim.config import EnvConfig
-from evaluation.referral import RELATIONS, peak_hits
+from evaluation.referral import RELATIONS, keypoint_hits, peak_hits
 from models.export import export_policy
 from models.tiny import FROM_DATASET, TINY_ACT
 from train.checkpoint import last_checkpoint
@@ -34,6 +34,9 @@ def test_a_hit_is_a_peak_on_the_named_objects_pixels():
     far[0, 2, 2] = 5.0
     assert peak_hits(near, masks, [1]) == [True] and peak_hits(far, masks, [1]) == [False]
     assert peak_hits(heat[:1], masks, [3]) == [None]  # not in view: not counted
+    # A keypoint is a hit within the margin of the object's pixels: on it, at its edge, or between two objects (not).
+    points = np.array([[1.5, 1.5], [4.5, 1.0], [8.0, 8.0]])
+    assert keypoint_hits(points, masks, [1, 1, 1]) == [True, True, False]
 
 
 @pytest.fixture(scope="module")
@@ -71,6 +74,7 @@ def test_the_script_names_every_object_of_each_layout_and_writes_the_counts(expo
             assert set(by) == set(RELATIONS)
             for s in by.values():
                 assert 0 <= s["hits"] <= s["n"] and (s["n"] == 0 or s["rate"] == pytest.approx(s["hits"] / s["n"]))
+                assert 0 <= s["keypoint_hits"] <= s["n"]
     # In the top camera, which sees the whole table, every layout's target is named once, and 3 distractors of
     # pick_place are named besides (the ones with a colour or shape of their own).
     top = result["clean"]["top"]
