@@ -182,7 +182,32 @@
     `background` and `distractors`; `+experiment=shift_all_lookalikes`), narrows the gap (failed layouts 0.29
     same-colour distractors against 0.18) but makes the task harder to learn at this budget: 22/23/18/22/17/9
     (`clean` -0.16 [-0.34, +0.03], `all` -0.10 [-0.26, +0.07]; rollouts 3/20 -> 5/20 clean at steps 1000-2000
-    against 9-11/20 for the other cells), so 3000 steps is no verdict on it; it needs the longer budget.
+    against 9-11/20 for the other cells), so 3000 steps is no verdict on it; it needs the longer budget. At 6000 steps
+    (`+experiment=shift_all_lookalikes fit.steps=6000`) it finishes 25/28/22/28/22/13 against every augmentation's
+    31/30/28/31/26/18 at the same budget (`clean` -0.12 [-0.30, +0.07], `all` -0.10 [-0.27, +0.08]): a negative
+    result. Why it could not work showed in a diagnostic built next (`scripts/diagnose_referral.py EXPORT --layouts
+    200 --presets clean all`, benchmarks/results/referral/*.json, 2026-12-21): at the first call of 200 evaluation
+    layouts, the first instruction names the target and then each other movable object of the scene in turn, and
+    the top camera's target map is checked against the object named. The 6000-step every-augmentation policy finds
+    its target in 0.86 of the layouts, another object it is told to find in 0.74 when that object's colour differs,
+    and in 0.33 when only the shape does (`all`: 0.77 / 0.76 / 0.33); lookalikes 6000: 0.74 / 0.58 / 0.28; object
+    embedding 0.85 / 0.78 / 0.29; DoRA 0.76 / 0.74 / 0.24. None reads the shape word: a demonstration shows one
+    target per layout, and its colour plus the gripper's approach pass the training. The lever aimed at exactly
+    that, `referral 0.5` (`fit.data.referral`: half the samples also name another object of the scene, whose masks
+    train the heat maps under that instruction in one more backbone pass; `+experiment=shift_all_referral`), makes
+    the backbone follow the instruction: 0.93 / 0.96 / 0.74 on `clean` and 0.87 / 0.91 / 0.69 on `all` after 3000
+    steps (0.90 / 0.91 / 0.62 already at step 1000). Closed loop it does not pay yet: 26/24/22/24/20/13 of 50 at
+    3000 steps (`clean` -0.08 [-0.26, +0.11], `all` -0.02 [-0.19, +0.15] against every augmentation; rollouts
+    2/20 -> 11/20 clean at steps 1000-2000, step time 1.3x), and its failures still start wrong (first grasp
+    estimate 11.3 cm off, 58 % nearer another object, on layouts with 0.42 same-colour distractors against 0.08).
+    The same diagnostic says where the rest is lost: the keypoint the position head reads (the soft-argmax of the
+    whole map) lies on the object named in only 0.64 / 0.76 / 0.10 of those calls, because a map that peaks on the
+    right cube still holds mass on its same-colour neighbour and the average lands between them; in every cell the
+    `same colour` keypoint is on the object in 0.02-0.12 of the calls. Windowing the soft-argmax around the peak at
+    inference only (`vision.peak_window=5` written into the referral export's config) puts the keypoints where the
+    peaks are (0.92 / 0.96 / 0.74) but moves nothing closed loop (27/50 `clean`, 13/50 `all`): the position head
+    was trained on the blended keypoints. Next: referral at 6000 steps (running), then referral with
+    `vision.peak_window` on in training, so that the position head learns from the peak the instruction picked.
 
 - name: shift_diagnosis
   results: shift

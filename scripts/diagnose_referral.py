@@ -6,7 +6,7 @@ On the evaluation's first 50 layouts, at the first policy call, the first sub-ta
 and then each other movable object of the scene in turn; prints per preset and camera how often the target heat
 map's peak lies on the object named: the target itself, objects of another colour, objects of the target's colour
 and another shape (in brackets: how often the keypoint the policy reads lies on it). Writes the numbers as JSON to
---out (default EXPORT_DIR/../evaluate/referral.json).
+--out (default EXPORT_DIR/../evaluate/referral.json) under "presets", with the command and the machine.
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
@@ -22,6 +23,7 @@ from data.sim.gl import ensure_gl  # noqa: E402
 ensure_gl()
 
 from evaluation.referral import RELATIONS, referral_accuracy  # noqa: E402
+from evaluation.results import machine_description  # noqa: E402
 
 
 def _cell(s: dict) -> str:
@@ -52,7 +54,15 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{preset:12s} {cam:7s} " + "  ".join(f"{c:>29s}" for c in cells))
     out = args.out or args.export_dir.resolve().parent / "evaluate" / "referral.json"
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(result, indent=2))
+    given = argv if argv is not None else sys.argv[1:]
+    record = {
+        "command": " ".join([".venv/bin/python scripts/diagnose_referral.py", *given]),
+        "machine": machine_description(),
+        "date": time.strftime("%Y-%m-%d"),
+        "layouts": args.layouts,
+        "presets": result,
+    }
+    out.write_text(json.dumps(record, indent=2))
     print(f"[diagnose] {out}")
     return 0
 

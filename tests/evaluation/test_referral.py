@@ -66,7 +66,9 @@ def test_the_script_names_every_object_of_each_layout_and_writes_the_counts(expo
     out = tmp_path / "referral.json"
     run = _script(str(exports["focus"]), "--layouts", "3", "--presets", "clean", "all", "--out", str(out))
     assert run.returncode == 0, run.stderr[-2000:]
-    result = json.loads(out.read_text())
+    record = json.loads(out.read_text())
+    assert record["layouts"] == 3 and "diagnose_referral.py" in record["command"] and record["machine"]
+    result = record["presets"]
     assert set(result) == {"clean", "all"}
     for preset in result.values():
         assert set(preset) == {"top", "wrist"}
