@@ -40,3 +40,4 @@ results:
     text: ${policy.text.mode}  # the instruction's encoder: frozen MiniLM features or DoRA-adapted
     image: ${env.height}x${env.width}  # the cameras' resolution in collect, fit and evaluation alike
     referral: ${fit.data.referral}  # the share of samples that also learn to find an object named instead (fit.data)
+    window: ${policy.vision.peak_window}  # the keypoints' soft-argmax window around the peak (0 = the whole map)
