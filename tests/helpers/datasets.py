@@ -18,6 +18,14 @@ def small_triplets(base: Path, episodes: int = 3, seed: int = 1) -> Path:
     return base / "triplets"
 
 
+def small_segmented(base: Path, episodes: int = 2, seed: int = 3, height: int = 48, width: int = 64) -> dict[str, Path]:
+    """pick_place demonstrations at a small image size and their segment output -> {"collect": ..., "segment": ...}."""
+    env = EnvConfig(height=height, width=width)
+    collect_demonstrations(base / "collect", CollectConfig(task="pick_place", episodes=episodes, workers=0), env, seed)
+    segment_dataset(base / "segment", SegmentConfig(), base / "collect")
+    return {"collect": base / "collect", "segment": base / "segment"}
+
+
 def put_nan_in_action(root: Path, episode: int, frame: int, dim: int = 2) -> None:
     """Overwrite one action value of a LeRobotDataset's parquet with NaN (a malformed dataset, as users meet them)."""
     import pyarrow as pa

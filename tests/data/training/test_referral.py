@@ -8,14 +8,12 @@ import numpy as np
 import pytest
 
 from data import keys
-from data.collect.demonstrations import collect_demonstrations
 from data.errors import ConfigError
-from data.segment import SegmentConfig, segment_dataset
 from data.segment.layout import read_episode_masks, read_segments
 from data.training.config import TrainingSetConfig
 from data.training.dataset import ChunkDataset
 from data.triplets.sample_augment import SampleAugmentConfig
-from train.config import CollectConfig, EnvConfig
+from helpers.datasets import small_segmented
 
 COLLECT_ID = "local/tabletop"
 CAMERAS = ("top", "wrist")
@@ -23,11 +21,7 @@ CAMERAS = ("top", "wrist")
 
 @pytest.fixture(scope="module")
 def roots(tmp_path_factory) -> dict[str, Path]:
-    base = tmp_path_factory.mktemp("referral")
-    env = EnvConfig(height=48, width=64)
-    collect_demonstrations(base / "collect", CollectConfig(task="pick_place", episodes=2, workers=0), env, seed=5)
-    segment_dataset(base / "segment", SegmentConfig(), base / "collect")
-    return {"collect": base / "collect", "segment": base / "segment"}
+    return small_segmented(tmp_path_factory.mktemp("referral"), seed=5)
 
 
 def _dataset(roots, referral, train=True, segments=None, **augment) -> ChunkDataset:

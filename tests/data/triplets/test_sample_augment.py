@@ -8,10 +8,8 @@ import pytest
 import torch
 
 from data import keys
-from data.collect.demonstrations import collect_demonstrations
 from data.errors import ConfigError
 from data.keys import ROBOT_INSTANCE
-from data.segment import SegmentConfig, segment_dataset
 from data.training.config import TrainingSetConfig
 from data.training.dataset import ChunkDataset, train_val_datasets
 from data.triplets.sample_augment import (
@@ -28,7 +26,7 @@ from data.triplets.sample_augment import (
     target_hue,
     warp,
 )
-from train.config import CollectConfig, EnvConfig
+from helpers.datasets import small_segmented
 
 COLLECT_ID = "local/tabletop"
 
@@ -146,11 +144,7 @@ def test_bad_augmentation_settings_are_one_line_naming_the_setting(augment, matc
 
 @pytest.fixture(scope="module")
 def roots(tmp_path_factory) -> dict[str, Path]:
-    base = tmp_path_factory.mktemp("sample_augment")
-    env = EnvConfig(height=48, width=64)
-    collect_demonstrations(base / "collect", CollectConfig(task="pick_place", episodes=2, workers=0), env, seed=3)
-    segment_dataset(base / "segment", SegmentConfig(), base / "collect")
-    return {"collect": base / "collect", "segment": base / "segment"}
+    return small_segmented(tmp_path_factory.mktemp("sample_augment"), seed=3)
 
 
 def _dataset(roots, train=True, **augment) -> ChunkDataset:
