@@ -98,6 +98,22 @@ def check_fit_settings(cfg: Config) -> None:
     except ValueError as err:
         # fit.* messages name their setting; a policy config's name its field under `policy.`.
         raise ConfigError(f"policy: {err}" if "Config" in str(err) or unknown else str(err)) from None
+    _check_referral_policy(fit_cfg.data.referral, name, policy)
+
+
+def _check_referral_policy(referral: float, name: str, policy: dict) -> None:
+    """fit.data.referral trains the focus backbone's heat maps through the policy's instruction: a policy that has no
+    such backbone, or does not train its localisation, would load the referrals and ignore them."""
+    if not referral:
+        return
+    vision, localization = policy.get("vision") or {}, policy.get("localization") or {}
+    backbone, on = vision.get("backbone", "focus"), bool(localization.get("enabled", False))
+    if name != "act" or backbone != "focus" or not on:
+        raise ConfigError(
+            f"fit.data.referral={referral} trains an ACT focus backbone's heat maps (policy.name=act, "
+            f"policy.vision.backbone=focus, policy.localization.enabled=true); this policy is {name!r} with "
+            f"backbone {backbone!r}, localisation {'on' if on else 'off'}"
+        )
 
 
 def _check_localisation_data(policy: dict, dataset_root: Path, segments: Path | None) -> None:

@@ -196,3 +196,17 @@ def test_run_ablations_runs_every_reproduce_command_in_table_order():
         text=True,
     )
     assert bad.returncode == 2 and "unknown tables ['nope']" in bad.stderr
+
+
+def test_referrals_are_refused_for_a_policy_that_would_ignore_them():
+    from data.errors import ConfigError
+    from train.fit_stage import check_fit_settings
+
+    check_fit_settings(_compose("shift_all_referral", []))  # the ACT focus policy, localisation on: accepted
+    for override, says in (
+        ("policy.localization.enabled=false", "localisation off"),
+        ("policy.vision.backbone=oracle", "backbone 'oracle'"),
+    ):
+        with pytest.raises(ConfigError, match=r"fit\.data\.referral=0\.5 trains an ACT focus backbone") as err:
+            check_fit_settings(_compose("shift_all_referral", [override]))
+        assert says in str(err.value) and "\n" not in str(err.value)
