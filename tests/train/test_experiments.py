@@ -210,3 +210,26 @@ def test_referrals_are_refused_for_a_policy_that_would_ignore_them():
         with pytest.raises(ConfigError, match=r"fit\.data\.referral=0\.5 trains an ACT focus backbone") as err:
             check_fit_settings(_compose("shift_all_referral", [override]))
         assert says in str(err.value) and "\n" not in str(err.value)
+
+
+@pytest.mark.slow
+def test_the_referral_cell_runs_end_to_end_and_trains_on_referrals(tmp_path, train_cli):
+    """`+experiment=shift_all_referral` at debug sizes: the fit logs the referral term, the cell says referral 0.5."""
+    results = tmp_path / "results"
+    args = (
+        "+experiment=shift_all_referral",
+        "debug=true",
+        f"workdir={tmp_path / 'w'}",
+        f"data_workdir={tmp_path / 'data'}",
+        f"results.dir={results}",
+        "eval.workers=1",
+        "eval.presets=[clean]",
+        "fit.rollout_every=0",
+        "collect.contact_sheet=false",
+    )
+    proc = train_cli(*args, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    logged = [json.loads(line) for line in (tmp_path / "w" / "fit" / "metrics.jsonl").read_text().splitlines()]
+    assert any("loc_ref_ce" in row for row in logged)
+    (cell,) = json.loads((results / "shift.json").read_text())["cells"]
+    assert cell["labels"]["referral"] == 0.5 and cell["labels"]["window"] == 0
