@@ -209,8 +209,15 @@
     `same colour` keypoint is on the object in 0.02-0.12 of the calls. Windowing the soft-argmax around the peak at
     inference only (`vision.peak_window=5` written into the referral export's config) puts the keypoints where the
     peaks are (0.92 / 0.96 / 0.74) but moves nothing closed loop (27/50 `clean`, 13/50 `all`): the position head
-    was trained on the blended keypoints. Next: referral at 6000 steps (running), then referral with
-    `vision.peak_window` on in training, so that the position head learns from the peak the instruction picked.
+    was trained on the blended keypoints. Trained with the window on as well (`window 5`,
+    `+experiment=shift_all_referral_window`), the keypoints follow the peaks (0.91 / 0.96 / 0.66 on `clean`, 0.86 /
+    0.92 / 0.67 on `all`) and the failures stop being about the shape: 28/31/25/21/22/16 of 50 (`clean` -0.04
+    [-0.22, +0.15], `all` +0.04 [-0.14, +0.21] against every augmentation at 3000 steps; rollouts 6/20 -> 10/20
+    clean and 3/20 -> 7/20 `all` at steps 1000-2000, the fastest start of any cell with referrals), its failed
+    episodes' first grasp estimate 5.3 cm off and 18 % nearer another object (referrals alone: 11.3 cm, 58 %), on
+    layouts with 0.27 same-colour distractors against 0.21 for its successes (the gap was 0.42 / 0.08). What is
+    left is lost later: the failures' last grasp estimate is 13.1 cm off. Next: this cell at 6000 steps, and
+    where its failed episodes' estimates go wrong after a right start.
 
 - name: shift_diagnosis
   results: shift
