@@ -256,9 +256,8 @@ class Policy(nn.Module, abc.ABC):
         )
         metrics.update(loc_metrics)
         if FOCUS_REFERRAL_TASK in batch:
-            images = [normalize_image(batch[image_key(cam)].to(self.device)) for cam in c.cameras]
             ref, ref_metrics = referral_terms(
-                c.localization, batch, c.cameras, self.device, encoder, images, self.focus_condition
+                c.localization, batch, c.cameras, self.device, encoder, normalize_image, self.focus_condition
             )
             if ref is not None:
                 loc = loc + ref

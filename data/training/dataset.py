@@ -355,7 +355,8 @@ class ChunkDataset(torch.utils.data.Dataset):
                 if self.cfg.focus:
                     # The slots' masks, the referral's (when the set draws them) and, last, the robot's: every view and
                     # augmentation moves them alike.
-                    referred = () if not self._referral else (kept[0] if kept else 0, targets.objects[sub][1])
+                    # Without a referral drawn its slots are empty (id 0: no pixel), so the key's shape never varies.
+                    referred = ((kept[0], targets.objects[sub][1]) if kept else (0, 0)) if self._referral else ()
                     focus = focus_masks(instances, (*targets.objects[sub], *referred, keys.ROBOT_INSTANCE))
                 if focus is not None and crop is None:
                     crop = object_crop(pixels if not hwc else pixels.transpose(2, 0, 1), focus[0])
@@ -369,8 +370,7 @@ class ChunkDataset(torch.utils.data.Dataset):
                 k = len(targets.objects[sub])
                 sample[keys.focus_mask_key(cam)] = torch.from_numpy(np.ascontiguousarray(arrays[1][:k]))
                 if self._referral:
-                    referral_masks = arrays[1][k : 2 * k] if kept else np.zeros_like(arrays[1][:k])
-                    sample[keys.focus_referral_key(cam)] = torch.from_numpy(np.ascontiguousarray(referral_masks))
+                    sample[keys.focus_referral_key(cam)] = torch.from_numpy(np.ascontiguousarray(arrays[1][k : 2 * k]))
                 sample[keys.focus_robot_key(cam)] = torch.from_numpy(np.ascontiguousarray(arrays[1][-1:]))
         if targets is not None and targets.positions is not None:
             sample[keys.FOCUS_POSITIONS] = torch.from_numpy(targets.positions[g].copy())

@@ -27,6 +27,7 @@ from data.keys import (
     focus_mask_key,
     focus_referral_key,
     focus_robot_key,
+    image_key,
 )
 from models.common.focus import POSITION_SCALE, FocusEncoder, pixel_coordinates
 
@@ -162,24 +163,21 @@ def referral_terms(
     cameras: list[str],
     device,
     encoder: FocusEncoder,
-    images: list[Tensor],
+    normalize_image: Callable[[Tensor], Tensor],
     condition: Callable[[list[str]], Tensor],
 ) -> tuple[Tensor | None, dict[str, float]]:
     """The heat maps' loss on the batch's referrals (fit.data.referral), weighted by cfg.weight * referral_weight:
-    the backbone runs once more on the samples that carry one, conditioned on the referral's instruction
-    (`condition`: B' instructions -> (B', cond_dim), the policy's own text path), against its masks. images: the
-    policy's normalised camera images of the whole batch. (None, {}) without referrals or with the weight at 0."""
+    the backbone runs once more on the samples that carry one (their camera images through `normalize_image`, the
+    policy's own), conditioned on the referral's instruction (`condition`: B' instructions -> (B', cond_dim), the
+    policy's own text path), against its masks. (None, {}) without referrals or with the weight at 0."""
     referral_keys = [focus_referral_key(cam) for cam in cameras]
-    if cfg.weight * cfg.referral_weight <= 0 or FOCUS_REFERRAL_TASK not in batch:
-        return None, {}
-    if not all(k in batch for k in referral_keys):
-        return None, {}
-    texts = list(batch[FOCUS_REFERRAL_TASK])
+    texts = list(batch.get(FOCUS_REFERRAL_TASK, []))
     picked = [i for i, t in enumerate(texts) if t]
-    if not picked:
+    if cfg.weight * cfg.referral_weight <= 0 or not picked or not all(k in batch for k in referral_keys):
         return None, {}
     rows = torch.tensor(picked, device=device)
-    out = encoder.focus_maps([img[rows] for img in images], condition([texts[i] for i in picked]))
+    images = [normalize_image(batch[image_key(cam)].to(device)[rows]) for cam in cameras]
+    out = encoder.focus_maps(images, condition([texts[i] for i in picked]))
     loc, metrics = _slot_loss(out, batch, referral_keys, cameras, device, rows)
     named = {"loc_ref_ce": metrics["loc_ce"], "loc_ref_px": metrics["loc_px"]}
     return cfg.weight * cfg.referral_weight * loc, named
