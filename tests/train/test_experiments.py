@@ -135,22 +135,29 @@ def test_cells_that_share_a_training_share_its_workdir():
     assert len({c.workdir for c in trained}) == len(trained)
 
 
-@pytest.mark.slow
-def test_an_experiment_preset_runs_end_to_end_into_its_results_file(tmp_path, train_cli):
-    """`+experiment=tuning` at debug sizes: data, fit, export, evaluate, and the cell with its command."""
+def _run_debug_cell(tmp_path: Path, train_cli, preset: str, *overrides: str) -> tuple[Path, tuple[str, ...]]:
+    """Run `+experiment=<preset>` at debug sizes into tmp_path (workdir w, data_workdir data) -> (its results folder,
+    the arguments it ran with)."""
     results = tmp_path / "results"
     args = (
-        "+experiment=tuning",
+        f"+experiment={preset}",
         "debug=true",
         f"workdir={tmp_path / 'w'}",
         f"data_workdir={tmp_path / 'data'}",
         f"results.dir={results}",
         "eval.workers=1",
         "collect.contact_sheet=false",
-        "triplets.preview=false",
+        *overrides,
     )
     proc = train_cli(*args, cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr[-3000:]
+    return results, args
+
+
+@pytest.mark.slow
+def test_an_experiment_preset_runs_end_to_end_into_its_results_file(tmp_path, train_cli):
+    """`+experiment=tuning` at debug sizes: data, fit, export, evaluate, and the cell with its command."""
+    results, args = _run_debug_cell(tmp_path, train_cli, "tuning", "triplets.preview=false")
     assert sorted(p.name for p in (tmp_path / "data").iterdir() if not p.name.startswith(".")) == [
         "collect",
         "segment",
@@ -215,20 +222,8 @@ def test_referrals_are_refused_for_a_policy_that_would_ignore_them():
 @pytest.mark.slow
 def test_the_referral_cell_runs_end_to_end_and_trains_on_referrals(tmp_path, train_cli):
     """`+experiment=shift_all_referral` at debug sizes: the fit logs the referral term, the cell says referral 0.5."""
-    results = tmp_path / "results"
-    args = (
-        "+experiment=shift_all_referral",
-        "debug=true",
-        f"workdir={tmp_path / 'w'}",
-        f"data_workdir={tmp_path / 'data'}",
-        f"results.dir={results}",
-        "eval.workers=1",
-        "eval.presets=[clean]",
-        "fit.rollout_every=0",
-        "collect.contact_sheet=false",
-    )
-    proc = train_cli(*args, cwd=tmp_path)
-    assert proc.returncode == 0, proc.stderr[-3000:]
+    overrides = ("eval.presets=[clean]", "fit.rollout_every=0")
+    results, _ = _run_debug_cell(tmp_path, train_cli, "shift_all_referral", *overrides)
     logged = [json.loads(line) for line in (tmp_path / "w" / "fit" / "metrics.jsonl").read_text().splitlines()]
     assert any("loc_ref_ce" in row for row in logged)
     (cell,) = json.loads((results / "shift.json").read_text())["cells"]
