@@ -39,6 +39,9 @@ class EvalConfig:
     # A gymnasium id (`gymnasium.make(env_id)`, "module:Env-v0" imports the module first) whose observations have
     # the dataset's keys, instead of the tabletop. `presets` are then ignored: one group named after the id.
     env_id: str | None = None
+    # Keyword arguments of gymnasium.make(env_id) besides those evaluate fills in itself (the policy's `cameras`,
+    # `height` and `width`, where the env's constructor takes them), e.g. the aloha adapter's `shift`.
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
     seed_offset: int = 10_000  # see the module docstring
     trajectory_steps: int = 40  # length of the naive-vs-align rollout of the trajectory plot (0 = no plot)
     # Diagnostic (evaluation/localisation.py): at every policy call, the focus backbone's keypoints and 3-D estimate
@@ -55,6 +58,8 @@ def validate_eval(cfg: EvalConfig) -> None:
 
     if cfg.episodes < 1:
         raise ConfigError(f"eval.episodes={cfg.episodes} must be at least 1")
+    if cfg.env_kwargs and not cfg.env_id:
+        raise ConfigError(f"eval.env_kwargs={dict(cfg.env_kwargs)} needs eval.env_id (they are gymnasium.make's)")
     if cfg.env_id is None:
         bad = [p for p in cfg.presets if p not in SHIFT_PRESETS]
         if bad or not cfg.presets:

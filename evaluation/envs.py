@@ -18,12 +18,14 @@ def episode_env_seed(seed: int, index: int) -> int:
 
 
 def make_eval_env(cfg: EvalConfig, env_cfg, preset: str, policy_config: dict[str, Any]):
-    """The tabletop under `preset` with the policy's cameras and image size, or `gymnasium.make(cfg.env_id)`."""
+    """The tabletop under `preset` with the policy's cameras and image size, or `gymnasium.make(cfg.env_id)` (with
+    the policy's cameras and image size where its constructor takes them, and `eval.env_kwargs`)."""
     if cfg.env_id:
         import gymnasium
 
         kwargs = {"max_episode_steps": cfg.max_steps} if cfg.max_steps else {}
-        return gymnasium.make(cfg.env_id, **kwargs)
+        kwargs |= policy_view_kwargs(cfg.env_id, policy_config)
+        return gymnasium.make(cfg.env_id, **(kwargs | dict(cfg.env_kwargs)))
     from data.sim import TabletopEnv
 
     height, width = policy_config.get("image_size") or (env_cfg.height, env_cfg.width)
@@ -38,6 +40,29 @@ def make_eval_env(cfg: EvalConfig, env_cfg, preset: str, policy_config: dict[str
         max_steps=cfg.max_steps,
         control_hz=env_cfg.control_hz,
     )
+
+
+def policy_view_kwargs(env_id: str, policy_config: dict[str, Any]) -> dict[str, Any]:
+    """`cameras`, `height`, `width` from the policy's config, for those of them env_id's constructor takes: an env
+    that renders what it is asked for (the aloha adapter) then renders exactly what the policy reads."""
+    import importlib
+    import inspect
+
+    import gymnasium
+    from gymnasium.envs.registration import load_env_creator
+
+    module, _, name = env_id.rpartition(":")
+    if module:
+        importlib.import_module(module)
+    entry = gymnasium.spec(name).entry_point
+    creator = load_env_creator(entry) if isinstance(entry, str) else entry
+    try:
+        accepted = set(inspect.signature(creator).parameters)
+    except (TypeError, ValueError):  # a builtin or C entry point: no signature to read
+        return {}
+    height, width = policy_config.get("image_size") or (None, None)
+    offered = {"cameras": tuple(policy_config.get("cameras") or ()), "height": height, "width": width}
+    return {k: v for k, v in offered.items() if k in accepted and v}
 
 
 def env_budget(env, cfg: EvalConfig) -> int:

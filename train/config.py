@@ -110,10 +110,10 @@ def only_if(value: Any, expected: Any, then: Any, otherwise: Any = None) -> Any:
 
 def register_configs() -> None:
     schema = OmegaConf.structured(Config)
-    # Maps keyed by the user's own names (a camera's mask key): Hydra puts the whole config in struct mode, which
-    # refuses `segment.mask_keys.top=KEY` ("Key 'top' is not in struct") unless the user knows to write `+`; these
-    # nodes take new keys (the stage's own check still refuses a camera the dataset lacks).
-    for node in (schema.segment.mask_keys,):
+    # Maps keyed by the user's own names (a camera's mask key, an env's keyword): Hydra puts the whole config in
+    # struct mode, which refuses `segment.mask_keys.top=KEY` ("Key 'top' is not in struct") unless the user knows to
+    # write `+`; these nodes take new keys (the stage's own check still refuses a camera the dataset lacks).
+    for node in (schema.segment.mask_keys, schema.eval.env_kwargs):
         OmegaConf.set_struct(node, False)
     ConfigStore.instance().store(name="base_config", node=schema)
     OmegaConf.register_new_resolver("package_dir", package_dir, replace=True)

@@ -7,6 +7,7 @@ import shutil
 from pathlib import Path
 
 import av
+import gymnasium
 import numpy as np
 import pytest
 
@@ -228,6 +229,33 @@ def test_any_gymnasium_env_id(exported, tmp_path):
     metrics = json.loads(evaluate_policy(exported, cfg, EnvConfig(), tmp_path / "gym").read_text())
     assert list(metrics["presets"]) == [env_id] and metrics["presets"][env_id]["episode_steps"] == 12
     assert (tmp_path / "gym" / metrics["presets"][env_id]["video"]).is_file() and "trajectory" not in metrics
+
+
+class _SizedEnv(gymnasium.Env):
+    """A constructor that takes an image size but no cameras (what evaluate may hand it is what it accepts)."""
+
+    observation_space = action_space = gymnasium.spaces.Box(0.0, 1.0, (1,))
+
+    def __init__(self, height: int = 1, width: int = 1, shift: str = "clean"):
+        self.height, self.width, self.shift = height, width, shift
+
+
+def test_an_env_id_gets_the_policy_s_view_where_its_constructor_takes_it():
+    from evaluation.envs import make_eval_env, policy_view_kwargs
+
+    env_id = "objmask-test/Sized-v0"
+    if env_id not in gymnasium.registry:
+        gymnasium.register(env_id, entry_point=_SizedEnv, disable_env_checker=True)
+    policy_config = {"cameras": ["top"], "image_size": [48, 64]}
+    assert policy_view_kwargs(env_id, policy_config) == {"height": 48, "width": 64}  # no `cameras`: not taken
+    cfg = EvalConfig(env_id=env_id, env_kwargs={"shift": "all"})
+    env = make_eval_env(cfg, EnvConfig(), env_id, policy_config).unwrapped
+    assert (env.height, env.width, env.shift) == (48, 64, "all")
+
+
+def test_env_kwargs_need_an_env_id():
+    with pytest.raises(ConfigError, match=r"eval.env_kwargs=\{'shift': 'all'\} needs eval.env_id"):
+        validate_eval(EvalConfig(env_kwargs={"shift": "all"}))
 
 
 def test_parallel_rollouts_with_a_bad_policy_option_fail_instead_of_hanging(exported, tmp_path):
