@@ -29,7 +29,8 @@ def _train(*overrides: str, cwd: Path | None = None) -> subprocess.CompletedProc
     # Without what this test process's own in-process stages left in its environment (data/collect/writer.py:
     # quiet_encoders), which a user's fresh shell does not have.
     leftovers = ("HF_DATASETS_DISABLE_PROGRESS_BARS", "SVT_LOG")
-    env = {**{k: v for k, v in os.environ.items() if k not in leftovers}, "PYTHONPATH": str(ROOT)}
+    path = os.pathsep.join([str(ROOT), *filter(None, [os.environ.get("PYTHONPATH")])])  # the user's own kept after
+    env = {**{k: v for k, v in os.environ.items() if k not in leftovers}, "PYTHONPATH": path}
     return subprocess.run(
         [sys.executable, "-m", "train", *overrides], cwd=cwd, env=env, capture_output=True, text=True, timeout=600
     )

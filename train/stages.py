@@ -26,25 +26,51 @@ def debug_collect(cfg: CollectConfig) -> CollectConfig:
     return dataclasses.replace(cfg, episodes=min(cfg.episodes, 2), workers=0)
 
 
+def check_collect(collect_cfg: CollectConfig, env_cfg) -> None:
+    """collect.* and env.* against the world they collect in, before any work."""
+    validate_collect(collect_cfg)
+    if collect_cfg.world == "aloha":
+        from data.aloha.limits import validate_aloha_collect, validate_aloha_env
+
+        validate_aloha_collect(collect_cfg)
+        validate_aloha_env(env_cfg)
+    else:
+        validate_env(env_cfg)
+
+
+def collect_settings(cfg: Config) -> dict:
+    """Everything that changes collect's dataset; `workers` does not (episodes are seeded by index). `world` is
+    recorded only when it is not the tabletop, which every output made before the setting existed is."""
+    collect_cfg = debug_collect(cfg.collect) if cfg.debug else cfg.collect
+    ignored = ("workers",) if collect_cfg.world != "tabletop" else ("workers", "world")
+    return {
+        "seed": cfg.seed,
+        "env": dataclasses.asdict(cfg.env),
+        "collect": {k: v for k, v in dataclasses.asdict(collect_cfg).items() if k not in ignored},
+    }
+
+
 def run_collect(cfg: Config) -> StageOutput:
     from data.collect.demonstrations import collect_demonstrations
     from data.sim.gl import ensure_gl
 
     collect_cfg = debug_collect(cfg.collect) if cfg.debug else cfg.collect
-    validate_env(cfg.env)
-    validate_collect(collect_cfg)
+    check_collect(collect_cfg, cfg.env)
+    aloha = collect_cfg.world == "aloha"
+    if aloha:
+        from data.aloha import require_aloha
+
+        require_aloha()
     ensure_gl()
-    # Everything that changes the dataset's contents; `workers` does not (episodes are seeded by index).
-    settings = {
-        "seed": cfg.seed,
-        "env": dataclasses.asdict(cfg.env),
-        "collect": {k: v for k, v in dataclasses.asdict(collect_cfg).items() if k != "workers"},
-    }
 
     def build(tmp: Path) -> dict:
+        if aloha:
+            from data.aloha.record import record_transfer_cube
+
+            return record_transfer_cube(tmp, collect_cfg, cfg.env, seed=cfg.seed).as_dict()
         return collect_demonstrations(tmp, collect_cfg, cfg.env, seed=cfg.seed).as_dict()
 
-    return build_atomically(data_root(cfg), "collect", settings, build, overwrite=cfg.overwrite)
+    return build_atomically(data_root(cfg), "collect", collect_settings(cfg), build, overwrite=cfg.overwrite)
 
 
 def _segment_source(cfg: Config) -> tuple[Path, str]:

@@ -33,8 +33,14 @@ from data.sim.limits import MAX_OBJECTS, SHIFT_PRESETS, TASK_FAMILIES, TRAINING_
 SIDECAR = Path("meta") / "tabletop"
 
 
+WORLDS = ("tabletop", "aloha")
+
+
 @dataclass
 class CollectConfig:
+    # tabletop: the built-in clutter tabletop (data/sim); aloha: gym-aloha's bimanual transfer-cube world
+    # (data/aloha; `pip install -e .[aloha]`), whose only task is `transfer_cube`.
+    world: str = "tabletop"
     task: str = "pick_place"
     episodes: int = 20
     # Scale of the expert's waypoint and action noise (0 = noiseless).
@@ -53,11 +59,15 @@ class CollectConfig:
 
 
 def validate_collect(cfg: CollectConfig) -> None:
-    if cfg.task not in TASK_FAMILIES:
+    if cfg.world not in WORLDS:
+        raise ConfigError(f"collect.world='{cfg.world}' is not a world; allowed: {', '.join(WORLDS)}")
+    # The aloha world's task and looks are its own (data/aloha/limits.py, checked by train/stages.py: check_collect).
+    tabletop = cfg.world == "tabletop"
+    if tabletop and cfg.task not in TASK_FAMILIES:
         raise ConfigError(f"collect.task='{cfg.task}' is not a task family; allowed: {', '.join(TASK_FAMILIES)}")
     if cfg.episodes < 1:
         raise ConfigError(f"collect.episodes={cfg.episodes} must be at least 1")
-    if cfg.shift not in SHIFT_PRESETS + TRAINING_LOOKS:
+    if tabletop and cfg.shift not in SHIFT_PRESETS + TRAINING_LOOKS:
         raise ConfigError(
             f"collect.shift='{cfg.shift}' is not a shift preset; allowed: {', '.join(SHIFT_PRESETS + TRAINING_LOOKS)}"
         )
@@ -312,9 +322,9 @@ def collect_demonstrations(out: Path, cfg: CollectConfig, env_cfg: EnvConfig, se
             successes += record.success
             bar.set_postfix(expert_success=f"{successes}/{attempts}", refresh=False)
             if record.success or cfg.keep_failed:
-                _write_episode(dataset, record)
-                sidecar.write(json.dumps(_episode_metadata(len(lengths), record)) + "\n")
-                language[len(lengths)] = _language_rows(record, fps)
+                write_episode(dataset, record)
+                sidecar.write(json.dumps(episode_metadata(len(lengths), record)) + "\n")
+                language[len(lengths)] = language_rows(record, fps)
                 lengths.append(record.length)
                 first = first or record
                 bar.update(1)
@@ -352,7 +362,7 @@ def collect_demonstrations(out: Path, cfg: CollectConfig, env_cfg: EnvConfig, se
     return summary
 
 
-def _write_episode(dataset, record: EpisodeRecord) -> None:
+def write_episode(dataset, record: EpisodeRecord) -> None:
     for t in range(record.length):
         frame = {name: values[t] for name, values in record.frames.items()}
         frame[keys.TASK] = record.instruction
@@ -360,7 +370,7 @@ def _write_episode(dataset, record: EpisodeRecord) -> None:
     save_episode(dataset)
 
 
-def _episode_metadata(episode_index: int, record: EpisodeRecord) -> dict[str, Any]:
+def episode_metadata(episode_index: int, record: EpisodeRecord) -> dict[str, Any]:
     return {
         "episode_index": episode_index,
         "attempt": record.attempt,
@@ -374,7 +384,7 @@ def _episode_metadata(episode_index: int, record: EpisodeRecord) -> dict[str, An
     }
 
 
-def _language_rows(record: EpisodeRecord, fps: int) -> list[dict[str, Any]]:
+def language_rows(record: EpisodeRecord, fps: int) -> list[dict[str, Any]]:
     """lerobot `language_persistent` rows of style `subtask`: each active from its first frame on."""
     return [
         {"content": sub["instruction"], "timestamp": sub["start"] / fps}

@@ -21,10 +21,13 @@ _SEGMENT_FLAGS = (mujoco.mjtRndFlag.mjRND_SEGMENT, mujoco.mjtRndFlag.mjRND_IDCOL
 class SceneRenderer:
     """Renders named cameras of the bound model at (height, width)."""
 
-    def __init__(self, height: int, width: int, max_geom: int = 2000):
+    def __init__(self, height: int, width: int, max_geom: int = 2000, shadows: bool = True):
         self.height = height
         self.width = width
         self.max_geom = max_geom
+        # Shadows and reflections are extra render passes: on gym-aloha's 30k-triangle arms under OSMesa they were
+        # 60 % of a frame (165 against 65 ms at 96x128, measured beside two training processes).
+        self.shadows = shadows
         self._gl = mujoco.GLContext(width, height)
         self._gl.make_current()
         self._model = None
@@ -43,6 +46,9 @@ class SceneRenderer:
             self._context.free()
         self._model = model
         self._scene = mujoco.MjvScene(model, maxgeom=self.max_geom)
+        if not self.shadows:
+            self._scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
+            self._scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
         self._context = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_50)
         mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self._context)
 

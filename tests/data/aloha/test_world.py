@@ -1,0 +1,121 @@
+"""gym-aloha's transfer-cube world: the scripted expert, the adapter env and the recorder (skipped without the extra:
+`pip install -e .[aloha]`)."""
+
+import numpy as np
+import pytest
+
+pytest.importorskip("gym_aloha")
+pytest.importorskip("dm_control")
+
+from data.aloha.env import AlohaTransferCubeEnv  # noqa: E402
+from data.aloha.expert import expert_joint_trajectory  # noqa: E402
+from data.aloha.physics import contact_reward, cube_pose, make_task_env, reset_task_env  # noqa: E402
+from data.keys import OBS_STATE, ROBOT_INSTANCE, image_key  # noqa: E402
+
+
+@pytest.mark.parametrize("seed", [0, 7, 21])
+def test_the_expert_hands_the_cube_over_in_the_joint_task(seed):
+    """Planned in the mocap task, replayed as joint targets in the joint task (what a policy drives), the expert's
+    episode reaches gym-aloha's success reward: the left gripper holds the cube off the table."""
+    pose = cube_pose(seed)
+    actions, _ = expert_joint_trajectory(pose, np.random.default_rng(seed))
+    assert actions.shape == (400, 14) and np.all((actions[:, [6, 13]] >= 0) & (actions[:, [6, 13]] <= 1))
+    env = make_task_env()
+    reset_task_env(env, pose)
+    rewards = []
+    for action in actions:
+        env.step(action)
+        rewards.append(contact_reward(env))
+    assert max(rewards) == 4 and rewards[-1] == 4, rewards[::25]
+    assert rewards.index(2) < rewards.index(4)  # lifted by the right arm first
+
+
+def test_the_mocap_welds_hold_the_grippers_on_their_targets():
+    """gym-aloha's welds, as its MJCF has them under MuJoCo 3, let the grippers trail their targets by centimetres;
+    ours hold them within a few millimetres while the arm moves."""
+    from data.aloha.expert import arm_frames, interpolate, plan_waypoints
+
+    env = make_task_env(end_effector=True)
+    pose = cube_pose(3)
+    reset_task_env(env, pose)
+    left, right = arm_frames(env.physics)
+    left_wp, right_wp = plan_waypoints(pose[:3], left, right, np.random.default_rng(0), 0.0)
+    errors = []
+    for t in range(100):  # the right arm travels to above the cube
+        command = [np.concatenate([f.mocap(*interpolate(w, t)[:2]), [interpolate(w, t)[2]]])
+                   for f, w in ((left, left_wp), (right, right_wp))]
+        env.step(np.concatenate(command))
+        target = right.mocap(*interpolate(right_wp, t)[:2])[:3]
+        errors.append(np.linalg.norm(env.physics.named.data.xpos["vx300s_right/gripper_link"] - target))
+    assert max(errors) < 0.01, max(errors)
+
+
+def test_the_adapter_env_observes_in_the_pipeline_s_keys():
+    env = AlohaTransferCubeEnv(cameras=("top",), height=48, width=64)
+    try:
+        obs, info = env.reset(seed=5)
+        assert set(obs) == {image_key("top"), OBS_STATE}
+        assert obs[image_key("top")].shape == (48, 64, 3) and obs[OBS_STATE].shape == (14,)
+        # gym-aloha's layout rule: seed s puts the cube where its AlohaTransferCube-v0 does for reset(seed=s)
+        np.testing.assert_allclose(info["object_positions"][0, :2], cube_pose(5)[:2], atol=1e-6)
+        mask = info["masks"]["top"]
+        assert (mask == 1).any() and (mask == ROBOT_INSTANCE).any() and set(np.unique(mask)) <= {0, 1, ROBOT_INSTANCE}
+        assert info["plan"] and info["subtask_success"] == [False, False]
+        with pytest.raises(ValueError, match=r"takes \(14,\) joints"):
+            env.step(np.zeros(4))
+        obs, reward, terminated, truncated, info = env.step(obs[OBS_STATE])
+        assert reward == 0 and not terminated and not truncated
+    finally:
+        env.close()
+
+
+def test_a_shift_recolours_the_scene_and_nothing_else():
+    views, states = {}, {}
+    for shift in ("clean", "all"):
+        env = AlohaTransferCubeEnv(height=48, width=64, shift=shift)
+        try:
+            obs, info = env.reset(seed=2)
+            views[shift], states[shift] = obs[image_key("top")].astype(int), obs[OBS_STATE]
+            no_object = info["masks"]["top"] == 0
+        finally:
+            env.close()
+    np.testing.assert_array_equal(states["clean"], states["all"])
+    table = no_object & (views["clean"].sum(-1) > 30)  # not the black void around it
+    assert np.abs(views["clean"] - views["all"])[table].mean() > 30  # the table and the light changed
+
+
+@pytest.mark.parametrize(("kwargs", "message"), [
+    ({"cameras": ("wrist",)}, "cameras=\\('wrist',\\) is invalid"),
+    ({"shift": "fog"}, "shift='fog' is not an aloha shift"),
+    ({"height": 0}, "height=0 must be a positive integer"),
+])
+def test_the_adapter_refuses_bad_settings(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        AlohaTransferCubeEnv(**kwargs)
+
+
+@pytest.mark.slow
+def test_the_pipeline_runs_on_the_aloha_world(train_cli, tmp_path):
+    """collect (the expert, recorded as a LeRobotDataset) -> segment -> fit -> export -> evaluate in the adapter env,
+    at debug sizes: the export reads the real camera only and the 14 joints, and evaluate rolls it out."""
+    import json
+
+    common = ["collect.world=aloha", "collect.task=transfer_cube", "collect.episodes=2", "env.cameras=[top]",
+              "env.height=48", "env.width=64", f"workdir={tmp_path / 'run'}", "debug=true"]
+    for stage in ("collect", "segment", "fit"):
+        done = train_cli(f"stage={stage}", *common, cwd=tmp_path)
+        assert done.returncode == 0, done.stderr[-3000:]
+    assert "localisation from the masks alone" in done.stdout + done.stderr
+    done = train_cli("stage=export", *common, f"export.checkpoints_dir={tmp_path / 'checkpoints'}", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr[-3000:]
+    config = json.loads((tmp_path / "run" / "export" / "config.json").read_text())
+    assert config["config"]["cameras"] == ["top"] and config["config"]["action_dim"] == 14
+    assert config["data"]["action_space"] == "absolute"
+    done = train_cli("stage=evaluate", *common, f"checkpoint={tmp_path / 'run' / 'export'}",
+                     "eval.env_id=data.aloha.env:objmask/AlohaTransferCube-v0", "eval.env_kwargs.shift=table",
+                     "eval.episodes=1", "eval.workers=1", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr[-3000:]
+    metrics = json.loads((tmp_path / "run" / "evaluate" / "metrics.json").read_text())
+    assert metrics["eval"]["env_kwargs"] == {"shift": "table"}
+    (result,) = metrics["presets"].values()
+    assert result["episodes"] == 1
