@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers.datasets import small_segmented
 
 from data import keys
 from data.errors import ConfigError
@@ -13,7 +14,6 @@ from data.segment.layout import read_episode_masks, read_segments
 from data.training.config import TrainingSetConfig
 from data.training.dataset import ChunkDataset
 from data.triplets.sample_augment import SampleAugmentConfig
-from helpers.datasets import small_segmented
 
 COLLECT_ID = "local/tabletop"
 CAMERAS = ("top", "wrist")

@@ -6,6 +6,7 @@ import cv2
 import numpy as np
 import pytest
 import torch
+from helpers.datasets import small_segmented
 
 from data import keys
 from data.errors import ConfigError
@@ -26,7 +27,6 @@ from data.triplets.sample_augment import (
     target_hue,
     warp,
 )
-from helpers.datasets import small_segmented
 
 COLLECT_ID = "local/tabletop"
 
