@@ -111,114 +111,35 @@
     - .venv/bin/python -m train -m +experiment=shift_all_lookalikes fit.steps=6000
     - .venv/bin/python -m train -m +experiment=shift_all fit.steps=6000
     - .venv/bin/python -m train -m +experiment=recipe
-  notes: >-
-    The main job's policy (the focus ACT with localisation supervision, configs/policy/act.yaml), data (600
-    `pick_place` demonstrations among 3 distractors) and budget (3000 steps, batch 32, lr 1e-3); per cell what the
-    training samples look like. `views`: full frames only; `+masked` / `+crop`: half the samples show paper 002's
-    masked view (only the sub-task's objects kept) or its object crop instead; `triplets`: full / masked / crop
-    drawn 0.5 / 0.25 / 0.25 per sample; `oracle`: the true object positions, no pixels (the ladder's first rung: it
-    bounds what perception costs on each preset). `augment` (`fit.data.augment`, data/triplets/sample_augment.py, each
-    operation on half the training samples): `object` = the background (table, sky, distractors) replaced by a
-    procedural one around the relevant objects and the robot, the table recoloured with its shading kept, the
-    distractors recoloured away from the target's hue; `photo+geo` = exposure, contrast, white balance and a light
-    gradient, and a small rotation / scale / shift / perspective per camera with the focus masks moved alike.
-    `collect`: `clean` = the training look; `randomised` = classical domain randomisation in collect (table colour,
-    light, small camera jitter from ranges apart from every preset's). `robot`: the focus backbone's gripper slot
-    (`policy.vision.robot_slot`: a heat map trained on the gripper's mask pixels, whose keypoint, with the robot state,
-    tells the position head where a camera looks). No training sample is rendered under a preset
-    or reads its values. `top px (all)`: the focus backbone's target keypoint, median pixel error against the true
-    mask centroid in the top camera on `all` (in brackets: share of policy calls 8 px or more off;
-    evaluation/localisation.py). Every cell is evaluated on the same 50 layouts per preset, with align execution
-    (offset 2, the default when they ran). Which lever moved which preset (2026-12-21, differences against `full /
-    none` with Newcombe 95 % intervals): the oracle rung is 50/50 on every preset, so every loss under shift is
-    perception. Photometric + geometric augmentation moved `lighting` (+0.30 [+0.11, +0.46]; the keypoint error
-    there 19.5 -> 2.4 px) and object-level augmentation moved `table` (+0.20 [+0.01, +0.37]; 17.4 -> 6.2 px); all of
-    them together moved `all` by +0.14 [-0.02, +0.29] and cost `clean` -0.24 [-0.40, -0.06] at this budget. Paper
-    002's views did the opposite of its claim here (below). Trained twice as long (6000 steps, rollouts 11/20 ->
-    13/20 clean, 6/20 -> 7-9/20 `all` from step 3000 to 5000), every augmentation lifts `all` by +0.22 [+0.05, +0.38],
-    `table` +0.22 and `lighting` +0.40 [+0.21, +0.55], and its keypoints are 1.6-3.1 px off on every single preset
-    and 6.8 px on `all` (full views: 25.5): finding the objects looks solved there, yet clean success stays
-    at 31/50 (-0.22) and the single presets at 52-62 % (table 1c below says why: the tail of the 3-D estimate, not
-    the decoder). Paper 002's views: `+masked` keeps `clean` (-0.04 [-0.19, +0.11]) but loses `table`
-    (-0.28 [-0.42, -0.13]), and triplets lose `all` (-0.14 [-0.26, -0.04]) and `clean` (-0.24): a masked or
-    cropped sample shows the backbone a frame whose background is already gone, while at run time it always sees
-    the full frame, so the views teach it nothing about ignoring a new table or light (their keypoints on `table`
-    and `lighting` are 24-36 px off, against 17-20 for full views). Paper 002 reports 20 % -> 70-85 %; on this
-    tabletop, at 600 demonstrations and 3000-6000 steps, no lever reaches the issue's targets (`all` >= 70 %).
-    Table 1c then put a scale on "perception": the oracle's decoder keeps 46-50/50 with its positions up to 2 cm
-    off and falls to 17/50 at 3 cm, and the focus policies' 3-D target estimates are 4-8 cm off on `all`, with
-    a third of their calls 2 cm or more off even on `clean`. Two levers aimed at that estimate (2026-12-21):
-    `reads positions/keypoints` (the decoder reads the estimated positions only, made from the keypoints and
-    visibility alone, so appearance can cost success only through where the heads say the objects are) did no
-    better than reading every token (`all` +0.00 [-0.17, +0.17], `clean` -0.14 [-0.32, +0.05]; its `clean` estimate
-    is 2.4 cm off against the slot head's 1.2); `position_weight 5.0` (the 3-D head's loss weighted 5x) brings
-    `all`'s 3-D error from 7.7 to 4.3 cm at 3000 steps, as far as 6000 steps at weight 1 do, but success moves by
-    +0.04 [-0.14, +0.21] on `all` and `clean` alike. What tracks success in every focus cell is not the median
-    but the share of policy calls whose target estimate is within 2 cm (6000 steps: 0.66 and 0.35 of the calls on
-    `clean` and `all`, success 0.62 and 0.36; keypoints only: 0.46 and 0.24, success 0.46 and 0.28), though failed
-    episodes run longer and weigh more in that share. The next lever is that tail: where the calls 2 cm or more off
-    come from: split by sub-task (table 1b's grasping column, 6000 steps), the grasp's target estimate is 1.1 cm
-    off at the median on `clean` but 2 cm or more off in 37 % of the grasp calls (`all`: 3.5 cm, 67 %), so the
-    tail is there in distribution too, in the very sub-task that needs the estimate most. Where that tail comes from
-    (`scripts/diagnose_failures.py` on the 6000-step cell's evaluation, every policy call kept in its
-    localisation.jsonl; 2026-12-21): the episodes are lost at their first call and never recovered. On `clean` the
-    failed episodes' first grasp estimate is 7.6 cm off at the median (successful ones: 1.1 cm), 37 % of them nearer
-    another object than the target, the top camera's keypoint 14.6 px away (1.5), and their last grasp call is still
-    9.6 cm off; `all` and `camera` alike (9.1 and 8.2 cm first, 47 % and 38 % on another object). The failed layouts
-    hold 0.42 distractors of the target's colour on average against 0.13 for the successful ones (`all` 0.28 /
-    0.17, `camera` 0.33 / 0.15), while same-shape distractors do not separate them (0.47 / 0.71): the policy
-    finds the named colour and confuses the shape (a cube, cylinder or sphere of one colour is ~8 px wide in the
-    96x128 top camera). The first lever aimed at that, paper 002's object embedding (`object_embedding 0.5`: a crop
-    encoder of the target, contrastive against the target slot's features, so that crops of two objects of one
-    colour and two shapes are each other's negatives), did not move it: 28/22/22/23/24/17 of 50 against the
-    every-augmentation cell's 30/30/22/23/24/14 (`clean` -0.04 [-0.22, +0.15], `all` +0.06 [-0.12, +0.23]), and its
-    failures still sit on the same-colour layouts (0.36 against 0.14 on `clean`), their first estimate 10.6 cm off,
-    59 % on another object: a loss on the slot's features does not make the heat map pick the other shape. Nor did
-    the two other levers on the same data and budget: DoRA-adapted text features (`text dora`: 25/24/23/21/23/10,
-    `clean` -0.10 [-0.28, +0.09], `all` -0.08 [-0.24, +0.09]) and 120x160 cameras in collect, fit and evaluation
-    (`image 120x160`, objects ~10 px instead of ~8: 23/22/18/22/18/12, `clean` -0.14 [-0.32, +0.05]); in both the
-    failed layouts still hold about three times the same-colour distractors of the successful ones (0.36-0.37
-    against 0.09-0.12 on `clean`). What none of these cells changes is their training data: `background` and
-    `distractors` (in every one of them) remove or recolour the same-colour look-alikes from the half of the samples
-    they touch, so the training can be passed by colour alone. The lever built for that, `lookalikes` (the other
-    objects of another shape and colour painted in the target's colour on half the samples, kept through
-    `background` and `distractors`; `+experiment=shift_all_lookalikes`), narrows the gap (failed layouts 0.29
-    same-colour distractors against 0.18) but makes the task harder to learn at this budget: 22/23/18/22/17/9
-    (`clean` -0.16 [-0.34, +0.03], `all` -0.10 [-0.26, +0.07]; rollouts 3/20 -> 5/20 clean at steps 1000-2000
-    against 9-11/20 for the other cells), so 3000 steps is no verdict on it; it needs the longer budget. At 6000 steps
-    (`+experiment=shift_all_lookalikes fit.steps=6000`) it finishes 25/28/22/28/22/13 against every augmentation's
-    31/30/28/31/26/18 at the same budget (`clean` -0.12 [-0.30, +0.07], `all` -0.10 [-0.27, +0.08]): a negative
-    result. Why it could not work showed in a diagnostic built next (`scripts/diagnose_referral.py EXPORT --layouts
-    200 --presets clean all`, benchmarks/results/referral/*.json, 2026-12-21): at the first call of 200 evaluation
-    layouts, the first instruction names the target and then each other movable object of the scene in turn, and
-    the top camera's target map is checked against the object named. The 6000-step every-augmentation policy finds
-    its target in 0.86 of the layouts, another object it is told to find in 0.74 when that object's colour differs,
-    and in 0.33 when only the shape does (`all`: 0.77 / 0.76 / 0.33); lookalikes 6000: 0.74 / 0.58 / 0.28; object
-    embedding 0.85 / 0.78 / 0.29; DoRA 0.76 / 0.74 / 0.24. None reads the shape word: a demonstration shows one
-    target per layout, and its colour plus the gripper's approach pass the training. The lever aimed at exactly
-    that, `referral 0.5` (`fit.data.referral`: half the samples also name another object of the scene, whose masks
-    train the heat maps under that instruction in one more backbone pass; `+experiment=shift_all_referral`), makes
-    the backbone follow the instruction: 0.93 / 0.96 / 0.74 on `clean` and 0.87 / 0.91 / 0.69 on `all` after 3000
-    steps (0.90 / 0.91 / 0.62 already at step 1000). Closed loop it does not pay yet: 26/24/22/24/20/13 of 50 at
-    3000 steps (`clean` -0.08 [-0.26, +0.11], `all` -0.02 [-0.19, +0.15] against every augmentation; rollouts
-    2/20 -> 11/20 clean at steps 1000-2000, step time 1.3x), and its failures still start wrong (first grasp
-    estimate 11.3 cm off, 58 % nearer another object, on layouts with 0.42 same-colour distractors against 0.08).
-    The same diagnostic says where the rest is lost: the keypoint the position head reads (the soft-argmax of the
-    whole map) lies on the object named in only 0.64 / 0.76 / 0.10 of those calls, because a map that peaks on the
-    right cube still holds mass on its same-colour neighbour and the average lands between them; in every cell the
-    `same colour` keypoint is on the object in 0.02-0.12 of the calls. Windowing the soft-argmax around the peak at
-    inference only (`vision.peak_window=5` written into the referral export's config) puts the keypoints where the
-    peaks are (0.92 / 0.96 / 0.74) but moves nothing closed loop (27/50 `clean`, 13/50 `all`): the position head
-    was trained on the blended keypoints. Trained with the window on as well (`window 5`,
-    `+experiment=shift_all_referral_window`), the keypoints follow the peaks (0.91 / 0.96 / 0.66 on `clean`, 0.86 /
-    0.92 / 0.67 on `all`) and the failures stop being about the shape: 28/31/25/21/22/16 of 50 (`clean` -0.04
-    [-0.22, +0.15], `all` +0.04 [-0.14, +0.21] against every augmentation at 3000 steps; rollouts 6/20 -> 10/20
-    clean and 3/20 -> 7/20 `all` at steps 1000-2000, the fastest start of any cell with referrals), its failed
-    episodes' first grasp estimate 5.3 cm off and 18 % nearer another object (referrals alone: 11.3 cm, 58 %), on
-    layouts with 0.27 same-colour distractors against 0.21 for its successes (the gap was 0.42 / 0.08). What is
-    left is lost later: the failures' last grasp estimate is 13.1 cm off. Next: this cell at 6000 steps, and
-    where its failed episodes' estimates go wrong after a right start.
+  notes: |-
+    The main job's policy (the focus ACT with localisation supervision, configs/policy/act.yaml), data (600 `pick_place` demonstrations among 3 distractors) and budget (3000 steps, batch 32, lr 1e-3) unless a row says otherwise; per cell what the training samples look like. No training sample is rendered under a preset or reads its values. Every cell is evaluated on the same 50 layouts per preset, with align execution (offset 2, the default when they ran).
 
+    <details><summary>What the row settings mean</summary>
+
+    - `views`: full frames only; `+masked` / `+crop`: half the samples show paper 002's masked view (only the sub-task's objects kept) or its object crop instead; `triplets`: full / masked / crop drawn 0.5 / 0.25 / 0.25 per sample; `oracle`: the true object positions, no pixels (the ladder's first rung: it bounds what perception costs on each preset).
+    - `augment` (`fit.data.augment`, data/triplets/sample_augment.py, each operation on half the training samples): `object` = the background (table, sky, distractors) replaced by a procedural one around the relevant objects and the robot, the table recoloured with its shading kept, the distractors recoloured away from the target's hue; `photo+geo` = exposure, contrast, white balance and a light gradient, and a small rotation / scale / shift / perspective per camera with the focus masks moved alike; `lookalikes` = the other objects of another shape and colour painted in the target's colour, kept through `background` and `distractors`.
+    - `collect`: `clean` = the training look; `randomised` = classical domain randomisation in collect (table colour, light, small camera jitter from ranges apart from every preset's).
+    - `robot`: the focus backbone's gripper slot (`policy.vision.robot_slot`: a heat map trained on the gripper's mask pixels, whose keypoint, with the robot state, tells the position head where a camera looks).
+    - `reads`: what the decoder reads from the cameras / what the position head reads; `position_weight`: the 3-D head's loss weight; `object_embedding`: paper 002's object embedding loss weight (a crop encoder of the target, contrastive against the target slot's features); `text`: frozen MiniLM features or DoRA-adapted; `image`: the cameras' size in collect, fit and evaluation.
+    - `referral` (`fit.data.referral`): the share of samples that also name another object of the scene, whose masks train the heat maps under that instruction in one more backbone pass; `window` (`policy.vision.peak_window`): the keypoints are the soft-argmax of the 5 x 5 heat-map cells around each map's peak (0 = the whole map).
+    - `top px (all)`: the focus backbone's target keypoint, median pixel error against the true mask centroid in the top camera on `all` (in brackets: share of policy calls 8 px or more off; evaluation/localisation.py).
+
+    </details>
+
+    **What moved which preset** (2026-12-21; differences with Newcombe 95 % intervals, against `full / none` unless named):
+
+    - **The oracle is 50/50 on every preset**, so every loss under shift is perception.
+    - **Augmentation moves the preset it targets.** Photometric + geometric moved `lighting` (+0.30 [+0.11, +0.46]; the keypoint error there 19.5 -> 2.4 px), object-level moved `table` (+0.20 [+0.01, +0.37]; 17.4 -> 6.2 px); all of them together moved `all` by +0.14 [-0.02, +0.29] and cost `clean` -0.24 [-0.40, -0.06] at 3000 steps. Trained 6000 steps (rollouts 11/20 -> 13/20 clean, 6/20 -> 7-9/20 `all` from step 3000 to 5000), every augmentation lifts `all` by +0.22 [+0.05, +0.38], `table` +0.22 and `lighting` +0.40 [+0.21, +0.55], and its keypoints are 1.6-3.1 px off on every single preset and 6.8 px on `all` (full views: 25.5), yet clean success stays at 31/50 (-0.22) and the single presets at 52-62 %.
+    - **Paper 002's views did the opposite of its claim here.** `+masked` keeps `clean` (-0.04 [-0.19, +0.11]) but loses `table` (-0.28 [-0.42, -0.13]); triplets lose `all` (-0.14 [-0.26, -0.04]) and `clean` (-0.24). A masked or cropped sample shows the backbone a frame whose background is already gone, while at run time it always sees the full frame, so the views teach it nothing about ignoring a new table or light (their keypoints on `table` and `lighting` are 24-36 px off, against 17-20 for full views). Paper 002 reports 20 % -> 70-85 %; on this tabletop, at 600 demonstrations and 3000-6000 steps, no lever reaches the issue's targets (`all` >= 70 %).
+    - **How precise perception must be** (table 1c): the oracle's decoder keeps 46-50/50 with its positions up to 2 cm off and falls to 17/50 at 3 cm; the focus policies' 3-D target estimates are 4-8 cm off on `all`, with a third of their calls 2 cm or more off even on `clean`. What tracks success in every focus cell is the share of policy calls whose target estimate is within 2 cm (6000 steps: 0.66 and 0.35 of the calls on `clean` and `all`, success 0.62 and 0.36; keypoints only: 0.46 and 0.24, success 0.46 and 0.28), not the median, though failed episodes run longer and weigh more in that share. Split by sub-task (table 1b, 6000 steps), the grasp's estimate is 1.1 cm off at the median on `clean` but 2 cm or more off in 37 % of the grasp calls (`all`: 3.5 cm, 67 %).
+    - **Levers on the 3-D estimate did not pay.** `reads positions/keypoints` (the decoder reads the estimated positions only, made from the keypoints and visibility alone): `all` +0.00 [-0.17, +0.17], `clean` -0.14 [-0.32, +0.05] (its `clean` estimate 2.4 cm off against the slot head's 1.2). `position_weight 5.0` brings `all`'s 3-D error from 7.7 to 4.3 cm at 3000 steps, as far as 6000 steps at weight 1 do, but success moves by +0.04 [-0.14, +0.21] on `all` and `clean` alike.
+    - **Where the tail comes from: the shape, not the colour** (`scripts/diagnose_failures.py` on the 6000-step cell, every policy call kept in its localisation.jsonl). The episodes are lost at their first call and never recovered: on `clean` the failed episodes' first grasp estimate is 7.6 cm off at the median (successful ones: 1.1 cm), 37 % of them nearer another object than the target, the top camera's keypoint 14.6 px away (1.5), their last grasp call still 9.6 cm off; `all` and `camera` alike (9.1 and 8.2 cm first, 47 % and 38 % on another object). The failed layouts hold 0.42 distractors of the target's colour on average against 0.13 for the successful ones (`all` 0.28 / 0.17, `camera` 0.33 / 0.15), while same-shape distractors do not separate them (0.47 / 0.71): the policy finds the named colour and confuses the shape (a cube, cylinder or sphere of one colour is ~8 px wide in the 96x128 top camera).
+    - **Three levers aimed at the shape did not move it** (against every augmentation's 30/30/22/23/24/14 at 3000 steps): `object_embedding 0.5` 28/22/22/23/24/17 (`clean` -0.04 [-0.22, +0.15], `all` +0.06 [-0.12, +0.23]; its failures still on the same-colour layouts, 0.36 against 0.14, first estimate 10.6 cm off, 59 % on another object: a loss on the slot's features does not make the heat map pick the other shape); `text dora` 25/24/23/21/23/10 (`clean` -0.10 [-0.28, +0.09], `all` -0.08 [-0.24, +0.09]); `image 120x160` (objects ~10 px instead of ~8) 23/22/18/22/18/12 (`clean` -0.14 [-0.32, +0.05]). In all three the failed layouts still hold about three times the same-colour distractors of the successful ones (0.36-0.37 against 0.09-0.12 on `clean`).
+    - **`lookalikes` is a negative result.** `background` and `distractors` remove or recolour the same-colour look-alikes from the samples they touch, so the training can be passed by colour alone; `lookalikes` puts them back. It narrows the gap (failed layouts 0.29 same-colour distractors against 0.18) but learns slower: 22/23/18/22/17/9 at 3000 steps (`clean` -0.16 [-0.34, +0.03], `all` -0.10 [-0.26, +0.07]; rollouts 3/20 -> 5/20 clean at steps 1000-2000 against 9-11/20 for the other cells), and at 6000 steps 25/28/22/28/22/13 against every augmentation's 31/30/28/31/26/18 at the same budget (`clean` -0.12 [-0.30, +0.07], `all` -0.10 [-0.27, +0.08]).
+    - **Why: no backbone trained on demonstrations alone reads the shape word** (`scripts/diagnose_referral.py EXPORT --layouts 200 --presets clean all`, benchmarks/results/referral/*.json). At the first call of 200 evaluation layouts, the instruction names the target and then each other movable object in turn, and the top camera's target map is checked against the object named. The 6000-step every-augmentation policy finds its target in 0.86 of the layouts, another object it is told to find in 0.74 when that object's colour differs, and in 0.33 when only the shape does (`all`: 0.77 / 0.76 / 0.33); lookalikes 6000: 0.74 / 0.58 / 0.28; object embedding 0.85 / 0.78 / 0.29; DoRA 0.76 / 0.74 / 0.24. A demonstration shows one target per layout, and its colour plus the gripper's approach pass the training.
+    - **Referrals teach it, closed loop they do not pay yet.** `referral 0.5` makes the backbone follow the instruction: 0.93 / 0.96 / 0.74 on `clean` and 0.87 / 0.91 / 0.69 on `all` after 3000 steps (0.90 / 0.91 / 0.62 already at step 1000), but 26/24/22/24/20/13 of 50 (`clean` -0.08 [-0.26, +0.11], `all` -0.02 [-0.19, +0.15] against every augmentation; rollouts 2/20 -> 11/20 clean at steps 1000-2000, step time 1.3x), its failures still starting wrong (first grasp estimate 11.3 cm off, 58 % nearer another object, on layouts with 0.42 same-colour distractors against 0.08). The keypoint the position head reads (the soft-argmax of the whole map) lies on the object named in only 0.64 / 0.76 / 0.10 of those calls: a map that peaks on the right cube still holds mass on its same-colour neighbour and the average lands between them (in every cell the `same colour` keypoint is on the object in 0.02-0.12 of the calls). Windowing the soft-argmax at inference only (`vision.peak_window=5` in the referral export's config) puts the keypoints where the peaks are (0.92 / 0.96 / 0.74) but moves nothing closed loop (27/50 `clean`, 13/50 `all`): the position head was trained on the blended keypoints. Trained with the window as well (`window 5`), the keypoints follow the peaks (0.91 / 0.96 / 0.66 on `clean`, 0.86 / 0.92 / 0.67 on `all`) and the failures stop being about the shape: 28/31/25/21/22/16 of 50 (`clean` -0.04 [-0.22, +0.15], `all` +0.04 [-0.14, +0.21]; rollouts 6/20 -> 10/20 clean and 3/20 -> 7/20 `all` at steps 1000-2000, the fastest start of any cell with referrals), its failed episodes' first grasp estimate 5.3 cm off and 18 % nearer another object (referrals alone: 11.3 cm, 58 %), on layouts with 0.27 same-colour distractors against 0.21 for its successes (the gap was 0.42 / 0.08). What is left is lost later: the failures' last grasp estimate is 13.1 cm off.
+
+    **Next:** the referral + window cell at 6000 steps; where its failed episodes' estimates go wrong after a right start; the second data scale (the recipe cell, 2000 demonstrations).
 - name: shift_diagnosis
   results: shift
   title: '1b. Why each preset fails: the oracle, the policy, and where its focus backbone looks'
