@@ -19,7 +19,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-from tqdm import tqdm
 
 from data import keys
 from data.collect.demonstrations import (
@@ -27,12 +26,11 @@ from data.collect.demonstrations import (
     CollectConfig,
     CollectSummary,
     EpisodeRecord,
-    episode_metadata,
+    attempts_needed,
     episode_seed,
-    language_rows,
-    write_episode,
+    write_records,
 )
-from data.collect.writer import create_dataset, finalize, quiet_encoders, remove_staging_images
+from data.collect.writer import create_dataset, quiet_encoders
 from data.sim.config import EnvConfig
 
 ROBOT_TYPE = "aloha_bimanual_viperx"
@@ -98,59 +96,23 @@ def record_transfer_cube(out: Path, cfg: CollectConfig, env_cfg: EnvConfig, seed
     """Write `cfg.episodes` successful expert demonstrations to a new LeRobotDataset at `out`."""
     from data.aloha.env import AlohaTransferCubeEnv
     from data.aloha.physics import FPS
-    from data.collect.language import write_subtask_language
 
     out = Path(out)
     quiet_encoders()
     started = time.perf_counter()
     env = AlohaTransferCubeEnv(cameras=tuple(env_cfg.cameras), height=env_cfg.height, width=env_cfg.width,
                                shift=cfg.shift)
-    dataset = create_dataset(repo_id=cfg.repo_id, fps=FPS, features=features(env_cfg), root=out,
-                             robot_type=ROBOT_TYPE)
-    max_attempts = max(cfg.episodes, int(np.ceil(cfg.episodes * cfg.max_attempts_per_episode)))
-    lengths: list[int] = []
-    language: dict[int, list[dict]] = {}
-    first: EpisodeRecord | None = None
-    attempts = successes = 0
-    (out / SIDECAR).mkdir(parents=True, exist_ok=True)
-    bar = tqdm(total=cfg.episodes, desc="collect aloha transfer_cube", unit="ep", dynamic_ncols=True)
     try:
-        with open(out / SIDECAR / "episodes.jsonl", "w") as sidecar:
-            for attempt in range(max_attempts):
-                record = record_episode(env, attempt, seed, cfg.noise)
-                attempts += 1
-                successes += record.success
-                bar.set_postfix(expert_success=f"{successes}/{attempts}", refresh=False)
-                if record.success or cfg.keep_failed:
-                    write_episode(dataset, record)
-                    sidecar.write(json.dumps(episode_metadata(len(lengths), record)) + "\n")
-                    language[len(lengths)] = language_rows(record, FPS)
-                    lengths.append(record.length)
-                    first = first or record
-                    bar.update(1)
-                if len(lengths) == cfg.episodes:
-                    break
+        dataset = create_dataset(repo_id=cfg.repo_id, fps=FPS, features=features(env_cfg), root=out,
+                                 robot_type=ROBOT_TYPE)
+        records = (record_episode(env, attempt, seed, cfg.noise) for attempt in range(attempts_needed(cfg)))
+        summary = write_records(out, dataset, records, cfg, FPS, "aloha transfer_cube", list(env_cfg.cameras),
+                                started)
     finally:
-        bar.close()
         env.close()
-    finalize(dataset)
-    remove_staging_images(out)
-    if len(lengths) < cfg.episodes:
-        raise RuntimeError(f"the transfer-cube expert solved only {successes} of {attempts} attempts, fewer than "
-                           f"collect.episodes={cfg.episodes}; raise collect.max_attempts_per_episode")
-    write_subtask_language(out, language)
     info = {"format": "tabletop-ground-truth/1", "world": "aloha", "task_family": "transfer_cube",
             "shift": cfg.shift, "seed": seed, "noise": cfg.noise, "env": {**vars(env_cfg), "control_hz": FPS},
             "max_objects": 1, "state": "gym-aloha qpos: 6 left arm joints, left gripper (0 closed .. 1 open), "
             "6 right arm joints, right gripper", "action": "absolute joint targets in the same layout"}
     (out / SIDECAR / "info.json").write_text(json.dumps(info, indent=2, default=list))
-    if cfg.contact_sheet and first is not None:
-        from data.collect.contact_sheet import save_contact_sheet
-
-        save_contact_sheet(first, out / "contact_sheet.png", cameras=list(env_cfg.cameras))
-    summary = CollectSummary(episodes=len(lengths), frames=sum(lengths), attempts=attempts,
-                             expert_successes=successes, seconds=time.perf_counter() - started, root=str(out),
-                             per_episode_length=lengths)
-    print(f"[collect] aloha transfer_cube: {summary.episodes} episodes, {summary.frames} frames, expert success "
-          f"{summary.expert_successes}/{summary.attempts}, {summary.frames_per_second:.1f} frames/s")
     return summary

@@ -294,8 +294,6 @@ def _sidecar_info(cfg: CollectConfig, env_cfg: EnvConfig, seed: int) -> dict[str
 def collect_demonstrations(out: Path, cfg: CollectConfig, env_cfg: EnvConfig, seed: int) -> CollectSummary:
     """Write `cfg.episodes` expert demonstrations to a new LeRobotDataset at `out` (must not exist)."""
 
-    from data.collect.language import write_subtask_language
-
     out = Path(out)
     quiet_encoders()
     started = time.perf_counter()
@@ -306,18 +304,37 @@ def collect_demonstrations(out: Path, cfg: CollectConfig, env_cfg: EnvConfig, se
         root=out,
         robot_type="tabletop_floating_gripper",
     )
-    max_attempts = max(cfg.episodes, int(np.ceil(cfg.episodes * cfg.max_attempts_per_episode)))
+    max_attempts = attempts_needed(cfg)
+    summary = write_records(
+        out, dataset, _rollouts(cfg, env_cfg, seed, max_attempts), cfg, env_cfg.control_hz, cfg.task,
+        list(env_cfg.cameras), started, shortage_hint=" or lower collect.noise",
+    )
+    (out / SIDECAR / "info.json").write_text(json.dumps(_sidecar_info(cfg, env_cfg, seed), indent=2))
+    return summary
+
+
+def attempts_needed(cfg: CollectConfig) -> int:
+    return max(cfg.episodes, int(np.ceil(cfg.episodes * cfg.max_attempts_per_episode)))
+
+
+def write_records(out: Path, dataset, records: Iterator[EpisodeRecord], cfg: CollectConfig, fps: int, task: str,
+                  cameras: list[str], started: float, shortage_hint: str = "") -> CollectSummary:
+    """Write `records` in attempt order, the successful ones (every one with `keep_failed`), until `cfg.episodes`
+    are kept: their frames through lerobot's writer, their rows of meta/tabletop/episodes.jsonl and their sub-task
+    language; then finalize the dataset and draw the contact sheet of the first (the sidecar's info.json is the
+    caller's: it says what the world's features mean)."""
+    from data.collect.language import write_subtask_language
+
     # Only what the end of the stage needs, not the records: 400 episodes' frames (images and masks) held 6 GB and
     # slowed every later episode and stage in the process.
     lengths: list[int] = []
     language: dict[int, list[dict[str, Any]]] = {}
     first: EpisodeRecord | None = None
-    fps = env_cfg.control_hz
     attempts = successes = 0
     (out / SIDECAR).mkdir(parents=True, exist_ok=True)
-    bar = tqdm(total=cfg.episodes, desc=f"collect {cfg.task}", unit="ep", dynamic_ncols=True)
+    bar = tqdm(total=cfg.episodes, desc=f"collect {task}", unit="ep", dynamic_ncols=True)
     with open(out / SIDECAR / "episodes.jsonl", "w") as sidecar:
-        for record in _rollouts(cfg, env_cfg, seed, max_attempts):
+        for record in records:
             attempts += 1
             successes += record.success
             bar.set_postfix(expert_success=f"{successes}/{attempts}", refresh=False)
@@ -335,16 +352,14 @@ def collect_demonstrations(out: Path, cfg: CollectConfig, env_cfg: EnvConfig, se
     remove_staging_images(out)
     if len(lengths) < cfg.episodes:
         raise RuntimeError(
-            f"the expert solved only {successes} of {attempts} attempts of '{cfg.task}', fewer than "
-            f"collect.episodes={cfg.episodes}; raise collect.max_attempts_per_episode or lower collect.noise"
+            f"the expert solved only {successes} of {attempts} attempts of '{task}', fewer than "
+            f"collect.episodes={cfg.episodes}; raise collect.max_attempts_per_episode{shortage_hint}"
         )
     write_subtask_language(out, language)
-    (out / SIDECAR / "info.json").write_text(json.dumps(_sidecar_info(cfg, env_cfg, seed), indent=2))
     if cfg.contact_sheet:
         from data.collect.contact_sheet import save_contact_sheet
 
-        save_contact_sheet(first, out / "contact_sheet.png", cameras=list(env_cfg.cameras))
-
+        save_contact_sheet(first, out / "contact_sheet.png", cameras=list(cameras))
     summary = CollectSummary(
         episodes=len(lengths),
         frames=sum(lengths),
