@@ -48,9 +48,14 @@ def evaluate_policy(checkpoint: Path, cfg: EvalConfig, env_cfg, out_dir: Path, s
 
     from models.export import check_export_folder
 
+    from evaluation.lerobot_policy import is_lerobot_folder, lerobot_record
+
     validate_eval(cfg)
     checkpoint, out_dir = Path(checkpoint).resolve(), Path(out_dir)
-    record = check_export_folder(checkpoint)
+    lerobot = is_lerobot_folder(checkpoint)
+    record = lerobot_record(checkpoint) if lerobot else check_export_folder(checkpoint)
+    if lerobot:  # the naive-vs-align plot re-runs our execution modes, which a LeRobot policy does not have
+        cfg = dataclasses.replace(cfg, trajectory_steps=0)
     policy_config = record["config"]
     out_dir.mkdir(parents=True, exist_ok=True)
     started = time.time()

@@ -33,8 +33,13 @@ def init_worker(checkpoint: str, cfg: dict, env_cfg: dict, single_thread: bool) 
 
 
 def load_policy(checkpoint: str, cfg: EvalConfig, execution: str):
+    """Our export as an InferencePolicy, or a LeRobot `pretrained_model` folder as a LeRobotPolicy (its own
+    execution: `eval.execution` and the switching settings are ours and do not apply)."""
+    from evaluation.lerobot_policy import LeRobotPolicy, is_lerobot_folder
     from models.inference import InferencePolicy
 
+    if is_lerobot_folder(checkpoint):
+        return LeRobotPolicy(checkpoint)
     return InferencePolicy.from_pretrained(
         checkpoint,
         device="cpu",
