@@ -46,9 +46,8 @@ def evaluate_policy(checkpoint: Path, cfg: EvalConfig, env_cfg, out_dir: Path, s
     returns out_dir/metrics.json. See the module docstring for the files and the seeds."""
     import multiprocessing as mp
 
-    from models.export import check_export_folder
-
     from evaluation.lerobot_policy import is_lerobot_folder, lerobot_record
+    from models.export import check_export_folder
 
     validate_eval(cfg)
     checkpoint, out_dir = Path(checkpoint).resolve(), Path(out_dir)
