@@ -77,6 +77,13 @@ class SegmentConfig:
     gripper_dim: int = 3
     gripper_closed: str = "auto"
     gripper_threshold: float | None = None
+    # Several arms: one gripper dimension per arm (empty: `gripper_dim` alone), e.g. [13, 6] for gym-aloha's right
+    # and left grippers. Each arm's polarity and threshold are decided from its own values (where gripper_closed /
+    # gripper_threshold are auto / null; set, they apply to every arm); the events of all arms cut the episode in
+    # time order, and each sub-task's instruction names its arm: `arm_names` (one per dimension, "right arm"), else
+    # "arm 1", "arm 2", ...
+    gripper_dims: list[int] = field(default_factory=list)
+    arm_names: list[str] = field(default_factory=list)
     # A close/open state must hold this many frames to count as an event (debounces sensor noise).
     min_event_frames: int = 2
     ee_dims: list[int] = field(default_factory=lambda: [0, 1, 2])
@@ -121,6 +128,11 @@ def validate_segment(cfg: SegmentConfig) -> None:
         raise bad("gripper_closed", cfg.gripper_closed, ", ".join(GRIPPER_CLOSED))
     if cfg.gripper_threshold is not None and not math.isfinite(cfg.gripper_threshold):
         raise bad("gripper_threshold", cfg.gripper_threshold, "a finite float, or null (from the data)")
+    if len(set(cfg.gripper_dims)) < len(cfg.gripper_dims) or any(d < 0 for d in cfg.gripper_dims):
+        raise bad("gripper_dims", list(cfg.gripper_dims), "distinct observation.state dimensions, one per arm")
+    if cfg.arm_names and len(cfg.arm_names) != len(cfg.gripper_dims):
+        raise bad("arm_names", list(cfg.arm_names), f"one name per segment.gripper_dims entry "
+                  f"({len(cfg.gripper_dims)}), or none")
     if cfg.min_event_frames < 1:
         raise bad("min_event_frames", cfg.min_event_frames, "an integer >= 1")
     if not 0 < cfg.speed_low < cfg.speed_high:

@@ -165,12 +165,12 @@ def segment_dataset(out: Path, cfg: SegmentConfig, source_root: Path, repo_id: s
     if debug:
         n_episodes = min(n_episodes, DEBUG_EPISODES)
     sam = SamSegmenter(cfg.sam, seed) if plan.masks == "sam" else None
-    gripper_line = None
+    gripper_line, rules = None, None
     if plan.temporal == "heuristic":
-        # Which way the gripper closes and where, from every episode at once (one episode alone may never close).
+        # Which way each gripper closes and where, from every episode at once (one episode alone may never close).
         states = [source.columns(ep, [keys.OBS_STATE])[keys.OBS_STATE] for ep in range(n_episodes)]
         temporal.check_state_dims(cfg, states[0].shape[1] if states else 0)
-        cfg, gripper_line = temporal.resolve_gripper(cfg, [s[:, cfg.gripper_dim] for s in states])
+        rules, gripper_line = temporal.resolve_grippers(cfg, states)
         print(f"[segment] {gripper_line}", flush=True)
 
     out.mkdir(parents=True)
@@ -198,7 +198,7 @@ def segment_dataset(out: Path, cfg: SegmentConfig, source_root: Path, repo_id: s
         frames = source.columns(ep, _TABULAR)
         flags += _check_frames(ep, frames, plan)
         objects = _objects(source, ep, frames, plan, cfg)
-        subtasks = _temporal(source, ep, frames, objects, plan, cfg)
+        subtasks = _temporal(source, ep, frames, objects, plan, cfg, rules)
         without_events += plan.temporal == "heuristic" and len(subtasks) == 1 and subtasks[0].kind == "move"
         masks, mask_flags = _masks(source, ep, length, subtasks, plan, cfg, sam)
         if plan.temporal == "heuristic" and any(s.target_id == 0 for s in subtasks):
@@ -240,17 +240,18 @@ def segment_dataset(out: Path, cfg: SegmentConfig, source_root: Path, repo_id: s
           + (f"; {summary['sam_encoder_calls']} SAM encoder calls" if sam else ""))
     if without_events:
         print(f"[segment] {without_events} of {len(episodes)} episodes have no gripper event ({gripper_line}; "
-              "set segment.gripper_dim / gripper_closed / gripper_threshold if that is wrong): each is one sub-task "
+              "set segment.gripper_dim(s) / gripper_closed / gripper_threshold if that is wrong): each is one sub-task "
               "with the episode's own instruction", flush=True)
     return summary
 
 
 def _temporal(source: SourceDataset, ep: int, frames: dict[str, np.ndarray], objects: list[dict[str, Any]],
-              plan: Plan, cfg: SegmentConfig) -> list[layout.Subtask]:
+              plan: Plan, cfg: SegmentConfig, rules: list | None = None) -> list[layout.Subtask]:
     if plan.temporal == "labels":
         return temporal.from_labels(ep, frames, objects, source.sidecar.get(ep))
     if plan.temporal == "heuristic":
-        return temporal.from_heuristic(ep, frames, objects, cfg, instruction=source.episode_instruction(ep))
+        return temporal.from_heuristic(ep, frames, objects, cfg, instruction=source.episode_instruction(ep),
+                                       rules=rules)
     with_images = dict(frames)
     for cam in plan.cameras:
         with_images[keys.image_key(cam)] = source.frames(ep, keys.image_key(cam))

@@ -27,7 +27,9 @@ need): a grasp keeps its target only, a place keeps target ∪ destination; a `m
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -204,29 +206,65 @@ def _positions(frames: dict[str, np.ndarray], objects: list[dict[str, Any]]) -> 
     return pos[:, :n] if n else None
 
 
+def gripper_dims(cfg: SegmentConfig) -> list[int]:
+    """The state dimension of each arm's gripper: `gripper_dims`, or `gripper_dim` alone."""
+    return list(cfg.gripper_dims) or [cfg.gripper_dim]
+
+
 def check_state_dims(cfg: SegmentConfig, state_dim: int) -> None:
-    if cfg.gripper_dim >= state_dim or max(cfg.ee_dims) >= state_dim:
+    if max(gripper_dims(cfg)) >= state_dim or max(cfg.ee_dims) >= state_dim:
+        name = f"gripper_dims={list(cfg.gripper_dims)}" if cfg.gripper_dims else f"gripper_dim={cfg.gripper_dim}"
         raise SegmentConfigError(
-            f"segment.gripper_dim={cfg.gripper_dim} / segment.ee_dims={list(cfg.ee_dims)} index past "
-            f"'{keys.OBS_STATE}' of size {state_dim}")
+            f"segment.{name} / segment.ee_dims={list(cfg.ee_dims)} index past '{keys.OBS_STATE}' of size {state_dim}")
+
+
+@dataclass(frozen=True)
+class GripperRule:
+    """One arm's gripper, decided: its state dimension, which side of `threshold` is closed, and its name."""
+
+    dim: int
+    closed: str  # high | low
+    threshold: float
+    arm: str = ""  # "" for a single arm: its instructions name no arm
+
+
+def resolve_grippers(cfg: SegmentConfig, states: list[np.ndarray]) -> tuple[list[GripperRule], str]:
+    """Every arm's GripperRule from the states of every episode (`states`: one (T, D) array each), and one line
+    saying what was decided (`resolve_gripper`, arm by arm)."""
+    dims = gripper_dims(cfg)
+    names = list(cfg.arm_names) if cfg.arm_names else ([f"arm {i + 1}" for i in range(len(dims))] if len(dims) > 1
+                                                     else [""])
+    rules, lines = [], []
+    for dim, name in zip(dims, names, strict=True):
+        decided, line = resolve_gripper(dataclasses.replace(cfg, gripper_dim=dim), [s[:, dim] for s in states])
+        rules.append(GripperRule(dim, decided.gripper_closed, float(decided.gripper_threshold), name))
+        lines.append(f"{name}: {line}" if name else line)
+    return rules, "; ".join(lines)
+
+
+def _start_frames(length: int) -> int:
+    """The frames at an episode's start in which the gripper is still leaving its rest pose: the first tenth."""
+    return max(1, length // 10)
 
 
 def resolve_gripper(cfg: SegmentConfig, gripper: list[np.ndarray]) -> tuple[SegmentConfig, str]:
     """`cfg` with `gripper_closed` (high | low) and `gripper_threshold` decided from the gripper dimension's values
     of every episode (`gripper`: one (T,) array each) where they are "auto" / None, and one line saying what was
     decided and from what. Threshold: halfway between the values' 5th and 95th percentiles. Polarity: demonstrations
-    start with the gripper open, so the side of the threshold where the episodes' median first value lies is open."""
-    import dataclasses
-
+    start with the gripper open, so the side of the threshold where the median of the episodes' first tenths lies
+    is open."""
     values = np.concatenate([np.asarray(g, np.float64).ravel() for g in gripper]) if gripper else np.zeros(1)
     lo, hi = (float(v) for v in np.percentile(values, [5, 95]))
     threshold = cfg.gripper_threshold if cfg.gripper_threshold is not None else (lo + hi) / 2
     how_threshold = "set" if cfg.gripper_threshold is not None else f"halfway between {lo:.3g} and {hi:.3g}"
     closed = cfg.gripper_closed
     if closed == "auto":
-        first = float(np.median([g[0] for g in gripper if len(g)])) if gripper else threshold
+        # The first tenth of each episode, not its first frame: gym-aloha's start pose holds the fingers at 0.10 of
+        # their opening and the demonstration opens them over its first ~12 of 400 frames.
+        starts = [np.asarray(g[: _start_frames(len(g))], np.float64) for g in gripper if len(g)]
+        first = float(np.median(np.concatenate(starts))) if starts else threshold
         closed = "low" if first > threshold else "high"
-        how_closed = f"auto: the episodes start at {first:.3g}, open"
+        how_closed = f"auto: the episodes' first tenths sit at {first:.3g}, open"
     else:
         how_closed = "set"
     line = (f"gripper: {keys.OBS_STATE}[{cfg.gripper_dim}] is closed {'above' if closed == 'high' else 'below'} "
@@ -235,29 +273,36 @@ def resolve_gripper(cfg: SegmentConfig, gripper: list[np.ndarray]) -> tuple[Segm
 
 
 def from_heuristic(episode: int, frames: dict[str, np.ndarray], objects: list[dict[str, Any]],
-                   cfg: SegmentConfig, instruction: str | None = None) -> list[Subtask]:
-    """The sub-tasks of one episode from its gripper events (module docstring). `cfg`'s gripper polarity and
-    threshold come from the whole dataset (`resolve_gripper`); left "auto" / None, this episode's values decide.
-    `instruction`: the episode's own, given to an episode without events (one `move` sub-task)."""
+                   cfg: SegmentConfig, instruction: str | None = None,
+                   rules: list[GripperRule] | None = None) -> list[Subtask]:
+    """The sub-tasks of one episode from its gripper events (module docstring). `rules`: every arm's gripper as
+    decided from the whole dataset (`resolve_grippers`); None: from `cfg` where it is set, else from this episode's
+    values. `instruction`: the episode's own, given to an episode without events (one `move` sub-task)."""
     state = np.asarray(frames[keys.OBS_STATE], dtype=np.float64)
     length = len(state)
     check_state_dims(cfg, state.shape[1])
-    if cfg.gripper_closed == "auto" or cfg.gripper_threshold is None:
-        cfg, _ = resolve_gripper(cfg, [state[:, cfg.gripper_dim]])
+    if rules is None:
+        rules, _ = resolve_grippers(cfg, [state])
     ee = state[:, list(cfg.ee_dims)]
     speed = np.r_[0.0, np.linalg.norm(np.diff(ee, axis=0), axis=1)]
     ref = float(np.percentile(speed, 90)) if length > 1 else 0.0
-    sign = 1.0 if cfg.gripper_closed == "high" else -1.0  # "closed below t" is "-value closed above -t"
-    events = gripper_events(sign * state[:, cfg.gripper_dim], sign * cfg.gripper_threshold, cfg.min_event_frames)
+    events: list[tuple[int, str, str]] = []  # (frame, close | open, arm), every arm's in time order
+    for rule in rules:
+        sign = 1.0 if rule.closed == "high" else -1.0  # "closed below t" is "-value closed above -t"
+        found = gripper_events(sign * state[:, rule.dim], sign * rule.threshold, cfg.min_event_frames)
+        if found and found[0][1] == "open" and found[0][0] < _start_frames(length):
+            found = found[1:]  # the start pose's fingers opening (gym-aloha's rest at 0.10), not a release
+        events += [(frame, what, rule.arm) for frame, what in found]
+    events.sort(key=lambda e: e[0])
     positions = _positions(frames, objects)
 
-    cuts: list[tuple[int, str, int]] = []  # (first frame, kind, event frame)
+    cuts: list[tuple[int, str, int, str]] = []  # (first frame, kind, event frame, arm)
     start = 0
-    for k, (frame, what) in enumerate(events):
+    for k, (frame, what, arm) in enumerate(events):
         limit = events[k + 1][0] if k + 1 < len(events) else length
         dip = speed_dip_after(speed, frame, limit, cfg.speed_high * ref, cfg.speed_low * ref) if ref > 0 else None
         end = (dip - 1) if dip is not None else limit - 1
-        cuts.append((start, "grasp" if what == "close" else "place", frame))
+        cuts.append((start, "grasp" if what == "close" else "place", frame, arm))
         start = end + 1
         if start >= length:
             break
@@ -266,7 +311,7 @@ def from_heuristic(episode: int, frames: dict[str, np.ndarray], objects: list[di
         target = _only_object(objects)
         return [make_subtask(0, "move", 0, length - 1, target, 0, objects, instruction=instruction or None)]
     target = 0
-    for index, (first, kind, event) in enumerate(cuts):
+    for index, (first, kind, event, arm) in enumerate(cuts):
         last = cuts[index + 1][0] - 1 if index + 1 < len(cuts) else length - 1
         related = 0
         if kind == "grasp":
@@ -278,7 +323,9 @@ def from_heuristic(episode: int, frames: dict[str, np.ndarray], objects: list[di
                 target = _only_object(objects)
             if positions is not None and target:
                 related = _nearest(positions[event, :, :2], positions[event, target - 1, :2], exclude=target)
-        subtasks.append(make_subtask(index, kind, first, last, target, related, objects))
+        text, goal = describe(kind, target, related, objects)
+        subtasks.append(make_subtask(index, kind, first, last, target, related, objects,
+                                     instruction=f"{text} with the {arm}" if arm else None, local_goal=goal))
     check_cover(subtasks, length, episode, "heuristic")
     return subtasks
 

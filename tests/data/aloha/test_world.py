@@ -106,6 +106,18 @@ def test_the_pipeline_runs_on_the_aloha_world(train_cli, tmp_path):
         done = train_cli(f"stage={stage}", *common, cwd=tmp_path)
         assert done.returncode == 0, done.stderr[-3000:]
     assert "localisation from the masks alone" in done.stdout + done.stderr
+    # Without the labels, the gripper heuristic on both arms finds the hand-over: each arm's polarity from the data
+    # (gym-aloha's start pose holds the fingers almost shut, then the demonstration opens them).
+    done = train_cli("stage=segment", f"source={tmp_path / 'run' / 'collect'}", f"workdir={tmp_path / 'heuristic'}",
+                     "segment.temporal=heuristic", "segment.gripper_dims=[13,6]",
+                     "segment.arm_names=[right arm,left arm]", "segment.ee_dims=[7,8,9]", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert "right arm: gripper: observation.state[13] is closed below" in done.stdout
+    episodes = [json.loads(line) for line in (tmp_path / "heuristic" / "segment" / "segments.jsonl").open()]
+    for episode in episodes:
+        assert [s["instruction"] for s in episode["subtasks"]] == [
+            "grasp the red cube with the right arm", "grasp the red cube with the left arm",
+            "place the red cube with the right arm"]
     done = train_cli("stage=export", *common, f"export.checkpoints_dir={tmp_path / 'checkpoints'}", cwd=tmp_path)
     assert done.returncode == 0, done.stderr[-3000:]
     config = json.loads((tmp_path / "run" / "export" / "config.json").read_text())

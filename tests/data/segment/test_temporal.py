@@ -1,12 +1,14 @@
 """Temporal segmentation: labels reproduce the sidecar, the gripper heuristic recovers the expert, the hook."""
 
 import json
+import re
 
 import numpy as np
 import pytest
 
 from data import keys
 from data.segment import SegmentConfig, segment_dataset
+from data.segment.config import SegmentConfigError
 from data.segment.layout import read_segments, read_summary
 from data.segment.source import SIDECAR, SourceDataset
 from data.segment.temporal import from_heuristic, gripper_events, resolve_gripper
@@ -152,3 +154,53 @@ def test_callable_segmenter_must_tile_the_episode(tabletop, tmp_path):
     cfg = SegmentConfig(temporal="callable", segmenter=f"{__name__}:overlapping", cameras=["top"])
     with pytest.raises(ValueError, match=r"episode 0: segmenter .*overlapping.* sub-task 1 spans frames 3\.\."):
         segment_dataset(tmp_path / "seg", cfg, tabletop("pick_place"))
+
+
+def _two_arm_handover(length: int = 120) -> np.ndarray:
+    """(T, 14) gym-aloha-like state: grippers at dims 6 (left) and 13 (right), 1 open .. 0 closed; the right arm
+    closes at 30, the left at 70, the right opens at 85 (a hand-over); the joints move smoothly."""
+    t = np.arange(length)
+    state = np.zeros((length, 14))
+    state[:, :6] = np.sin(t[:, None] / 20.0 + np.arange(6))
+    state[:, 7:13] = np.cos(t[:, None] / 25.0 + np.arange(6))
+    state[:, 13] = np.where((t >= 30) & (t < 85), 0.1, 0.95)
+    state[:, 6] = np.where(t >= 70, 0.1, 0.95)
+    return state
+
+
+def test_several_arms_cut_the_episode_at_every_arm_s_events():
+    """A hand-over: each arm's gripper (its polarity and threshold found from its own values) closes or opens in
+    turn; the sub-tasks follow the events in time order and name their arm."""
+    from data.segment.temporal import resolve_grippers
+
+    state = _two_arm_handover()
+    cfg = SegmentConfig(gripper_dims=[13, 6], arm_names=["right arm", "left arm"], ee_dims=[0, 1, 2])
+    rules, line = resolve_grippers(cfg, [state])
+    assert [(r.dim, r.closed, r.arm) for r in rules] == [(13, "low", "right arm"), (6, "low", "left arm")]
+    assert line.startswith("right arm: gripper: observation.state[13] is closed below")
+    objects = [{"instance_id": 1, "name": "red cube"}]
+    found = from_heuristic(0, {keys.OBS_STATE: state}, objects, cfg, rules=rules)
+    assert [s.kind for s in found] == ["grasp", "grasp", "place"]
+    assert [s.instruction for s in found] == ["grasp the red cube with the right arm",
+                                              "grasp the red cube with the left arm",
+                                              "place the red cube with the right arm"]
+    assert found[1].start <= 70 <= found[1].end and found[2].start <= 85 and found[-1].end == len(state) - 1
+    # One arm's dimension alone sees only its own events, and names no arm.
+    alone = from_heuristic(0, {keys.OBS_STATE: state}, objects, SegmentConfig(gripper_dim=13))
+    assert [s.instruction for s in alone] == ["grasp the red cube", "place the red cube"]
+
+
+@pytest.mark.parametrize(("settings", "message"), [
+    ({"gripper_dims": [6, 6]}, "segment.gripper_dims=[6, 6] is invalid; allowed: distinct"),
+    ({"gripper_dims": [6, 13], "arm_names": ["left"]}, "segment.arm_names=['left'] is invalid; allowed: one name"),
+])
+def test_bad_arm_settings_are_one_line(settings, message):
+    from data.segment.config import validate_segment
+
+    with pytest.raises(SegmentConfigError, match=re.escape(message)):
+        validate_segment(SegmentConfig(**settings))
+
+
+def test_an_arm_past_the_state_is_named():
+    with pytest.raises(SegmentConfigError, match=re.escape("segment.gripper_dims=[6, 20] / segment.ee_dims")):
+        from_heuristic(0, {keys.OBS_STATE: np.zeros((5, 14))}, [], SegmentConfig(gripper_dims=[6, 20]))
