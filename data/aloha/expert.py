@@ -1,10 +1,10 @@
 """Scripted bimanual expert for transfer-cube: waypoints for each gripper, planned in the mocap (end-effector) task,
 then replayed as joint positions in the joint task, which is what a policy drives and what judges success.
 
-The schedule follows the ACT paper's scripted policy (Zhao et al. 2023, sec. 5): the right arm descends on the cube
-with its gripper pitched, grasps and lifts it to a meeting point in the middle; the left arm comes in rotated so that
-its fingers close across the cube, grasps, and the right arm lets go. The times and offsets are ours, chosen by
-running it (paper: "waypoints", no numbers). Noise (per episode, seeded) moves the meeting point and the approach
+The schedule follows the scripted policy of the ACT paper's simulated transfer-cube task (Zhao et al. 2023): the right
+arm descends on the cube with its gripper pitched, grasps and lifts it to a meeting point in the middle; the left arm
+comes in rotated so that its fingers close across the cube, grasps, and the right arm lets go. The times, offsets and
+the fingertip frame are ours, chosen by running it. Noise (per episode, seeded) moves the meeting point and the approach
 heights by a few millimetres so that the demonstrations are not one trajectory translated with the cube.
 """
 
