@@ -9,6 +9,7 @@ adapter (env.py) renders the policy's cameras at its size.
 from __future__ import annotations
 
 import collections
+import functools
 
 import numpy as np
 
@@ -21,6 +22,7 @@ CUBE_GEOM = "red_box"
 WELD_SOLIMP = (0.95, 0.99, 0.001)
 
 
+@functools.cache  # one pair of classes per process, not a new pair for every env
 def _task_classes():
     require_aloha()
     from gym_aloha.tasks.sim import TransferCubeTask

@@ -53,8 +53,9 @@ def features(env_cfg: EnvConfig) -> dict[str, dict]:
     return out
 
 
-def record_episode(env, attempt: int, seed: int, noise: float) -> EpisodeRecord:
-    """Plan one attempt in the mocap task, replay it in `env` (an AlohaTransferCubeEnv) and record every frame."""
+def record_episode(env, planner, attempt: int, seed: int, noise: float) -> EpisodeRecord:
+    """Plan one attempt in `planner` (the mocap task, make_task_env(end_effector=True)), replay it in `env` (an
+    AlohaTransferCubeEnv) and record every frame."""
     from data.aloha.env import CUBE_INSTANCE, INSTRUCTION, SUBTASKS
     from data.aloha.expert import LIFT_AT, expert_joint_trajectory
     from data.aloha.physics import cube_pose
@@ -63,7 +64,7 @@ def record_episode(env, attempt: int, seed: int, noise: float) -> EpisodeRecord:
     env_seed = int(seq.generate_state(1)[0]) % (2**31)  # gym-aloha's layout rule takes a RandomState seed
     started = time.perf_counter()
     actions, _ = expert_joint_trajectory(cube_pose(env_seed), np.random.default_rng(seq.spawn(1)[0]), noise,
-                                         steps=env.max_steps)
+                                         steps=env.max_steps, env=planner)
     obs, info = env.reset(seed=env_seed)
     rows: dict[str, list[np.ndarray]] = {}
     success = False
@@ -95,7 +96,7 @@ def record_episode(env, attempt: int, seed: int, noise: float) -> EpisodeRecord:
 def record_transfer_cube(out: Path, cfg: CollectConfig, env_cfg: EnvConfig, seed: int) -> CollectSummary:
     """Write `cfg.episodes` successful expert demonstrations to a new LeRobotDataset at `out`."""
     from data.aloha.env import AlohaTransferCubeEnv
-    from data.aloha.physics import FPS
+    from data.aloha.physics import FPS, make_task_env
 
     out = Path(out)
     quiet_encoders()
@@ -105,7 +106,8 @@ def record_transfer_cube(out: Path, cfg: CollectConfig, env_cfg: EnvConfig, seed
     try:
         dataset = create_dataset(repo_id=cfg.repo_id, fps=FPS, features=features(env_cfg), root=out,
                                  robot_type=ROBOT_TYPE)
-        records = (record_episode(env, attempt, seed, cfg.noise) for attempt in range(attempts_needed(cfg)))
+        planner = make_task_env(end_effector=True)  # loaded once: every attempt resets it
+        records = (record_episode(env, planner, attempt, seed, cfg.noise) for attempt in range(attempts_needed(cfg)))
         summary = write_records(out, dataset, records, cfg, FPS, "aloha transfer_cube", list(env_cfg.cameras),
                                 started)
     finally:
