@@ -122,8 +122,11 @@ def cell_record(cfg: ResultsConfig, metrics: dict[str, Any], fit_record: dict[st
         "policy": metrics["policy"],
         "policy_config": metrics["policy_config"],
         "eval": {
-            k: ev.get(k) for k in ("task", "episodes", "execution", "offset", "align_window", "switching", "max_steps")
-        },
+            k: ev.get(k)
+            for k in ("task", "episodes", "execution", "offset", "align_window", "switching", "max_steps")
+        }
+        # A cell of another world says which env it ran in, and under which of that env's own settings.
+        | ({"env_id": ev["env_id"], "env_kwargs": ev.get("env_kwargs") or {}} if ev.get("env_id") else {}),
         "fit": fit_description(fit_record),
         "presets": {name: preset_summary(m) for name, m in metrics["presets"].items()},
     }
