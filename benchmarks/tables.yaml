@@ -410,6 +410,57 @@
     both find the colour and confuse the shape, DoRA on fewer layouts without a same-colour distractor (2 of ~38
     against 5).
 
+- name: aloha
+  title: '6. A second world: gym-aloha''s transfer cube, the pipeline unchanged'
+  source: 'issue 27: do the defaults work on a world no one here wrote, against LeRobot''s own ACT?'
+  rows: [policy, demos, shift, switching, execution]
+  columns:
+    - {header: success, metric: success, preset: 'data.aloha.env:objmask/AlohaTransferCube-v0'}
+    - {header: right arm lifts the cube, metric: 'subtask:0', preset: 'data.aloha.env:objmask/AlohaTransferCube-v0'}
+    - {header: hand-over, metric: 'subtask:1', preset: 'data.aloha.env:objmask/AlohaTransferCube-v0'}
+    - {header: steps to success, metric: steps, preset: 'data.aloha.env:objmask/AlohaTransferCube-v0'}
+  order:
+    policy: [focus ACT, LeRobot ACT]
+    shift: [clean, table, lighting, all]
+    switching: [mask, fixed]
+    execution: [ensemble, naive]
+  planned:
+    - [focus ACT, 50, clean, mask, ensemble]
+    - [focus ACT, 50, all, mask, ensemble]
+    - [focus ACT, 50, clean, mask, naive]
+    - [focus ACT, 50, clean, fixed, ensemble]
+    - [LeRobot ACT, 50, clean, —, its own]
+    - [LeRobot ACT, 50, all, —, its own]
+  reproduce:
+    - .venv/bin/python -m train -m +experiment=aloha_transfer_cube
+    - .venv/bin/python -m train -m +experiment=aloha_shift eval.env_kwargs.shift=all
+    - .venv/bin/python -m train -m +experiment=aloha_shift eval.env_kwargs.shift=clean eval.execution=naive
+    - .venv/bin/python -m train -m +experiment=aloha_fixed_switching eval.env_kwargs.shift=clean
+    - .venv/bin/python -m train -m +experiment=aloha_lerobot_act eval.env_kwargs.shift=clean,all
+  notes: >-
+    The README's section "A second world" has the commands and what each piece is. 50 scripted demonstrations
+    (data/aloha/expert.py, 45 trained on, 5 held out) from the top camera at 96x128, evaluated in gym-aloha's own
+    task on 50 layouts neither policy saw, clean and under the env's own re-colourings (the demonstrations are all
+    clean). Success: gym-aloha's reward 4 (the left gripper holds the cube off the table); right arm lifts the cube:
+    the first sub-task's success (reward 2 or more); hand-over: the second's. Both policies trained side by side,
+    one thread each, for the same wall time on a 2-core AMD EPYC (2026-12-22): focus ACT (the main job's policy,
+    50-step chunks) 8000 steps x 32 in 44 min (34 min of steps at 125 samples/s, the rest three 10-episode rollouts);
+    LeRobot's ACT (its defaults, no ImageNet weights) 1000 steps x 8 in 47 min (3 samples/s: its 52M parameters at
+    one thread). Jumps and jerk are not shown: this world's state is 14 joint angles, not an end-effector position.
+    What the numbers say: neither policy solves the task at this budget; issue 27's target (80 %) is far. Both lift the
+    cube about as often (focus ACT 9/50, LeRobot's 10/50), and ours hands over none of them with its defaults.
+    Placing the failure: perception holds in distribution (the heat maps' keypoint 0.6 px from the cube's mask
+    centroid on the 5 held-out demonstrations, ~0.8 cm at this camera), and the action loss was still falling (L1
+    0.047 / 0.030 / 0.023 train, 0.044 / 0.035 / 0.029 held out at 4000 / 6000 / 8000 steps: under-trained, and
+    starting to over-fit 45 demonstrations), so the grasp is a control failure: in the videos the right gripper
+    reaches the cube late and beside it. The hand-over is lost to sub-task switching: switched on the
+    demonstrations' clock (`fixed`, 180 steps then the hand-over) 4 of the 9 lifts end in success (4/50 against
+    0/50 with the mask head, which declares the hand-over done before the left gripper closes and then holds
+    the arms still); 25-step chunks without ensembling (`naive`) lift more (13/50) and hand 3 over. LeRobot's ACT, at
+    1000 steps, handed 2 over under `all` and none clean. These differences are a few episodes each (intervals
+    overlap). Resuming the fit to 16000 steps (cosine restarted at
+    step 8000; runs/aloha_long on this machine) gave 0/10 at 10000 steps; see the issue note for later rollouts.
+
 - name: chunking
   history: true  # the ResNet-18 era: every cell 0/50, no claim of either paper tested
   title: 2. Chunk execution

@@ -131,3 +131,49 @@ def test_the_pipeline_runs_on_the_aloha_world(train_cli, tmp_path):
     assert metrics["eval"]["env_kwargs"] == {"shift": "table"}
     (result,) = metrics["presets"].values()
     assert result["episodes"] == 1
+
+
+@pytest.mark.slow
+def test_the_readme_s_transfer_cube_cells_run_end_to_end(train_cli, tmp_path):
+    """The README's one-command path (`+experiment=aloha_transfer_cube`, then aloha_shift) and its LeRobot baseline
+    (drop the masks with lerobot-edit-dataset, lerobot-train, `+experiment=aloha_lerobot_act`) at debug sizes, into
+    one results file with a cell per policy and shift."""
+    import json
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    results = tmp_path / "results"
+    common = ["debug=true", f"workdir={tmp_path / 'run'}", f"results.dir={results}", "eval.workers=1", "eval.videos=0",
+              "collect.contact_sheet=false", "env.height=48", "env.width=64"]
+    for preset in ("aloha_transfer_cube", "aloha_shift"):
+        done = train_cli(f"+experiment={preset}", *common, *(["eval.env_kwargs.shift=all"] * (preset == "aloha_shift")),
+                         cwd=tmp_path)
+        assert done.returncode == 0, done.stderr[-3000:]
+    bin_dir = Path(sys.executable).parent
+    env = {**os.environ, "HF_HUB_OFFLINE": "1", "OMP_NUM_THREADS": "1"}
+    no_masks = tmp_path / "run" / "collect_no_masks"
+    edit = [bin_dir / "lerobot-edit-dataset", "--repo_id", "local/tabletop", "--root", tmp_path / "run" / "collect",
+            "--new_repo_id", "local/aloha", "--new_root", no_masks, "--operation.type", "remove_feature",
+            "--operation.feature_names", "['ground_truth.masks.top']"]
+    subprocess.run(edit, check=True, env=env, capture_output=True)
+    features = json.loads((no_masks / "meta" / "info.json").read_text())["features"]
+    assert "ground_truth.masks.top" not in features and "observation.images.top" in features
+    # LeRobot's ACT at a tiny size (the README trains its defaults), two steps, saved the way the README evaluates it.
+    out = tmp_path / "run" / "lerobot_act"
+    subprocess.run([bin_dir / "lerobot-train", "--dataset.repo_id=local/aloha", f"--dataset.root={no_masks}",
+                    "--policy.type=act", "--policy.device=cpu", "--policy.pretrained_backbone_weights=null",
+                    "--policy.push_to_hub=false", "--policy.dim_model=32", "--policy.n_heads=2",
+                    "--policy.dim_feedforward=64", "--policy.chunk_size=10", "--policy.n_action_steps=10",
+                    "--policy.vision_backbone=resnet18", "--num_workers=0", "--wandb.enable=false", "--steps=2",
+                    "--batch_size=2", "--save_freq=2", f"--output_dir={out}"], check=True, env=env, capture_output=True)
+    for shift in ("clean", "all"):
+        done = train_cli("+experiment=aloha_lerobot_act", *common, f"eval.env_kwargs.shift={shift}",
+                         f"checkpoint={out / 'checkpoints' / 'last' / 'pretrained_model'}", cwd=tmp_path)
+        assert done.returncode == 0, done.stderr[-3000:]
+    cells = json.loads((results / "aloha.json").read_text())["cells"]
+    labels = sorted((c["labels"]["policy"], c["labels"]["shift"]) for c in cells)
+    assert labels == [("LeRobot ACT", "all"), ("LeRobot ACT", "clean"), ("focus ACT", "all"), ("focus ACT", "clean")]
+    assert all(c["debug"] and c["eval"]["episodes"] == 1 for c in cells)
+    assert {c["policy"] for c in cells} == {"act", "lerobot:act"}
