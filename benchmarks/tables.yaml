@@ -459,7 +459,8 @@
     the arms still); 25-step chunks without ensembling (`naive`) lift more (13/50) and hand 3 over. LeRobot's ACT, at
     1000 steps, handed 2 over under `all` and none clean. These differences are a few episodes each (intervals
     overlap). Resuming the fit to 16000 steps (cosine restarted at
-    step 8000; runs/aloha_long on this machine) gave 0/10 at 10000 steps; see the issue note for later rollouts.
+    step 8000; runs/aloha_long on this machine) gave 0/10, 1/10 and 0/10 at 10000, 12000 and 14000 steps (1, 3 and 1 lifts): more steps alone
+    did not move it within this session.
 
 - name: chunking
   history: true  # the ResNet-18 era: every cell 0/50, no claim of either paper tested
