@@ -60,6 +60,12 @@ def validate_eval(cfg: EvalConfig) -> None:
         raise ConfigError(f"eval.episodes={cfg.episodes} must be at least 1")
     if cfg.env_kwargs and not cfg.env_id:
         raise ConfigError(f"eval.env_kwargs={dict(cfg.env_kwargs)} needs eval.env_id (they are gymnasium.make's)")
+    if cfg.localisation and cfg.env_id:
+        # It reads each sub-task's object ids from the tabletop's task spec, which another env does not have.
+        raise ConfigError(
+            f"eval.localisation=true measures the tabletop's objects and eval.env_id={cfg.env_id!r} is another env; "
+            "allowed: eval.localisation=false there"
+        )
     if cfg.env_id is None:
         bad = [p for p in cfg.presets if p not in SHIFT_PRESETS]
         if bad or not cfg.presets:

@@ -258,6 +258,11 @@ def test_env_kwargs_need_an_env_id():
         validate_eval(EvalConfig(env_kwargs={"shift": "all"}))
 
 
+def test_localisation_is_refused_in_another_world_before_any_rollout():
+    with pytest.raises(ConfigError, match=r"eval.localisation=true .* eval.env_id='data.aloha.env:objmask/Aloha"):
+        validate_eval(EvalConfig(env_id="data.aloha.env:objmask/AlohaTransferCube-v0", localisation=True))
+
+
 def test_parallel_rollouts_with_a_bad_policy_option_fail_instead_of_hanging(exported, tmp_path):
     # A multiprocessing Pool respawns a worker whose initializer raises, forever: the stage must raise first.
     cfg = EvalConfig(**{**SMALL, "presets": ["clean"]}, workers=2, policy_opts={"steps_per_subtask": [3, 3]})
