@@ -450,17 +450,19 @@
     What the numbers say: neither policy solves the task at this budget; issue 27's target (80 %) is far. Both lift the
     cube about as often (focus ACT 9/50, LeRobot's 10/50), and ours hands over none of them with its defaults.
     Placing the failure: perception holds in distribution (the heat maps' keypoint 0.6 px from the cube's mask
-    centroid on the 5 held-out demonstrations, ~0.8 cm at this camera), and the action loss was still falling (L1
-    0.047 / 0.030 / 0.023 train, 0.044 / 0.035 / 0.029 held out at 4000 / 6000 / 8000 steps: under-trained, and
-    starting to over-fit 45 demonstrations), so the grasp is a control failure: in the videos the right gripper
+    centroid on the 5 held-out demonstrations), and the action loss was still falling (L1 0.047 / 0.030 / 0.023
+    train, 0.044 / 0.035 / 0.029 held out at 4000 / 6000 / 8000 steps: under-trained, and starting to over-fit 45
+    demonstrations), so the grasp is a control failure: in the evaluation video's first episode the right gripper
     reaches the cube late and beside it. The hand-over is lost to sub-task switching: switched on the
     demonstrations' clock (`fixed`, 180 steps then the hand-over) 4 of the 9 lifts end in success (4/50 against
-    0/50 with the mask head, which declares the hand-over done before the left gripper closes and then holds
-    the arms still); 25-step chunks without ensembling (`naive`) lift more (13/50) and hand 3 over. LeRobot's ACT, at
-    1000 steps, handed 2 over under `all` and none clean. These differences are a few episodes each (intervals
-    overlap). Resuming the fit to 16000 steps (cosine restarted at
-    step 8000; runs/aloha_long on this machine) gave 0/10, 1/10 and 0/10 at 10000, 12000 and 14000 steps (1, 3 and 1 lifts): more steps alone
-    did not move it within this session.
+    0/50 with the mask head, which declared the hand-over done unsucceeded in all 9 lifted episodes, after which
+    the wrapper holds the arms still); 25-step chunks without ensembling (`naive`) lift more (13/50) and hand 3
+    over. LeRobot's ACT, at 1000 steps, handed 2 over under `all` and none clean. These differences are a few
+    episodes each (intervals overlap). The fit resumed towards 16000 steps (cosine restarted at step 8000:
+    runs/aloha/fit/checkpoints/008000 copied into runs/aloha_long/fit/checkpoints, then `+experiment=aloha_transfer_cube
+    stage=fit workdir=runs/aloha_long data_workdir=runs/aloha fit.steps=16000`, stopped after 14000) gave 0/10, 1/10
+    and 0/10 in rollouts at 10000, 12000 and 14000 steps (1, 3 and 1 lifts): more steps alone did not move it within
+    this session.
 
 - name: chunking
   history: true  # the ResNet-18 era: every cell 0/50, no claim of either paper tested

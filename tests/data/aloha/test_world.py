@@ -147,9 +147,8 @@ def test_the_readme_s_transfer_cube_cells_run_end_to_end(train_cli, tmp_path):
     results = tmp_path / "results"
     common = ["debug=true", f"workdir={tmp_path / 'run'}", f"results.dir={results}", "eval.workers=1", "eval.videos=0",
               "collect.contact_sheet=false", "env.height=48", "env.width=64"]
-    for preset in ("aloha_transfer_cube", "aloha_shift"):
-        done = train_cli(f"+experiment={preset}", *common, *(["eval.env_kwargs.shift=all"] * (preset == "aloha_shift")),
-                         cwd=tmp_path)
+    for command in (["+experiment=aloha_transfer_cube"], ["+experiment=aloha_shift", "eval.env_kwargs.shift=all"]):
+        done = train_cli(*command, *common, cwd=tmp_path)
         assert done.returncode == 0, done.stderr[-3000:]
     bin_dir = Path(sys.executable).parent
     env = {**os.environ, "HF_HUB_OFFLINE": "1", "OMP_NUM_THREADS": "1"}
