@@ -30,6 +30,7 @@ language:
   target_modules: null
   max_length: 32
   hidden_layer: -1  # which hidden state the expert reads (-1 = the last layer's)
+  num_layers: null  # keep only the first n layers (null = all; issue 28: the language model is most of a step)
   tokenizer_name_or_path: null
 expert:
   dim: 128
@@ -42,6 +43,7 @@ flow:
   time_beta_alpha: 1.5
   time_beta_beta: 1.0
   time_min: 0.001
+  draws_per_sample: 1  # flow times per sample on one prefix in training (π0: 1; issue 28)
 mask:
   enabled: true
   lambda_start: 1.0

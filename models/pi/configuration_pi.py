@@ -74,10 +74,15 @@ class LanguageModelConfig(PretrainedPartConfig):
     max_length: instruction token budget. hidden_layer: which entry of `hidden_states` (index into the tuple of
     n_layers + 1, negative from the end) the action expert reads; SmolVLA finds the middle of a VLM as good as its
     top and cheaper, so this is a setting. tokenizer_name_or_path: where the tokenizer lives if not beside the weights.
+    num_layers: keep only the model's first `num_layers` transformer layers (SmolVLA's cut of its VLM: the layers
+    above are neither loaded nor computed, unlike `hidden_layer` alone); None = all. `hidden_layer` then counts in the
+    kept layers, and the last kept one goes through the model's final norm where it has one (Llama's does). On the
+    CPU the language model is most of a π step (issue 28; scripts/bench_pi_profile.py).
     """
 
     max_length: int = 32
     hidden_layer: int = -1
+    num_layers: int | None = None
     tokenizer_name_or_path: str | None = None
 
 
@@ -97,12 +102,16 @@ class FlowConfig:
     """Flow matching as in π0: x_t = t·ε + (1−t)·a, target ε − a, t ~ Beta(alpha, beta) scaled into (time_min, 1].
 
     num_steps: Euler steps from t = 1 (noise) to t = 0 (actions) at inference.
+    draws_per_sample: flow times (each with its own noise) trained per sample on one prefix (issue 28). π0 draws
+    one; the prefix (vision tower, language model) is most of a step and the expert is small, so several draws on
+    the same prefix lower the flow loss's variance for little time. 1 = π0; checkpoints without it read as 1.
     """
 
     num_steps: int = 10
     time_beta_alpha: float = 1.5
     time_beta_beta: float = 1.0
     time_min: float = 0.001
+    draws_per_sample: int = 1
 
 
 def _default_vision() -> VisionTowerConfig:
@@ -194,6 +203,11 @@ class PiConfig(PolicyConfig):
             f"{self.vision.image_std}",
         )
         need(self.language.max_length >= 2, f"language.max_length must be >= 2, got {self.language.max_length}")
+        n = self.language.num_layers
+        need(
+            n is None or (isinstance(n, int) and not isinstance(n, bool) and n >= 1),
+            f"language.num_layers must be None (all) or an integer >= 1, got {n!r}",
+        )
         e = self.expert
         need(e.dim >= 2 and e.dim % 2 == 0, f"expert.dim must be even and >= 2, got {e.dim}")
         need(e.n_heads >= 1 and e.dim % e.n_heads == 0, f"expert.dim={e.dim} must be divisible by n_heads={e.n_heads}")
@@ -207,7 +221,11 @@ class PiConfig(PolicyConfig):
             f"flow.time_beta_alpha/beta must be > 0, got {f.time_beta_alpha}, {f.time_beta_beta}",
         )
         need(0.0 <= f.time_min < 1.0, f"flow.time_min must be in [0, 1), got {f.time_min}")
+        draws = f.draws_per_sample
+        need(
+            isinstance(draws, int) and not isinstance(draws, bool) and draws >= 1,
+            f"flow.draws_per_sample must be an integer >= 1 (flow times per prefix in training), got {draws!r}",
+        )
         return errors
 
     # use_text: PolicyConfig's True (the instruction is part of the prefix, always).
-

@@ -40,6 +40,13 @@ class PrefixCache:
     keys_values: list[tuple[Tensor, Tensor]]
     pad: Tensor  # (B, P) bool, True = padding
 
+    def repeat_interleave(self, n: int) -> PrefixCache:
+        """Each sample's keys / values n times in a row (B -> B·n), for n flow draws on one prefix in training."""
+        if n == 1:
+            return self
+        kv = [(k.repeat_interleave(n, dim=0), v.repeat_interleave(n, dim=0)) for k, v in self.keys_values]
+        return PrefixCache(kv, self.pad.repeat_interleave(n, dim=0))
+
 
 class ExpertLayer(nn.Module):
     def __init__(self, cfg: ExpertConfig):

@@ -1,8 +1,10 @@
 """The π-style policy behind the `Policy` contract: prefix once, action expert by flow matching, mask head.
 
-Training (one flow time and one noise draw per sample, as π0):
+Training (one flow time and one noise draw per sample, as π0, or `flow.draws_per_sample` of them on one prefix):
     memory = prefix(images, state, task);  x_t, u = interpolate(a, ε, t);  v, logits = expert(x_t, t, memory)
     loss = masked MSE(v, u) over real steps and real action dims + λ(step)·BCE(logits, step is real)
+With n draws per sample the targets and the prefix's keys / values are repeated n times in a row, which gives the
+loss of a batch holding every sample n times for one prefix pass per sample.
 Inference: the prefix and its per-layer keys / values once, `flow.num_steps` Euler steps from noise, then the mask
 head read once on the final actions (t = time_min, the cleanest input it was trained on).
 
@@ -74,12 +76,15 @@ class PiPolicy(Policy):
         # Padded steps carry no flow loss, and their made-up targets must not reach the real steps either: the
         # expert's self-attention would carry them over. Zero (the mean action) is a neutral stand-in.
         target = target.masked_fill(is_pad[..., None], 0.0)
+        n = c.flow.draws_per_sample
+        target, is_pad = target.repeat_interleave(n, dim=0), is_pad.repeat_interleave(n, dim=0)
         noise = torch.randn_like(target)
-        t = sample_time(b, c.flow.time_beta_alpha, c.flow.time_beta_beta, c.flow.time_min, self.device)
+        t = sample_time(b * n, c.flow.time_beta_alpha, c.flow.time_beta_beta, c.flow.time_min, self.device)
         x_t, u = interpolate(target, noise, t)
         m = self.model
         aux: dict = {}
-        velocity, logits = m.expert(x_t, t, m.expert.cache(*m.prefix(images, state, texts, aux=aux)))
+        cache = m.expert.cache(*m.prefix(images, state, texts, aux=aux)).repeat_interleave(n)
+        velocity, logits = m.expert(x_t, t, cache)
 
         valid = (~is_pad).to(velocity.dtype)
         err = (velocity - u)[..., : c.action_dim].pow(2) * valid[..., None]

@@ -52,16 +52,35 @@ def load_vision_tower(path: str) -> nn.Module:
     return cls.from_pretrained(path)
 
 
-def load_language_model(path: str) -> nn.Module:
-    """The base model (no LM head) of a language-model checkpoint, through AutoModel."""
+def load_language_model(path: str, num_layers: int | None = None) -> nn.Module:
+    """The base model (no LM head) of a language-model checkpoint, through AutoModel; with `num_layers`, only its
+    first layers (the checkpoint's weights of the others are not loaded)."""
     config = _load_config(path, "language")
     if getattr(config, "text_config", None) is not None or getattr(config, "vision_config", None) is not None:
         raise ValueError(
             f"language.name_or_path={path!r} is a multi-modal {config.model_type!r} checkpoint; name its language "
             "model checkpoint (and the vision tower under vision.name_or_path) instead"
         )
+    kwargs = {}
+    if num_layers is not None:
+        total = getattr(config, "num_hidden_layers", None)
+        if not isinstance(total, int):
+            raise ValueError(
+                f"language.num_layers={num_layers}: {path!r} ({config.model_type!r}) has no num_hidden_layers to cut"
+            )
+        if num_layers > total:
+            raise ValueError(f"language.num_layers={num_layers} is more than the {total} layers of {path!r}")
+        kwargs["num_hidden_layers"] = num_layers
     try:
-        model = transformers.AutoModel.from_pretrained(path)
+        # The weights of the layers cut off are "not used" by design: transformers' warning about them would be noise
+        # (only then is it silenced; a full load still warns about weights it misses).
+        verbosity = transformers.logging.get_verbosity()
+        if kwargs:
+            transformers.logging.set_verbosity_error()
+        try:
+            model = transformers.AutoModel.from_pretrained(path, **kwargs)
+        finally:
+            transformers.logging.set_verbosity(verbosity)
     except ValueError as err:
         raise ValueError(
             f"language.name_or_path={path!r}: AutoModel cannot build {config.model_type!r}: {err}"
@@ -100,7 +119,7 @@ class PrefixEncoder(nn.Module):
         self.tokenizer = load_tokenizer(c.language.tokenizer_name_or_path or c.language.name_or_path)
         self.tokenizer.padding_side = "right"  # padding at the end of the prefix; see the module docstring
 
-        language = load_language_model(c.language.name_or_path)
+        language = load_language_model(c.language.name_or_path, c.language.num_layers)
         self.width = int(language.config.hidden_size)
         self.focus = c.vision.backbone == "focus"
         if self.focus:

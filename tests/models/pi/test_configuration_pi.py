@@ -42,7 +42,9 @@ def test_defaults_need_both_backbones_named():
         ({"n_action_steps": 9}, "n_action_steps must be in [1, chunk_size=8], got 9"),
         ({"expert": {"dim": 30, "n_heads": 4}}, "expert.dim=30 must be divisible by n_heads=4"),
         ({"flow": {"time_min": 1.0}}, "flow.time_min must be in [0, 1), got 1.0"),
+        ({"flow": {"draws_per_sample": 0}}, "flow.draws_per_sample must be an integer >= 1"),
         ({"language": {"max_length": 1}}, "language.max_length must be >= 2, got 1"),
+        ({"language": {"num_layers": 0}}, "language.num_layers must be None (all) or an integer >= 1, got 0"),
         ({"expert": 3}, "PiConfig.expert must be a ExpertConfig or a mapping, got int"),
     ],
 )

@@ -163,6 +163,31 @@ def test_loss_ignores_padded_action_values(make_config, make_policy_for, episode
     assert metrics == metrics2 and torch.equal(loss, loss2)
 
 
+def test_several_flow_draws_share_one_prefix_and_give_the_repeated_batch_s_loss(make_config, make_policy_for, episodes):
+    """flow.draws_per_sample=3: the prefix runs once on the 4 samples, and the loss and its metrics are those of the
+    batch holding every sample 3 times in a row (same weights, same RNG for the times and the noise)."""
+    n = 3
+    batch = episodes.batch(FRAMES, seed=0)
+    repeated = {
+        key: value.repeat_interleave(n, dim=0) if torch.is_tensor(value) else [v for v in value for _ in range(n)]
+        for key, value in batch.items()
+    }
+    shared = make_policy_for(make_config(flow={"draws_per_sample": n})).train()
+    single = make_policy_for(make_config()).train()
+    prefix_batch: list[int] = []
+    shared.model.prefix.register_forward_hook(lambda m, args, out: prefix_batch.append(out[0].shape[0]))
+    torch.manual_seed(1)
+    loss, metrics = shared(batch, step=0)
+    torch.manual_seed(1)
+    loss_repeated, metrics_repeated = single(repeated, step=0)
+    assert prefix_batch == [len(FRAMES)]
+    assert loss.item() == pytest.approx(loss_repeated.item(), rel=1e-5)
+    assert metrics == pytest.approx(metrics_repeated, rel=1e-5)
+    # Not one draw counted three times: the three draws differ, so one draw per sample gives another loss.
+    torch.manual_seed(1)
+    assert abs(single(batch, step=0)[0].item() - loss.item()) > 1e-4
+
+
 def test_no_gradient_reaches_padded_action_values(make_config, make_policy_for, episodes):
     policy = make_policy_for(make_config()).train()
     batch = episodes.batch(FRAMES, seed=0)
@@ -296,6 +321,36 @@ def test_hidden_layer_selects_the_hidden_state(make_config, make_policy_for, epi
         )
     torch.testing.assert_close(memory[:, IMAGE_TOKENS + 1 :], embeds)
     assert not torch.allclose(last[:, IMAGE_TOKENS + 1 :], embeds, atol=1e-3)
+
+
+@pytest.mark.parametrize("model_path, final_norm", [("tiny_llama_path", True), ("tiny_bert_path", False)])
+def test_num_layers_cuts_the_language_model_and_keeps_the_kept_layers_output(
+    make_config, make_policy_for, episodes, request, model_path, final_norm
+):
+    """language.num_layers=1 loads a 1-layer model from the 2-layer checkpoint: its memory is the full model's
+    hidden_states[1], after the model's final norm where it has one (Llama's last hidden state is normed, its inner
+    ones are not; BERT has none), and only the cut layer's weights are missing from it."""
+    language = {"name_or_path": request.getfixturevalue(model_path), "mode": "frozen"}
+    full = make_policy_for(make_config(language={**language, "hidden_layer": 1})).eval()
+    cut = make_policy_for(make_config(language={**language, "num_layers": 1})).eval()
+    assert full.model.prefix.language.config.num_hidden_layers == 2
+    assert cut.model.prefix.language.config.num_hidden_layers == 1
+    result = cut.load_state_dict(full.state_dict(), strict=False)
+    assert result.missing_keys == []
+    assert result.unexpected_keys and all(".1." in key for key in result.unexpected_keys)  # layer index 1 only
+    images, state, texts = full._inputs(episodes.batch(FRAMES, seed=0))
+    with torch.no_grad():
+        memory, pad = full.model.prefix(images, state, texts)
+        cut_memory, cut_pad = cut.model.prefix(images, state, texts)
+        if final_norm:
+            memory = full.model.prefix.language.norm(memory)
+    torch.testing.assert_close(cut_memory, memory)
+    assert torch.equal(cut_pad, pad)
+
+
+def test_num_layers_beyond_the_model_is_a_clear_error(make_config, episodes):
+    with pytest.raises(ValueError, match=r"language.num_layers=3 is more than the 2 layers of"):
+        PiPolicy(make_config(language={"num_layers": 3}), episodes.stats())
 
 
 def test_resize_with_pad_keeps_aspect_and_centres():
