@@ -16,14 +16,13 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-import numpy as np  # noqa: E402
 import torch  # noqa: E402
+from bench_utils import median_seconds  # noqa: E402
 
 from data.keys import ACTION, OBS_STATE, TASK, image_key  # noqa: E402
 from models.pi.flow import euler  # noqa: E402
@@ -35,16 +34,9 @@ STATS = {OBS_STATE: {"mean": [0.0] * DIM, "std": [1.0] * DIM}, ACTION: {"mean": 
 
 def demo_policy_config(name: str) -> dict:
     """configs/policy/<name>.yaml composed and resolved as the CLI does, with the bench's shapes filled in."""
-    from hydra import compose, initialize_config_dir
-    from omegaconf import OmegaConf
+    from train.config import compose_policy
 
-    from train.config import register_configs
-
-    register_configs()
-    with initialize_config_dir(config_dir=str(ROOT / "configs"), version_base="1.3"):
-        cfg = compose(config_name="config", overrides=[f"policy={name}"])
-    policy = OmegaConf.to_container(cfg.policy, resolve=True)
-    policy.pop("name")
+    policy = compose_policy([f"policy={name}"])
     return {**policy, "cameras": CAMERAS, "image_size": IMAGE, "state_dim": DIM, "action_dim": DIM}
 
 
@@ -71,17 +63,6 @@ def sample_without_cache(policy, obs: dict) -> torch.Tensor:
 
     actions = euler(lambda x, t: expert(x, t)[0], noise, c.flow.num_steps)
     return expert(actions, torch.full((1,), c.flow.time_min))[1]
-
-
-def median_seconds(fn, reps: int) -> float:
-    for _ in range(2):  # warm-up: allocator, thread pool
-        fn()
-    times = []
-    for _ in range(reps):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return float(np.median(times))
 
 
 def train_samples_per_s(policy, b: int, steps: int) -> float:

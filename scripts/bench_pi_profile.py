@@ -36,24 +36,10 @@ ensure_gl()
 
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
+from bench_utils import median_seconds, small_segmented_dataset  # noqa: E402
 
 from evaluation.results import machine_description  # noqa: E402
-
-
-def policy_config(overrides: list[str]) -> dict:
-    """The `policy` group as `python -m train` composes it with `overrides`, resolved, without its `name`."""
-    from hydra import compose, initialize_config_dir
-    from omegaconf import OmegaConf
-
-    from train.config import register_configs
-
-    register_configs()
-    with initialize_config_dir(config_dir=str(ROOT / "configs"), version_base="1.3"):
-        cfg = compose(config_name="config", overrides=overrides)
-    policy = OmegaConf.to_container(cfg.policy, resolve=True)
-    policy.pop("name")
-    return policy
-
+from train.config import compose_policy  # noqa: E402
 
 PI_TABLE0 = ["+experiment=ladder_pi"]  # table 0's π row: its policy settings, as that cell trained them
 
@@ -186,16 +172,7 @@ def profile_inference(policy, batch, reps: int) -> dict[str, float]:
         "mask read": lambda: m.expert(noise, t_min, cache),
         "predict_action_chunk": lambda: policy.predict_action_chunk(obs),
     }
-    out = {}
-    for name, fn in parts.items():
-        for _ in range(2):
-            fn()
-        times = []
-        for _ in range(reps):
-            t0 = time.perf_counter()
-            fn()
-            times.append(time.perf_counter() - t0)
-        out[name] = float(np.median(times))
+    out = {name: median_seconds(fn, reps) for name, fn in parts.items()}
     policy.train()
     return out
 
@@ -214,17 +191,11 @@ def main() -> None:
     args = parser.parse_args()
     if args.threads > 0:
         torch.set_num_threads(args.threads)
-    pi_cfg, act_cfg = policy_config(PI_TABLE0), policy_config(["policy=act"])
+    pi_cfg, act_cfg = compose_policy(PI_TABLE0), compose_policy(["policy=act"])
     with tempfile.TemporaryDirectory() as tmp:
         root, segments = args.dataset, args.segments
         if root is None:
-            from data.collect.demonstrations import CollectConfig, collect_demonstrations
-            from data.segment import SegmentConfig, segment_dataset
-            from data.sim.config import EnvConfig
-
-            root, segments = Path(tmp) / "collect", Path(tmp) / "segment"
-            collect_demonstrations(root, CollectConfig(episodes=6, contact_sheet=False), EnvConfig(), seed=0)
-            segment_dataset(segments, SegmentConfig(), root, repo_id=args.repo_id)
+            root, segments = small_segmented_dataset(Path(tmp), args.repo_id)
         batches, train_set = fit_batches(root, segments, args.repo_id, args.batch, args.steps + 2,
                                          int(pi_cfg["chunk_size"]))  # fmt: skip
         pi, opt = build("pi", pi_cfg, train_set)

@@ -28,6 +28,7 @@ ensure_gl()
 ROOT = Path(__file__).resolve().parents[1]
 
 import torch  # noqa: E402
+from bench_utils import small_segmented_dataset  # noqa: E402
 from torch.utils.data import DataLoader  # noqa: E402
 
 from evaluation.results import machine_description  # noqa: E402
@@ -50,15 +51,34 @@ def transformer_size(policy: dict) -> dict:
     return {**{k: policy[k] for k in keys}, "chunk_size": policy["chunk_size"], "use_vae": policy["use_vae"]}
 
 
-def bench_fit(root: Path, repo_id: str, segments: Path | None, policy: dict, steps: int, warmup: int, batch: int,
-              device: str, bf16: bool = False, augment: list[str] | None = None) -> dict:
+def bench_fit(
+    root: Path,
+    repo_id: str,
+    segments: Path | None,
+    policy: dict,
+    steps: int,
+    warmup: int,
+    batch: int,
+    device: str,
+    bf16: bool = False,
+    augment: list[str] | None = None,
+) -> dict:
     """samples/s of `train.loop.fit` over `steps` steps after `warmup` (two runs: warmup, warmup + steps)."""
     from train.loop import FitConfig, fit
 
     def run(n: int) -> dict:
         with tempfile.TemporaryDirectory() as out:
-            cfg = FitConfig(repo_id=repo_id, steps=n, batch_size=batch, warmup_steps=1, save_every=10**9,
-                            val_every=10**9, logger="none", device=device, amp="bf16" if bf16 else "none")
+            cfg = FitConfig(
+                repo_id=repo_id,
+                steps=n,
+                batch_size=batch,
+                warmup_steps=1,
+                save_every=10**9,
+                val_every=10**9,
+                logger="none",
+                device=device,
+                amp="bf16" if bf16 else "none",
+            )
             cfg.data.val_fraction = 0.0
             cfg.data.augment.ops = list(augment or [])
             torch.manual_seed(0)
@@ -163,13 +183,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         root, segments = args.dataset, args.segments
         if root is None:
-            from data.collect.demonstrations import CollectConfig, collect_demonstrations
-            from data.segment import SegmentConfig, segment_dataset
-            from data.sim.config import EnvConfig
-
-            root, segments = Path(tmp) / "collect", Path(tmp) / "segment"
-            collect_demonstrations(root, CollectConfig(episodes=6, contact_sheet=False), EnvConfig(), seed=0)
-            segment_dataset(segments, SegmentConfig(), root, repo_id=args.repo_id)
+            root, segments = small_segmented_dataset(Path(tmp), args.repo_id)
         timing = (args.steps, args.warmup, args.batch, args.device)
         torch.manual_seed(0)
         theirs = bench_lerobot(root, args.repo_id, size, *timing, args.lerobot_workers)

@@ -120,3 +120,17 @@ def register_configs() -> None:
     OmegaConf.register_new_resolver("only_if", only_if, replace=True)
     # Cached: a config reads it more than once (the policy dict is copied), and it builds files the first time.
     OmegaConf.register_new_resolver("tiny_vision_tower", tiny_vision_tower, replace=True, use_cache=True)
+
+
+def compose_policy(overrides: list[str]) -> dict[str, Any]:
+    """The `policy` group as `python -m train <overrides>` composes it (e.g. ["policy=pi"], ["+experiment=ladder_pi"]),
+    resolved, without its `name`: for scripts (benchmarks) that build a policy outside the CLI."""
+    from hydra import compose, initialize_config_dir
+
+    register_configs()
+    config_dir = Path(__file__).resolve().parents[1] / "configs"
+    with initialize_config_dir(config_dir=str(config_dir), version_base="1.3"):
+        cfg = compose(config_name="config", overrides=overrides)
+    policy = OmegaConf.to_container(cfg.policy, resolve=True)
+    policy.pop("name")
+    return policy
