@@ -114,6 +114,15 @@ def oracle_offsets(seed: int, n_objects: int, metres: float) -> np.ndarray | Non
     return np.stack([np.cos(angle), np.sin(angle), np.zeros(n_objects)], axis=1) * metres
 
 
+def end_effector_dims(env) -> tuple[int, ...] | None:
+    """The dims of observation.state holding the end effector's position in metres, and of the action holding its
+    target, as the env declares them (metadata["end_effector_xyz"]; the tabletop does). None: the env does not say
+    (e.g. gym-aloha's joint-space arms), and the jumps and jerk, which would read joint angles as metres, are not
+    measured."""
+    dims = env.unwrapped.metadata.get("end_effector_xyz")
+    return tuple(int(d) for d in dims) if dims is not None else None
+
+
 def env_fps(env, default: float) -> float:
     """Control rate (Hz): the tabletop's `fps`, else the env's metadata["render_fps"], else `default`."""
     unwrapped = env.unwrapped

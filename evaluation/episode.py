@@ -12,7 +12,9 @@ import numpy as np
 @dataclass
 class EpisodeResult:
     """One rollout. Per-step arrays: index t is control step t (T steps); `ee` has T + 1 rows (the reset
-    observation first). actions (T, D); replanned, success (T,) bool; subtask (T,) int (sub-task of the action);
+    observation first): the end effector's measured position (m) at the dims `ee_dims` of the state, which are also
+    its target's in the actions; both None where the env declares no end effector (evaluation.envs.
+    end_effector_dims). actions (T, D); replanned, success (T,) bool; subtask (T,) int (sub-task of the action);
     latency, forward_latency (T,) s (forward 0 where the policy did not run)."""
 
     preset: str
@@ -27,7 +29,7 @@ class EpisodeResult:
     subtask_success: list[bool]
     plan_done: bool  # the wrapper finished its plan
     switches: dict[str, int]
-    ee: np.ndarray
+    ee: np.ndarray | None
     actions: np.ndarray
     replanned: np.ndarray
     subtask: np.ndarray
@@ -42,6 +44,7 @@ class EpisodeResult:
     # Switches to the next sub-task before the env had seen the current one succeed (paper 003's premature
     # switches): the checker or the clock moved on too early.
     false_switches: int = 0
+    ee_dims: tuple[int, ...] | None = (0, 1, 2)
 
     @property
     def steps(self) -> int:

@@ -76,7 +76,7 @@ def plot_trajectories(runs: dict[str, EpisodeResult], path: Path) -> Path:
     for mode, run in runs.items():
         t = np.arange(run.steps + 1)
         starts = np.flatnonzero(run.replanned)
-        jump = smoothness(run.actions, run.replanned, run.ee, run.fps)["boundary_jump"]["boundary"]["mean"]
+        jump = smoothness(run)["boundary_jump"]["boundary"]["mean"]
         label = f"{mode} (mean boundary jump {jump * 100:.2f} cm)" if jump is not None else mode
         for d, ax in enumerate(axes):
             ax.plot(t, run.ee[:, d], "-", color=colours[mode], label=f"{label}: measured" if d == 0 else None)

@@ -88,10 +88,20 @@ def latency_stats(values: np.ndarray) -> dict[str, float | int | None]:
     }
 
 
-def smoothness(actions: np.ndarray, replanned: np.ndarray, ee: np.ndarray, fps: float) -> dict[str, Any]:
-    """Boundary-jump and jerk summary of one rollout: actions (T, D), replanned (T,), ee (T + 1, 3) m."""
-    boundary, within = target_jumps(actions, replanned)
-    return smoothness_summary(boundary, within, squared_jerk(ee, fps))
+def episode_jumps(result: EpisodeResult) -> tuple[np.ndarray, np.ndarray]:
+    """target_jumps over the end-effector dims the env declares; none where it declares none."""
+    if result.ee is None:
+        return np.zeros(0), np.zeros(0)
+    return target_jumps(result.actions, result.replanned, result.ee_dims)
+
+
+def episode_jerk(result: EpisodeResult) -> np.ndarray:
+    return squared_jerk(result.ee, result.fps) if result.ee is not None else np.zeros(0)
+
+
+def smoothness(result: EpisodeResult) -> dict[str, Any]:
+    """Boundary-jump and jerk summary of one rollout (null where the env declares no end effector: n = 0)."""
+    return smoothness_summary(*episode_jumps(result), episode_jerk(result))
 
 
 def smoothness_summary(boundary: np.ndarray, within: np.ndarray, jerk_sq: np.ndarray) -> dict[str, Any]:
@@ -119,7 +129,7 @@ def episode_summary(result: EpisodeResult) -> dict[str, Any]:
         "plan_done": result.plan_done,
         "switches": result.switches,
         "false_switches": result.false_switches,
-        **smoothness(result.actions, result.replanned, result.ee, result.fps),
+        **smoothness(result),
         "latency_s": latency_stats(result.latency),
     }
 
@@ -137,7 +147,7 @@ def preset_metrics(results: list[EpisodeResult]) -> dict[str, Any]:
     for r in results:
         for k, v in r.switches.items():
             switches[k] = switches.get(k, 0) + v
-    boundary, within = zip(*(target_jumps(r.actions, r.replanned) for r in results), strict=True)
+    boundary, within = zip(*(episode_jumps(r) for r in results), strict=True)
     forward = np.concatenate([r.forward_latency[r.forward_latency > 0] for r in results])
     located = {}
     if all(r.localisation is not None for r in results):
@@ -165,7 +175,7 @@ def preset_metrics(results: list[EpisodeResult]) -> dict[str, Any]:
         **smoothness_summary(
             np.concatenate(boundary),
             np.concatenate(within),
-            np.concatenate([squared_jerk(r.ee, r.fps) for r in results]),
+            np.concatenate([episode_jerk(r) for r in results]),
         ),
         "latency_s": latency_stats(np.concatenate([r.latency for r in results])),
         "forward_latency_s": latency_stats(forward),

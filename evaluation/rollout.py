@@ -9,7 +9,15 @@ from typing import Any
 import numpy as np
 
 from data.keys import OBS_STATE
-from evaluation.envs import camera_frame, env_fps, oracle_offsets, plan_objects, subtask_plan, with_object_positions
+from evaluation.envs import (
+    camera_frame,
+    end_effector_dims,
+    env_fps,
+    oracle_offsets,
+    plan_objects,
+    subtask_plan,
+    with_object_positions,
+)
 from evaluation.episode import EpisodeResult
 from evaluation.localisation import localisation_record
 
@@ -47,7 +55,9 @@ def rollout(
         policy.reset(plan=plan)
     offsets = oracle_offsets(seed, len(info.get("object_positions", [])), oracle_offset_m) if privileged else None
     fps = env_fps(env, default_fps)
-    ee = [np.asarray(obs[OBS_STATE], dtype=np.float64)[:3]]
+    ee_dims = end_effector_dims(env)
+    pose = list(ee_dims or (0, 1, 2))  # the localisation probe's camera placement reads the tabletop's (0, 1, 2)
+    ee = [np.asarray(obs[OBS_STATE], dtype=np.float64)[pose]]
     actions, replanned, subtask, success, latency, forward = [], [], [], [], [], []
     switches: dict[str, int] = {}
     frames: list[tuple[np.ndarray, list[str], bool]] | None = [] if video else None
@@ -90,7 +100,7 @@ def rollout(
         if last.get("switched"):
             switches[last["switched"]] = switches.get(last["switched"], 0) + 1
             false_switches += int(leaving < len(achieved) and not achieved[leaving])
-        ee.append(np.asarray(obs[OBS_STATE], dtype=np.float64)[:3])
+        ee.append(np.asarray(obs[OBS_STATE], dtype=np.float64)[pose])
         subtask_success = list(info.get("subtask_success", [ok]))
         if ok and first_success is None:
             first_success = t + 1
@@ -113,7 +123,8 @@ def rollout(
         plan_done=bool(policy.done),
         switches=switches,
         false_switches=false_switches,
-        ee=np.stack(ee),
+        ee=np.stack(ee) if ee_dims is not None else None,
+        ee_dims=ee_dims,
         actions=np.stack(actions) if actions else np.zeros((0, 4)),
         replanned=np.array(replanned, bool),
         subtask=np.array(subtask, np.int64),

@@ -153,13 +153,14 @@ def evaluate_policy(checkpoint: Path, cfg: EvalConfig, env_cfg, out_dir: Path, s
             video = str(video)
         metrics["presets"][group]["video"] = video
     metrics["video_codec"] = codec
-    if trajectory is not None:
+    # The plot draws the end effector's x, y, z: not for an env that declares none (joint-space arms).
+    if trajectory is not None and all(r.ee is not None for r in trajectory.values()):
         plot_trajectories(trajectory, out_dir / TRAJECTORY_PNG)
         metrics["trajectory"] = {
             "plot": TRAJECTORY_PNG,
             "preset": next(iter(trajectory.values())).preset,
             "seed": next(iter(trajectory.values())).seed,
-            **{mode: smoothness(r.actions, r.replanned, r.ee, r.fps) for mode, r in trajectory.items()},
+            **{mode: smoothness(r) for mode, r in trajectory.items()},
         }
     metrics["wall_s"] = time.time() - started
     with open(out_dir / "episodes.jsonl", "w") as handle:

@@ -315,6 +315,32 @@ def test_a_successful_rollout_stops_when_the_env_succeeds_and_the_plan_is_done()
     assert len(result.ee) == result.steps + 1 and m["jerk"]["n"] == result.steps - 2
 
 
+def test_jumps_and_jerk_are_measured_only_where_the_env_declares_its_end_effector(monkeypatch):
+    """The tabletop declares its state's and actions' dims 0-2 as the gripper's position and target (m); an env that
+    declares none (joint-space arms such as gym-aloha's) gets no jumps, jerk or trajectory rather than joint angles
+    read as metres, and nothing else of its rollout changes."""
+    from data.sim import TabletopEnv
+    from evaluation.metrics import episode_summary, preset_metrics
+    from evaluation.rollout import rollout
+
+    env = TabletopEnv(render_masks=False, cameras=("top",))
+    seed = episode_env_seed(0, 10_000)
+    declared = rollout(env, ExpertAsPolicy(env), seed, budget=12, preset="clean")
+    monkeypatch.delitem(TabletopEnv.metadata, "end_effector_xyz")
+    undeclared = rollout(env, ExpertAsPolicy(env), seed, budget=12, preset="clean")
+    assert declared.ee.shape == (13, 3) and declared.ee_dims == (0, 1, 2)
+    assert undeclared.ee is None and undeclared.ee_dims is None
+    np.testing.assert_array_equal(undeclared.actions, declared.actions)
+    measured, unmeasured = preset_metrics([declared]), preset_metrics([undeclared])
+    # Replanned every 4 steps: boundaries at t = 4 and 8, the other 9 steps within a chunk; 13 positions, 10 jerks.
+    assert measured["boundary_jump"]["boundary"]["n"] == 2 and measured["boundary_jump"]["within"]["n"] == 9
+    assert measured["jerk"]["n"] == 10 and measured["jerk"]["rms"] > 0
+    assert unmeasured["jerk"] == {"mean_squared": None, "rms": None, "n": 0}
+    assert unmeasured["boundary_jump"]["boundary"]["n"] == unmeasured["boundary_jump"]["within"]["n"] == 0
+    assert episode_summary(undeclared)["jerk"]["rms"] is None
+    assert unmeasured["episode_steps"] == measured["episode_steps"] == 12
+
+
 class SwitchesAtStep(ExpertAsPolicy):
     """The expert, but it also says it switched sub-task at step `at` (a checker that fired early)."""
 
