@@ -105,12 +105,14 @@
     - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, 0, 600, 3000]
     - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, 0, 600, 6000]
     - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, 5, 600, 3000]
+    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, 5, 2000, 8000]
   reproduce:
     - .venv/bin/python -m train -m +experiment=shift_oracle,shift_full,shift_masked,shift_crop,shift_triplets,shift_object,shift_photo_geo,shift_all,shift_triplets_all,shift_all_robot,shift_randomised,shift_all_positions,shift_all_position_weight,shift_all_object_embedding,shift_all_dora,shift_all_image,shift_all_lookalikes,shift_all_referral,shift_all_referral_window
     - .venv/bin/python -m train -m +experiment=shift_all_referral fit.steps=6000
     - .venv/bin/python -m train -m +experiment=shift_all_lookalikes fit.steps=6000
     - .venv/bin/python -m train -m +experiment=shift_all fit.steps=6000
     - .venv/bin/python -m train -m +experiment=recipe
+    - .venv/bin/python -m train -m +experiment=recipe_referral_window
   notes: |-
     The main job's policy (the focus ACT with localisation supervision, configs/policy/act.yaml), data (600 `pick_place` demonstrations among 3 distractors) and budget (3000 steps, batch 32, lr 1e-3) unless a row says otherwise; per cell what the training samples look like. No training sample is rendered under a preset or reads its values. Every cell is evaluated on the same 50 layouts per preset, with align execution (offset 2, the default when they ran).
 
@@ -141,7 +143,9 @@
 
     - **The second data scale pays most** (`+experiment=recipe`: 2000 demonstrations, every augmentation, 14000 steps, EMA export, evaluated with ensemble execution unlike the rows above; 2026-12-22): 41/41/40/35/33/24 of 50, against every augmentation on 600 demonstrations at 6000 steps `clean` +0.20 [+0.02, +0.36], `distractors` +0.22 [+0.04, +0.38], `table` +0.24 [+0.06, +0.40], `lighting` +0.08 [-0.10, +0.26], `camera` +0.14 [-0.05, +0.32], `all` +0.12 [-0.07, +0.30]; against table 0's full-view recipe (2000 demonstrations, 8000 steps: 48/33/20/16/26/4) `all` +0.40 [+0.23, +0.54], `table` +0.40, `lighting` +0.38, at `clean` -0.14 [-0.27, -0.01]. Rollouts (EMA weights, 20 episodes) 11 -> 13 -> 15 -> 15 -> 16 -> 16 /20 clean and 7 -> 9 -> 9 -> 11 -> 12 -> 11 /20 `all` at steps 2000-12000. Training took ~2 h of its 128 min (2 threads, beside other work early on): the issue's 90 minutes and its targets (clean >= 95 %, single presets >= 85 %, `all` >= 70 %) are not met.
 
-    **Next:** the recipe with referrals + windowed keypoints (the levers that fixed the shape confusion at 600 demonstrations); the referral + window cell at 6000 steps; where the failed episodes' estimates go wrong after a right start.
+    - **Referrals + windowed keypoints at the second scale fix the look-alikes in the image, not yet closed loop** (`+experiment=recipe_referral_window`: the recipe with `referral 0.5` and `window 5`, 8000 steps; 2026-12-22, 2 threads, 59.3 min of training steps at 72 samples/s, 105 min for the whole command with its 2000-episode collect): 38/37/35/31/26/26 of 50. Against the 14000-step recipe (41/41/40/35/33/24, ~95 min of steps) `clean` -0.06 [-0.22, +0.10], `camera` -0.14 [-0.32, +0.05], `all` +0.04 [-0.15, +0.23]: level within the intervals at 60 % of its training time; against table 0's full-view recipe `all` +0.44 [+0.27, +0.58], `table` and `lighting` +0.30, `clean` -0.20 [-0.34, -0.06]. Rollouts (20 episodes) 12 -> 15 -> 16 /20 clean and 9 -> 10 -> 11 /20 `all` at steps 2000 / 4000 / 6000 (the recipe: 11 -> 13 -> 15 and 7 -> 9 -> 9). The referral diagnostic (200 layouts) shows what the levers did: told to find the target's same-colour look-alike, the top camera's map peaks on it in 0.81 of the layouts on `clean` and 0.72 on `all` and the keypoint the position head reads is there too (the 14000-step recipe: peak 0.31 / 0.43, keypoint 0.03 / 0.07); target 0.92 / 0.89, other colours 0.97 / 0.93; the wrist camera lags on the look-alike (0.59 clean). Yet the failed episodes still sit on the same-colour layouts (0.47-0.54 same-colour distractors on `clean`, `distractors`, `table`, `lighting` against 0.10-0.16 for the successes; `camera` and `all` 0.29-0.33 against 0.15-0.19), though their first call now starts right in the image (top keypoint 0.4-0.7 px off, as the successes' 0.3-0.5) and mostly right in 3-D (3.3-6.6 cm off, 12-27 % nearer another object; at 600 demonstrations without the levers 7.6-9.1 cm and 37-47 %): they are lost later, their last grasp estimate 12-15 cm off (successes 0.7-1.7).
+
+    **Next:** where the failed episodes' estimates leave the target after a right start (the per-call localisation log by camera and step: the wrist camera's look-alike referrals are the weakest, and the position head fuses both cameras); the same levers at 14000 steps for the like-for-like comparison.
 - name: shift_diagnosis
   results: shift
   title: '1b. Why each preset fails: the oracle, the policy, and where its focus backbone looks'
@@ -163,12 +167,14 @@
     - [full, none, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, 600, 3000]
     - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, 600, 6000]
     - [full, object+photo+geo, clean, false, positions/keypoints, 1.0, 0.0, frozen, 96x128, 0.0, 0, 600, 3000]
+    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, 5, 2000, 8000]
   reproduce:
     - .venv/bin/python -m train -m +experiment=shift_oracle,shift_full
     - .venv/bin/python -m train -m +experiment=shift_all fit.steps=6000
     - .venv/bin/python -m train -m +experiment=shift_all_positions
+    - .venv/bin/python -m train -m +experiment=recipe_referral_window
   notes: >-
-    The cells of table 1 for the oracle, the full-view baseline, every augmentation at 6000 steps and the decoder that reads positions only, one row per preset. Pixel columns: the focus
+    The cells of table 1 for the oracle, the full-view baseline, every augmentation at 6000 steps, the decoder that reads positions only and the second scale with referrals and windowed keypoints, one row per preset. Pixel columns: the focus
     backbone's keypoint of the sub-task's target against the centroid of its true mask, median over every policy
     call where the target is in view (in brackets: the share 8 px or more off, two heat-map cells); 3-D columns: the
     position head's estimate against the true position, median in cm (in brackets: the share 2 cm or more off). The
@@ -296,9 +302,23 @@
     - [main job, shift, 2]
     - [main job, shift, 5]
     - [main job, shift, 10]
+    - [strong recipe, naive, —]
+    - [strong recipe, ensemble, —]
+    - [strong recipe, align, 0]
+    - [strong recipe, align, 1]
+    - [strong recipe, align, 2]
+    - [strong recipe, align, 5]
+    - [strong recipe, align, 10]
+    - [strong recipe, shift, 0]
+    - [strong recipe, shift, 1]
+    - [strong recipe, shift, 2]
+    - [strong recipe, shift, 5]
+    - [strong recipe, shift, 10]
   reproduce:
     - .venv/bin/python -m train -m +experiment=execution eval.execution=naive,ensemble
     - .venv/bin/python -m train -m +experiment=execution eval.execution=align,shift eval.offset=0,1,2,5,10
+    - .venv/bin/python -m train -m +experiment=execution workdir=runs/shift/full_object+photo+geo_referral0.5_window5_d2000_s8000 'results.cell.policy=strong recipe' eval.execution=naive,ensemble
+    - .venv/bin/python -m train -m +experiment=execution workdir=runs/shift/full_object+photo+geo_referral0.5_window5_d2000_s8000 'results.cell.policy=strong recipe' eval.execution=align,shift eval.offset=0,1,2,5,10
   notes: >-
     The main job's export (600 demonstrations, 3000 steps, full views) rolled out on the same 50 layouts per preset
     with each execution mode (`eval.execution`; align and shift look for i* in the chunk's first 5 steps,
@@ -319,7 +339,14 @@
     boundary itself seamless (2 mm at offset 0) but moves the whole chunk, grasp point included, by the end
     effector's tracking error, and loses 8 episodes. Temporal ensembling ties the best success (40/50 clean, 3/50
     all) with a third of naive execution's jerk (3.7 against 9.8 m/s³), for a policy call every step (6.7 ms a step
-    against 0.9 ms, 1 thread): the evaluation default is now `ensemble`.
+    against 0.9 ms, 1 thread): the evaluation default is now `ensemble`. On the strong recipe's export
+    (`+experiment=recipe_referral_window`: 2000 demonstrations, every augmentation, referrals, windowed keypoints,
+    8000 steps, EMA; the same 50 layouts, 1 thread per sweep, 2026-12-22) the picture repeats at a higher level and
+    on `all`: align 0 is naive execution (41/50 clean, 25/50 all, boundary jump 12 mm both); offsets 1 and 2 keep
+    success (40/50, 28/50) while the boundary jump doubles and triples (24, 33 mm) and jerk rises (11.8, 13.5
+    against 8.8 m/s³), and 5 and 10 lose it (38 and 16 of 50 clean); shift loses 10-15 episodes at every offset
+    (26-31/50 at 0-2). Ensembling ties naive on success (38/50 clean, 26/50 all; clean -0.06 [-0.22, +0.10]) with
+    less than half its jerk (3.9 m/s³), so the default stays.
 
 - name: switching_focus
   title: '3. Sub-task switching on the focus ACT (paper 003, Table 2d)'
@@ -446,7 +473,7 @@
     one thread each, for the same wall time on a 2-core AMD EPYC (2026-12-22): focus ACT (the main job's policy,
     50-step chunks) 8000 steps x 32 in 44 min (34 min of steps at 125 samples/s, the rest three 10-episode rollouts);
     LeRobot's ACT (its defaults, no ImageNet weights) 1000 steps x 8 in 47 min (3 samples/s: its 52M parameters at
-    one thread). Jumps and jerk are not shown: this world's state is 14 joint angles, not an end-effector position.
+    one thread). Jumps and jerk are not shown: this world's state is 14 joint angles, not an end-effector position (evaluations since 2026-12-22 do not measure them where the env declares no end effector).
     What the numbers say: neither policy solves the task at this budget; issue 27's target (80 %) is far. Both lift the
     cube about as often (focus ACT 9/50, LeRobot's 10/50), and ours hands over none of them with its defaults.
     Placing the failure: perception holds in distribution (the heat maps' keypoint 0.6 px from the cube's mask
