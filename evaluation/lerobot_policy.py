@@ -34,10 +34,8 @@ def lerobot_record(path: str | Path) -> dict[str, Any]:
     visual = {k: v for k, v in config["input_features"].items() if v["type"] == "VISUAL"}
     shapes = {tuple(v["shape"][1:]) for v in visual.values()}
     if len(shapes) > 1:
-        raise ValueError(
-            f"{path}: the LeRobot policy's cameras differ in size ({sorted(shapes)}); evaluate renders "
-            "one size for every camera"
-        )
+        raise ValueError(f"{path}: the LeRobot policy's cameras differ in size ({sorted(shapes)}); evaluate renders "
+                         "one size for every camera")
     return {
         "policy": f"lerobot:{config['type']}",
         "config": {

@@ -330,9 +330,8 @@ def _plot_success_vs_preset(plt, table: dict[str, Any], name: str, label_keys: t
             [p["success_ci95"][1] - r for r, p in zip(rate, ps, strict=True)],
         ]
         labels = cell_labels(spec.results_name, cell)
-        label = ", ".join(
-            f"{labels.get(k)} {k}" if k in ("demos", "steps") else f"{k} {_label(labels.get(k))}" for k in label_keys
-        )
+        label = ", ".join(f"{labels.get(k)} {k}" if k in ("demos", "steps") else f"{k} {_label(labels.get(k))}"
+                          for k in label_keys)
         ax.errorbar(xs, rate, yerr=err, marker="o", capsize=3, label=label)
     ax.set_xticks(range(len(PRESETS)), PRESETS)
     ax.set_ylim(-0.05, 1.05)

@@ -122,7 +122,8 @@ def cell_record(cfg: ResultsConfig, metrics: dict[str, Any], fit_record: dict[st
         "policy": metrics["policy"],
         "policy_config": metrics["policy_config"],
         "eval": {
-            k: ev.get(k) for k in ("task", "episodes", "execution", "offset", "align_window", "switching", "max_steps")
+            k: ev.get(k)
+            for k in ("task", "episodes", "execution", "offset", "align_window", "switching", "max_steps")
         }
         # A cell of another world says which env it ran in, and under which of that env's own settings.
         | ({"env_id": ev["env_id"], "env_kwargs": ev.get("env_kwargs") or {}} if ev.get("env_id") else {}),
@@ -142,14 +143,8 @@ LABEL_DEFAULTS: dict[str, dict[str, Any]] = {
     # and the slot tokens, at localization.position_weight 1, without the object embedding, with frozen text features,
     # 96x128 cameras, no referrals and the whole-map soft-argmax.
     "shift": {
-        "robot": False,
-        "reads": "all/slots",
-        "position_weight": 1.0,
-        "object_embedding": 0.0,
-        "text": "frozen",
-        "image": "96x128",
-        "referral": 0.0,
-        "window": 0,
+        "robot": False, "reads": "all/slots", "position_weight": 1.0, "object_embedding": 0.0, "text": "frozen",
+        "image": "96x128", "referral": 0.0, "window": 0,
     },  # fmt: skip
 }
 

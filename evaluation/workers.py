@@ -65,18 +65,8 @@ def run_task(task: tuple) -> Any:
     fps = _WORKER["env_cfg"].control_hz
     try:
         if kind == "episode":
-            return rollout(
-                env,
-                _WORKER["policy"],
-                seed,
-                env_budget(env, cfg),
-                preset,
-                episode,
-                video,
-                default_fps=fps,
-                probe=_WORKER["probe"],
-                oracle_offset_m=cfg.oracle_offset_m,
-            )
+            return rollout(env, _WORKER["policy"], seed, env_budget(env, cfg), preset, episode, video, default_fps=fps,
+                           probe=_WORKER["probe"], oracle_offset_m=cfg.oracle_offset_m)
         # The trajectory plot: the same seed under naive and align, a fixed number of steps (no early stop).
         steps = min(cfg.trajectory_steps, env_budget(env, cfg))
         out = {}

@@ -22,11 +22,11 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 import torch  # noqa: E402
-from bench_utils import median_seconds  # noqa: E402
 
 from data.keys import ACTION, OBS_STATE, TASK, image_key  # noqa: E402
 from models.pi.flow import euler  # noqa: E402
 from models.policy import make_policy  # noqa: E402
+from scripts.bench_utils import median_seconds  # noqa: E402
 
 CAMERAS, IMAGE, DIM, CHUNK = ["top", "wrist"], [96, 128], 4, 20
 STATS = {OBS_STATE: {"mean": [0.0] * DIM, "std": [1.0] * DIM}, ACTION: {"mean": [0.0] * DIM, "std": [1.0] * DIM}}

@@ -36,9 +36,9 @@ ensure_gl()
 
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
-from bench_utils import median_seconds, small_segmented_dataset  # noqa: E402
 
 from evaluation.results import machine_description  # noqa: E402
+from scripts.bench_utils import median_seconds, small_segmented_dataset  # noqa: E402
 from train.config import compose_policy  # noqa: E402
 
 PI_TABLE0 = ["+experiment=ladder_pi"]  # table 0's π row: its policy settings, as that cell trained them

@@ -28,10 +28,10 @@ ensure_gl()
 ROOT = Path(__file__).resolve().parents[1]
 
 import torch  # noqa: E402
-from bench_utils import small_segmented_dataset  # noqa: E402
 from torch.utils.data import DataLoader  # noqa: E402
 
 from evaluation.results import machine_description  # noqa: E402
+from scripts.bench_utils import small_segmented_dataset  # noqa: E402
 
 
 def demo_policy() -> dict:
@@ -51,34 +51,15 @@ def transformer_size(policy: dict) -> dict:
     return {**{k: policy[k] for k in keys}, "chunk_size": policy["chunk_size"], "use_vae": policy["use_vae"]}
 
 
-def bench_fit(
-    root: Path,
-    repo_id: str,
-    segments: Path | None,
-    policy: dict,
-    steps: int,
-    warmup: int,
-    batch: int,
-    device: str,
-    bf16: bool = False,
-    augment: list[str] | None = None,
-) -> dict:
+def bench_fit(root: Path, repo_id: str, segments: Path | None, policy: dict, steps: int, warmup: int, batch: int,
+              device: str, bf16: bool = False, augment: list[str] | None = None) -> dict:
     """samples/s of `train.loop.fit` over `steps` steps after `warmup` (two runs: warmup, warmup + steps)."""
     from train.loop import FitConfig, fit
 
     def run(n: int) -> dict:
         with tempfile.TemporaryDirectory() as out:
-            cfg = FitConfig(
-                repo_id=repo_id,
-                steps=n,
-                batch_size=batch,
-                warmup_steps=1,
-                save_every=10**9,
-                val_every=10**9,
-                logger="none",
-                device=device,
-                amp="bf16" if bf16 else "none",
-            )
+            cfg = FitConfig(repo_id=repo_id, steps=n, batch_size=batch, warmup_steps=1, save_every=10**9,
+                            val_every=10**9, logger="none", device=device, amp="bf16" if bf16 else "none")
             cfg.data.val_fraction = 0.0
             cfg.data.augment.ops = list(augment or [])
             torch.manual_seed(0)

@@ -45,37 +45,25 @@ class TabletopEnv(gym.Env):
     # its target; evaluation's chunk-boundary jumps and jerk read them (evaluation.envs.end_effector_dims).
     metadata = {"render_modes": ["rgb_array"], "end_effector_xyz": (0, 1, 2)}
 
-    def __init__(
-        self,
-        task: str = "pick_place",
-        n_distractors: int = 3,
-        shift: str = "clean",
-        height: int = 96,
-        width: int = 128,
-        cameras: tuple[str, ...] = CAMERAS,
-        render_masks: bool = True,
-        max_steps: int | None = None,
-        control_hz: int = 10,
-    ):
+    def __init__(self, task: str = "pick_place", n_distractors: int = 3, shift: str = "clean",
+                 height: int = 96, width: int = 128, cameras: tuple[str, ...] = CAMERAS,
+                 render_masks: bool = True, max_steps: int | None = None, control_hz: int = 10):
         check_family(task)
         check_n_distractors(n_distractors)
         check_preset(shift)
         for name, value in (("height", height), ("width", width)):
-            if not (isinstance(value, (int, np.integer)) and RESOLUTION_RANGE[0] <= value <= RESOLUTION_RANGE[1]):
-                raise ValueError(
-                    f"{name}={value!r} is out of range; allowed: integers {RESOLUTION_RANGE[0]}..{RESOLUTION_RANGE[1]}"
-                )
+            if not (isinstance(value, (int, np.integer)) and
+                    RESOLUTION_RANGE[0] <= value <= RESOLUTION_RANGE[1]):
+                raise ValueError(f"{name}={value!r} is out of range; allowed: integers "
+                                 f"{RESOLUTION_RANGE[0]}..{RESOLUTION_RANGE[1]}")
         cameras = tuple(cameras)
         if not cameras or any(c not in CAMERAS for c in cameras) or len(set(cameras)) < len(cameras):
-            raise ValueError(
-                f"cameras={cameras!r} is invalid; allowed: a non-empty subset of {CAMERAS} without repeats"
-            )
+            raise ValueError(f"cameras={cameras!r} is invalid; allowed: a non-empty subset of "
+                             f"{CAMERAS} without repeats")
         substeps = 1.0 / (control_hz * TIMESTEP) if control_hz > 0 else 0.0
         if not (isinstance(control_hz, (int, np.integer)) and substeps >= 1 and substeps.is_integer()):
-            raise ValueError(
-                f"control_hz={control_hz!r} is invalid; allowed: integers that divide "
-                f"{round(1 / TIMESTEP)} (the physics rate), e.g. 5, 10, 20, 25, 50"
-            )
+            raise ValueError(f"control_hz={control_hz!r} is invalid; allowed: integers that divide "
+                             f"{round(1 / TIMESTEP)} (the physics rate), e.g. 5, 10, 20, 25, 50")
         if max_steps is not None and not (isinstance(max_steps, (int, np.integer)) and max_steps > 0):
             raise ValueError(f"max_steps={max_steps!r} is invalid; allowed: None or a positive integer")
 
@@ -88,18 +76,17 @@ class TabletopEnv(gym.Env):
         self.control_hz = int(control_hz)
         self.fps = self.control_hz
         self.n_substeps = int(substeps)
-        self.max_steps = int(max_steps) if max_steps is not None else math.ceil(EPISODE_SECONDS[task] * control_hz)
+        self.max_steps = int(max_steps) if max_steps is not None else math.ceil(
+            EPISODE_SECONDS[task] * control_hz)
 
         self.action_space = gym.spaces.Box(
             low=np.append(EE_LOW, 0.0).astype(np.float32),
-            high=np.append(EE_HIGH, 1.0).astype(np.float32),
-            dtype=np.float32,
-        )
-        spaces = {image_key(c): gym.spaces.Box(0, 255, (self.height, self.width, 3), np.uint8) for c in cameras}
+            high=np.append(EE_HIGH, 1.0).astype(np.float32), dtype=np.float32)
+        spaces = {image_key(c): gym.spaces.Box(0, 255, (self.height, self.width, 3), np.uint8)
+                  for c in cameras}
         # The measured end effector can overshoot the clipping box a little (weld lag, pushes).
-        spaces[OBS_STATE] = gym.spaces.Box(
-            np.append(EE_LOW - 0.1, 0.0).astype(np.float32), np.append(EE_HIGH + 0.1, 1.0).astype(np.float32)
-        )
+        spaces[OBS_STATE] = gym.spaces.Box(np.append(EE_LOW - 0.1, 0.0).astype(np.float32),
+                                           np.append(EE_HIGH + 0.1, 1.0).astype(np.float32))
         self.observation_space = gym.spaces.Dict(spaces)
 
         self._renderer = SceneRenderer(self.height, self.width)
@@ -143,9 +130,8 @@ class TabletopEnv(gym.Env):
             raise RuntimeError("step() called before reset()")
         action = np.asarray(action, dtype=np.float64).reshape(-1)
         if action.shape != (4,) or not np.all(np.isfinite(action)):
-            raise ValueError(
-                f"action={action!r} is invalid; allowed: 4 finite floats (x, y, z in m, gripper in [0, 1])"
-            )
+            raise ValueError(f"action={action!r} is invalid; allowed: 4 finite floats "
+                             "(x, y, z in m, gripper in [0, 1])")
         target = np.clip(action[:3], EE_LOW, EE_HIGH)
         self.data.ctrl[:] = FINGER_OPEN * (1.0 - np.clip(action[3], 0.0, 1.0))
         start = self.data.mocap_pos[0].copy()
@@ -200,12 +186,10 @@ class TabletopEnv(gym.Env):
     def _index_model(self) -> None:
         m = self.model
         self._gripper_body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "gripper")
-        self._finger_qpos = np.array(
-            [m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, j)] for j in ("finger_left", "finger_right")]
-        )
-        self._object_bodies = np.array(
-            [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, body_name(o)) for o in self.objects]
-        )
+        self._finger_qpos = np.array([m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, j)]
+                                      for j in ("finger_left", "finger_right")])
+        self._object_bodies = np.array([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, body_name(o))
+                                        for o in self.objects])
         # A bowl is many geoms but one instance: map every geom of an object's body to its id.
         body_instance = np.zeros(m.nbody, np.uint8)
         body_instance[self._object_bodies] = [o.instance_id for o in self.objects]
@@ -217,14 +201,14 @@ class TabletopEnv(gym.Env):
         body_mask_id[robot] = ROBOT_INSTANCE
         self._geom_mask_id = body_mask_id[m.geom_bodyid]
         pads = tuple(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, g) for g in ("pad_left", "pad_right"))
-        self._checker = SuccessChecker(
-            m, self.objects, self.task_spec.subtasks, list(self._object_bodies), self._geom_instance, pads
-        )
+        self._checker = SuccessChecker(m, self.objects, self.task_spec.subtasks,
+                                       list(self._object_bodies), self._geom_instance, pads)
 
     def _observe(self):
         obs, masks = {}, {}
         for camera in self.cameras:
-            rgb, mask = self._renderer.render(self.data, camera, self._geom_mask_id if self.render_masks else None)
+            rgb, mask = self._renderer.render(
+                self.data, camera, self._geom_mask_id if self.render_masks else None)
             obs[image_key(camera)] = rgb
             if self.render_masks:
                 masks[camera] = mask
@@ -232,11 +216,8 @@ class TabletopEnv(gym.Env):
         now = self.subtask_state()
         self._achieved = [a or n for a, n in zip(self._achieved, now, strict=True)]
         places = [n for n, st in zip(now, self.task_spec.subtasks, strict=True) if st.kind == "place"]
-        info = {
-            "success": bool(all(places)),
-            "subtask_success": list(self._achieved),
-            "object_positions": self.object_positions(),
-        }
+        info = {"success": bool(all(places)), "subtask_success": list(self._achieved),
+                "object_positions": self.object_positions()}
         if self.render_masks:
             info["masks"] = masks
         return obs, info
