@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 from typing import ClassVar
 
 from models.base import PolicyConfig
-from models.common.focus import ENCODER_TOKENS, POSITION_INPUTS
+from models.common.focus import ENCODER_TOKENS, POSITION_INPUTS, valid_peak_window
 from models.common.localization import LocalizationConfig
 from models.common.mask_head import MaskHeadConfig
 from models.common.text import TEXT_MODES, TextEncoderConfig
@@ -57,8 +57,8 @@ class VisionConfig:
     # in the world frame the actions live in (the heads that make it are trained by `localization`).
     position_tokens: bool = True
     # Focus only: the keypoint is the soft-argmax of the peak_window x peak_window heat-map cells around the peak
-    # (0 = of the whole map; see models.common.focus.soft_argmax).
-    peak_window: int = 0
+    # (0 = of the whole map; see models.common.focus.soft_argmax); a list: one per camera, in `cameras` order.
+    peak_window: int | list[int] = 0
     # Focus with position tokens only, training only: the probability that a sample's position tokens are made
     # from the sub-task's true object positions (focus.positions) instead of the position head's estimate, so the
     # decoder learns early what the oracle rung learns (positions -> actions) while the head learns to estimate
@@ -171,7 +171,12 @@ class ActConfig(PolicyConfig):
             f"vision.channels must be a positive multiple of 8, got {self.vision.channels}",
         )
         need(self.vision.map_pool >= 1, f"vision.map_pool must be >= 1, got {self.vision.map_pool}")
-        need(self.vision.peak_window >= 0, f"vision.peak_window must be >= 0, got {self.vision.peak_window}")
+        n_cameras = len(self.cameras) or None
+        need(
+            valid_peak_window(self.vision.peak_window, n_cameras),
+            f"vision.peak_window must be an integer >= 0 or a list of one per camera ({n_cameras or 'any number'}), "
+            f"got {self.vision.peak_window!r}",
+        )
         need(
             not self.vision.robot_slot or self.vision.backbone == "focus",
             f"vision.robot_slot=true is a slot of the focus backbone, not of '{self.vision.backbone}'",

@@ -23,6 +23,8 @@ identity; the stem's 2x2 stride-2 "patchify" costs a tenth of a 3x3 conv at full
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
@@ -62,7 +64,28 @@ class FiLM(nn.Module):
         return x * (1 + gamma) + beta
 
 
-def soft_argmax(logits: Tensor, window: int = 0) -> tuple[Tensor, Tensor]:
+def camera_windows(peak_window: int | Sequence[int], n_cameras: int) -> list[int]:
+    """`vision.peak_window` as one window per camera: an integer for every camera, or a list with one per camera (in
+    the policy's `cameras` order). Why per camera: the top camera sees ~8-pixel objects, where a window keeps a map
+    split between look-alikes on the likelier one; the wrist camera sees the target large, where a 5-cell window
+    around the peak cuts the object and the keypoint follows the peak instead of the object (issue 25)."""
+    if not valid_peak_window(peak_window, n_cameras):
+        raise ValueError(
+            f"vision.peak_window={peak_window!r} must be an integer >= 0 or a list of one per camera ({n_cameras}); "
+            "0 = soft-argmax over the whole map"
+        )
+    return [peak_window] * n_cameras if isinstance(peak_window, int) else list(peak_window)
+
+
+def valid_peak_window(peak_window, n_cameras: int | None) -> bool:
+    """An integer >= 0, or a list of them with one per camera (any length while the cameras are not known: None)."""
+    is_window = lambda w: isinstance(w, int) and not isinstance(w, bool) and w >= 0  # noqa: E731
+    if isinstance(peak_window, (list, tuple)):
+        return (n_cameras is None or len(peak_window) == n_cameras) and all(map(is_window, peak_window))
+    return is_window(peak_window)
+
+
+def soft_argmax(logits: Tensor, window: int | Tensor = 0) -> tuple[Tensor, Tensor]:
     """logits: (N, K, h, w) -> probabilities (N, K, h, w) (softmax over each map), keypoints (N, K, 2) as (x, y).
 
     Coordinates are cell centres mapped to [-1, 1] (x: -1 = left edge of the image, y: -1 = top edge), so a keypoint
@@ -70,16 +93,22 @@ def soft_argmax(logits: Tensor, window: int = 0) -> tuple[Tensor, Tensor]:
 
     window > 0: the softmax runs over the `window` x `window` cells around each map's peak only (a local soft-argmax,
     as in pose estimation's integral regression around the argmax). A map split between two look-alike objects then
-    points at the likelier one instead of at the table between them; 0 = the whole map.
+    points at the likelier one instead of at the table between them; 0 = the whole map. A (N,) integer tensor: one
+    window per sample (its 0s the whole map).
     """
     n, k, h, w = logits.shape
     flat = logits.flatten(2).float()
-    if window > 0:
+    per_sample = isinstance(window, Tensor)
+    if per_sample or window > 0:
         peak = flat.argmax(-1)  # (N, K)
         rows = torch.arange(h, device=logits.device)
         cols = torch.arange(w, device=logits.device)
-        near_r = (rows[None, None, :] - (peak // w)[..., None]).abs() <= window // 2  # (N, K, h)
-        near_c = (cols[None, None, :] - (peak % w)[..., None]).abs() <= window // 2  # (N, K, w)
+        # A window of 0 reaches every cell: half-width h + w.
+        half = window // 2
+        if per_sample:
+            half = torch.where(window > 0, window // 2, h + w).to(logits.device)[:, None, None]
+        near_r = (rows[None, None, :] - (peak // w)[..., None]).abs() <= half  # (N, K, h)
+        near_c = (cols[None, None, :] - (peak % w)[..., None]).abs() <= half  # (N, K, w)
         near = (near_r[..., :, None] & near_c[..., None, :]).flatten(2)
         flat = flat.masked_fill(~near, float("-inf"))
     probs = flat.softmax(-1).view(n, k, h, w)
@@ -162,14 +191,15 @@ class FocusBackbone(nn.Module):
             self._pos_cache[key] = sinusoidal_positions_2d(h, w, self.dim_model, device=device, dtype=dtype)
         return self._pos_cache[key]
 
-    def forward(self, images: Tensor, cond: Tensor) -> dict[str, Tensor]:
+    def forward(self, images: Tensor, cond: Tensor, window: Tensor | None = None) -> dict[str, Tensor]:
+        """window: (N,) one soft-argmax window per image instead of `peak_window` (FocusEncoder's per camera)."""
         if images.ndim != 4 or images.shape[1] != 3:
             raise ValueError(f"FocusBackbone expects images (N, 3, H, W), got {tuple(images.shape)}")
         x = self.stem(images)
         x = F.relu(self.film1(self.norm1(self.conv1(x)), cond))
         x = F.relu(self.film2(self.norm2(self.conv2(x)), cond))  # (N, C, h, w)
         heat = self.heat(x)  # (N, K, h, w)
-        probs, keypoints = soft_argmax(heat, self.peak_window)
+        probs, keypoints = soft_argmax(heat, self.peak_window if window is None else window)
         visibility = heat.flatten(2).amax(-1).float() * self.visibility_scale + self.visibility_bias  # (N, K)
         pooled = torch.einsum("nkhw,nchw->nkc", probs.to(x.dtype), x)
         slot_in = torch.cat([keypoints.to(x.dtype), torch.sigmoid(visibility).to(x.dtype)[..., None], pooled], -1)
@@ -254,7 +284,7 @@ class FocusEncoder(nn.Module):
         tsa_temperature: float = 1.0,
         tsa_kernel_size: int = 7,
         position_tokens: bool = True,
-        peak_window: int = 0,
+        peak_window: int | Sequence[int] = 0,
         object_embedding: bool = False,
         *,
         state_dim: int = 0,
@@ -273,10 +303,14 @@ class FocusEncoder(nn.Module):
         self.tokens = tokens
         self.position_from = position_from
         heat_slots = k + int(robot_slot)  # the objects' slots, then the gripper's
+        self.windows = camera_windows(peak_window, n_cameras)
+        uniform = len(set(self.windows)) <= 1
         self.backbone = FocusBackbone(
-            dim_model, dim_model, channels, map_pool, use_tsa, tsa_temperature, tsa_kernel_size, peak_window,
-            n_slots=heat_slots,
+            dim_model, dim_model, channels, map_pool, use_tsa, tsa_temperature, tsa_kernel_size,
+            self.windows[0] if uniform else 0, n_slots=heat_slots,
         )  # fmt: skip
+        # Per-camera windows go to the backbone as one per image (camera-major), built once per batch size.
+        self.register_buffer("_camera_window", None if uniform else torch.tensor(self.windows), persistent=False)
         self.cond_proj = nn.Linear(cond_dim, dim_model)
         self.camera_embed = nn.Embedding(n_cameras, dim_model)
         # Every slot's 3-D position from all cameras' slot tokens (trained by localization.position_weight), and with
@@ -303,7 +337,8 @@ class FocusEncoder(nn.Module):
         n_cam, b = len(images), images[0].shape[0]
         camera = self.camera_embed.weight[:, None, :].expand(n_cam, b, -1)
         film = camera + self.cond_proj(cond.to(camera.dtype))[None] if cond is not None else camera
-        return self.backbone(torch.cat(images, dim=0), film.reshape(n_cam * b, -1))
+        window = None if self._camera_window is None else self._camera_window.repeat_interleave(b)
+        return self.backbone(torch.cat(images, dim=0), film.reshape(n_cam * b, -1), window)
 
     def forward(
         self,

@@ -17,6 +17,7 @@ from typing import ClassVar
 
 from models.base import PolicyConfig
 from models.common.adapters import ADAPTER_MODES
+from models.common.focus import valid_peak_window
 from models.common.localization import LocalizationConfig
 from models.common.mask_head import MaskHeadConfig
 
@@ -63,7 +64,7 @@ class VisionTowerConfig(PretrainedPartConfig):
     tsa_temperature: float = 1.0
     tsa_kernel_size: int = 7
     position_tokens: bool = True
-    peak_window: int = 0
+    peak_window: int | list[int] = 0
     robot_slot: bool = False  # as ActConfig.vision.robot_slot
 
 
@@ -185,7 +186,12 @@ class PiConfig(PolicyConfig):
         need(v.backbone in PI_BACKBONES, f"vision.backbone must be one of {list(PI_BACKBONES)}, got {v.backbone!r}")
         need(v.channels >= 8 and v.channels % 8 == 0, f"vision.channels must be a multiple of 8, got {v.channels}")
         need(v.map_pool >= 1, f"vision.map_pool must be >= 1, got {v.map_pool}")
-        need(v.peak_window >= 0, f"vision.peak_window must be >= 0, got {v.peak_window}")
+        n_cameras = len(self.cameras) or None
+        need(
+            valid_peak_window(v.peak_window, n_cameras),
+            f"vision.peak_window must be an integer >= 0 or a list of one per camera ({n_cameras or 'any number'}), "
+            f"got {v.peak_window!r}",
+        )
         need(
             not (self.localization.enabled and v.backbone != "focus"),
             f"localization.enabled needs vision.backbone='focus' (the heat maps it trains), got {v.backbone!r}",

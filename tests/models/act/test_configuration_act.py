@@ -41,6 +41,11 @@ def test_defaults_are_the_paper_setting_and_round_trip_through_json():
         ({"vision": {"tokens": "maps"}}, "vision.tokens must be one of ['all', 'positions'], got 'maps'"),
         ({"vision": {"tokens": "positions"}}, "vision.tokens='positions' reads the focus backbone's position tokens"),
         ({"vision": {"position_from": "pixels"}}, "vision.position_from must be one of ['slots', 'keypoints']"),
+        (
+            {"cameras": ["top", "wrist"], "vision": {"peak_window": [5]}},
+            "vision.peak_window must be an integer >= 0 or a list of one per camera (2), got [5]",
+        ),
+        ({"vision": {"peak_window": -1}}, "vision.peak_window must be an integer >= 0"),
     ],
 )
 def test_invalid_values_raise_naming_them(overrides, message):

@@ -75,6 +75,34 @@ def test_peak_window_picks_the_likelier_of_two_objects_instead_of_the_middle():
     assert local[0, 0, 0].item() == pytest.approx(x_of(2), abs=1e-4)
 
 
+def test_per_sample_windows_match_one_window_each_and_zero_is_the_whole_map():
+    torch.manual_seed(0)
+    logits = torch.randn(3, 2, 8, 16) * 3
+    probs, keypoints = soft_argmax(logits, window=torch.tensor([5, 0, 3]))
+    for i, window in enumerate([5, 0, 3]):
+        one_probs, one_keypoints = soft_argmax(logits[i : i + 1], window=window)
+        torch.testing.assert_close(probs[i : i + 1], one_probs)
+        torch.testing.assert_close(keypoints[i : i + 1], one_keypoints)
+
+
+def test_peak_window_per_camera_windows_each_camera_as_its_own_setting():
+    """peak_window=[5, 0] gives camera 0 the keypoints of peak_window=5 and camera 1 those of the whole map."""
+    images = [torch.randn(2, 3, 32, 32), torch.randn(2, 3, 32, 32)]
+    cond = torch.randn(2, 16)
+    keypoints = {}
+    for window in (5, 0, [5, 0]):
+        torch.manual_seed(0)
+        enc = FocusEncoder(dim_model=32, cond_dim=16, n_cameras=2, channels=16, map_pool=4, peak_window=window).eval()
+        with torch.no_grad():
+            keypoints[str(window)] = enc.focus_maps(images, cond)["keypoints"].view(2, 2, -1, 2)  # camera-major
+    torch.testing.assert_close(keypoints["[5, 0]"][0], keypoints["5"][0])
+    torch.testing.assert_close(keypoints["[5, 0]"][1], keypoints["0"][1])
+    assert not torch.allclose(keypoints["5"][1], keypoints["0"][1])  # the windows do differ on these maps
+    one_per_camera = r"vision.peak_window=\[5\] must be an integer >= 0 or a list of one per camera \(2\)"
+    with pytest.raises(ValueError, match=one_per_camera):
+        FocusEncoder(dim_model=32, cond_dim=16, n_cameras=2, channels=16, map_pool=4, peak_window=[5])
+
+
 def test_mask_targets_centroid_visibility_and_cell_distribution():
     masks = torch.zeros(1, K, 8, 8, dtype=torch.uint8)
     masks[0, 0, 2:4, 4:6] = 1  # a 2 x 2 square, pixels (x 4..5, y 2..3)
