@@ -106,8 +106,9 @@
     - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, 0, 600, 6000]
     - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, 5, 600, 3000]
     - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, 5, 2000, 8000]
+    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, 600, 3000]
   reproduce:
-    - .venv/bin/python -m train -m +experiment=shift_oracle,shift_full,shift_masked,shift_crop,shift_triplets,shift_object,shift_photo_geo,shift_all,shift_triplets_all,shift_all_robot,shift_randomised,shift_all_positions,shift_all_position_weight,shift_all_object_embedding,shift_all_dora,shift_all_image,shift_all_lookalikes,shift_all_referral,shift_all_referral_window
+    - .venv/bin/python -m train -m +experiment=shift_oracle,shift_full,shift_masked,shift_crop,shift_triplets,shift_object,shift_photo_geo,shift_all,shift_triplets_all,shift_all_robot,shift_randomised,shift_all_positions,shift_all_position_weight,shift_all_object_embedding,shift_all_dora,shift_all_image,shift_all_lookalikes,shift_all_referral,shift_all_referral_window,shift_all_referral_window_top
     - .venv/bin/python -m train -m +experiment=shift_all_referral fit.steps=6000
     - .venv/bin/python -m train -m +experiment=shift_all_lookalikes fit.steps=6000
     - .venv/bin/python -m train -m +experiment=shift_all fit.steps=6000
@@ -123,7 +124,7 @@
     - `collect`: `clean` = the training look; `randomised` = classical domain randomisation in collect (table colour, light, small camera jitter from ranges apart from every preset's).
     - `robot`: the focus backbone's gripper slot (`policy.vision.robot_slot`: a heat map trained on the gripper's mask pixels, whose keypoint, with the robot state, tells the position head where a camera looks).
     - `reads`: what the decoder reads from the cameras / what the position head reads; `position_weight`: the 3-D head's loss weight; `object_embedding`: paper 002's object embedding loss weight (a crop encoder of the target, contrastive against the target slot's features); `text`: frozen MiniLM features or DoRA-adapted; `image`: the cameras' size in collect, fit and evaluation.
-    - `referral` (`fit.data.referral`): the share of samples that also name another object of the scene, whose masks train the heat maps under that instruction in one more backbone pass; `window` (`policy.vision.peak_window`): the keypoints are the soft-argmax of the 5 x 5 heat-map cells around each map's peak (0 = the whole map); a list sets one per camera.
+    - `referral` (`fit.data.referral`): the share of samples that also name another object of the scene, whose masks train the heat maps under that instruction in one more backbone pass; `window` (`policy.vision.peak_window`): the keypoints are the soft-argmax of the 5 x 5 heat-map cells around each map's peak (0 = the whole map); `top 5`: on the top camera only (a list, one per camera: `[5, 0]`).
     - `top px (all)`: the focus backbone's target keypoint, median pixel error against the true mask centroid in the top camera on `all` (in brackets: share of policy calls 8 px or more off; evaluation/localisation.py).
 
     </details>
@@ -147,7 +148,7 @@
 
     - **The window hurts the wrist camera** (table 1b): in this cell the wrist camera's target keypoint is 13.7-16.5 px from the mask centroid at the median on every preset, `clean` included, 70-73 % of the calls 8 px or more off, where the cells without the window have 0.9-3.0 px on `clean` (every augmentation at 6000 steps: 0.9-2.3 px on the single presets, 3.1 on `all`). The wrist camera sees the target large, and a 5-cell (20-pixel) window around the peak cuts it: the keypoint follows the peak, not the object. The top camera's is 0.7-1.1 px.
 
-    **Next:** the window on the top camera only (`policy.vision.peak_window=[5,0]`, one per camera in `cameras` order; built and tested, not yet trained): `+experiment=recipe_referral_window policy.vision.peak_window=[5,0]`, then where the failed episodes' estimates still leave the target after a right start (the per-call localisation log by camera and step); the levers at 14000 steps for the like-for-like comparison.
+    **Next:** the window on the top camera only (`policy.vision.peak_window=[5,0]`, one per camera in `cameras` order; built and tested, not yet trained): first at 600 demonstrations against the window on both cameras (`+experiment=shift_all_referral_window_top`, ~40 min of both cores), then at the second scale (`+experiment=recipe_referral_window policy.vision.peak_window=[5,0]`); then where the failed episodes' estimates still leave the target after a right start (the per-call localisation log by camera and step); the levers at 14000 steps for the like-for-like comparison.
 - name: shift_diagnosis
   results: shift
   title: '1b. Why each preset fails: the oracle, the policy, and where its focus backbone looks'
