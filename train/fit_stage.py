@@ -83,8 +83,17 @@ def check_fit_settings(cfg: Config) -> None:
     name = policy.pop("name", None)
     if name not in available_policies():
         raise ConfigError(f"policy.name={name!r} is not a policy; allowed: {', '.join(available_policies())}")
-    # The fields fit takes from the dataset get stand-ins; everything else is checked by the config class.
-    stand_in = {"cameras": ["camera"], "state_dim": 1, "action_dim": 1, "image_size": [96, 128]}
+    # The fields fit takes from the dataset get stand-ins; everything else is checked by the config class. The
+    # cameras are the tabletop's where collect will write them; another dataset's are known only once it is open,
+    # so a per-camera setting (vision.peak_window as a list) gets as many stand-ins and is checked then.
+    windows = (policy.get("vision") or {}).get("peak_window")
+    cameras = ["camera"] * (len(windows) if isinstance(windows, list) and windows else 1)
+    stand_in = {
+        "cameras": list(cfg.env.cameras) if not cfg.fit.dataset else cameras,
+        "state_dim": 1,
+        "action_dim": 1,
+        "image_size": [96, 128],
+    }
     known = {f.name for f in dc.fields(POLICIES[name].config_class)}
     unknown = sorted(set(policy) - known)
     try:

@@ -76,6 +76,10 @@ def test_bad_input_stops_with_one_line(tmp_path, train_cli, override, message):
         ("policy.localization.weight=-1", "policy: invalid ActConfig: localization.weight"),
         ("fit.rollout_every=-1", "fit.rollout_every=-1 must be >= 0"),
         ("policy.vision.peak_window=-1", "policy: invalid ActConfig: vision.peak_window must be an integer >= 0"),
+        (
+            "policy.vision.peak_window=[5]",
+            "policy: invalid ActConfig: vision.peak_window must be an integer >= 0 or a list of one per camera (2)",
+        ),
         ("fit.steps=0", "fit.steps=0 must be >= 1"),
         ("eval.episodes=0", "eval.episodes=0 must be at least 1"),
         ("eval.execution=jump", "eval.execution='jump' is not valid; allowed: naive, ensemble, align, shift"),
