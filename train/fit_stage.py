@@ -87,7 +87,7 @@ def check_fit_settings(cfg: Config) -> None:
     # cameras are the tabletop's where collect will write them; another dataset's are known only once it is open,
     # so a per-camera setting (vision.peak_window as a list) gets as many stand-ins and is checked then.
     windows = (policy.get("vision") or {}).get("peak_window")
-    cameras = ["camera"] * (len(windows) if isinstance(windows, list) and windows else 1)
+    cameras = [f"camera{i}" for i in range(len(windows) if isinstance(windows, list) and windows else 1)]
     stand_in = {
         "cameras": list(cfg.env.cameras) if not cfg.fit.dataset else cameras,
         "state_dim": 1,

@@ -103,10 +103,10 @@ def soft_argmax(logits: Tensor, window: int | Tensor = 0) -> tuple[Tensor, Tenso
         peak = flat.argmax(-1)  # (N, K)
         rows = torch.arange(h, device=logits.device)
         cols = torch.arange(w, device=logits.device)
-        # A window of 0 reaches every cell: half-width h + w.
-        half = window // 2
-        if per_sample:
+        if per_sample:  # a window of 0 reaches every cell: half-width h + w
             half = torch.where(window > 0, window // 2, h + w).to(logits.device)[:, None, None]
+        else:
+            half = window // 2
         near_r = (rows[None, None, :] - (peak // w)[..., None]).abs() <= half  # (N, K, h)
         near_c = (cols[None, None, :] - (peak % w)[..., None]).abs() <= half  # (N, K, w)
         near = (near_r[..., :, None] & near_c[..., None, :]).flatten(2)
@@ -309,7 +309,7 @@ class FocusEncoder(nn.Module):
             dim_model, dim_model, channels, map_pool, use_tsa, tsa_temperature, tsa_kernel_size,
             self.windows[0] if uniform else 0, n_slots=heat_slots,
         )  # fmt: skip
-        # Per-camera windows go to the backbone as one per image (camera-major), built once per batch size.
+        # Per-camera windows go to the backbone as one per image (camera-major), repeated over the batch per call.
         self.register_buffer("_camera_window", None if uniform else torch.tensor(self.windows), persistent=False)
         self.cond_proj = nn.Linear(cond_dim, dim_model)
         self.camera_embed = nn.Embedding(n_cameras, dim_model)
