@@ -22,7 +22,7 @@
     - {header: camera, metric: success, preset: camera}
     - {header: all, metric: success, preset: all}
   order:
-    rung: [oracle, pixels+loc, pixels, pi pixels+loc]
+    rung: [oracle, pixels+loc, pixels, pi pixels+loc, pi late pixels+loc]
   planned:
     - [oracle, oracle, false, none, none, none, none, 0.0003, 400, 6000, 3]
     - [pixels+loc, focus, true, full, 4, 0.0, false, 0.0003, 400, 6000, 3]
@@ -36,6 +36,7 @@
     - [pixels+loc, focus, true, full, 0, 0.5, true, 0.001, 1000, 6000, 3]
     - [pixels+loc, focus, true, full, 0, 0.5, true, 0.001, 2000, 8000, 3]
     - [pi pixels+loc, focus, true, full, 0, none, none, 0.001, 600, 3000, 3]
+    - [pi late pixels+loc, focus, true, full, 0, none, none, 0.001, 600, 3000, 3]
   reproduce:
     - .venv/bin/python -m train -m +experiment=ladder_oracle,ladder_pixels_loc collect.episodes=400 fit.steps=6000 fit.lr=0.0003 policy.vision.position_state=false
     - .venv/bin/python -m train -m +experiment=ladder_pixels_loc collect.episodes=400 fit.steps=6000 fit.data.shift_pad=4 policy.vision.position_teacher=0.0 fit.lr=0.0003 policy.vision.position_state=false
@@ -47,6 +48,7 @@
     - .venv/bin/python -m train -m +experiment=ladder_recipe collect.episodes=1000 fit.steps=6000 fit.ema_decay=0 export.use_ema=false
     - .venv/bin/python -m train -m +experiment=ladder_recipe
     - .venv/bin/python -m train -m +experiment=ladder_pi collect.episodes=600
+    - .venv/bin/python -m train -m +experiment=ladder_pi_late collect.episodes=600
   notes: >-
     The CPU ACT (configs/policy/act.yaml: dim 128, no VAE, frozen MiniLM, mask head; batch 32) on `pick_place` among
     3 distractors, 400 to 2000 demonstrations (`demos`), evaluated on 50 `clean` layouts it never saw. `oracle`: the
@@ -107,6 +109,7 @@
     - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, 5, 600, 3000]
     - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, 5, 2000, 8000]
     - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, 600, 3000]
+    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, 2000, 8000]
   reproduce:
     - .venv/bin/python -m train -m +experiment=shift_oracle,shift_full,shift_masked,shift_crop,shift_triplets,shift_object,shift_photo_geo,shift_all,shift_triplets_all,shift_all_robot,shift_randomised,shift_all_positions,shift_all_position_weight,shift_all_object_embedding,shift_all_dora,shift_all_image,shift_all_lookalikes,shift_all_referral,shift_all_referral_window,shift_all_referral_window_top
     - .venv/bin/python -m train -m +experiment=shift_all_referral fit.steps=6000
@@ -114,6 +117,7 @@
     - .venv/bin/python -m train -m +experiment=shift_all fit.steps=6000
     - .venv/bin/python -m train -m +experiment=recipe
     - .venv/bin/python -m train -m +experiment=recipe_referral_window
+    - .venv/bin/python -m train -m +experiment=recipe_referral_window_top
   notes: |-
     The main job's policy (the focus ACT with localisation supervision, configs/policy/act.yaml), data (600 `pick_place` demonstrations among 3 distractors) and budget (3000 steps, batch 32, lr 1e-3) unless a row says otherwise; per cell what the training samples look like. No training sample is rendered under a preset or reads its values. Every cell is evaluated on the same 50 layouts per preset, with align execution (offset 2, the default when they ran).
 
@@ -173,13 +177,15 @@
     - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, 600, 6000]
     - [full, object+photo+geo, clean, false, positions/keypoints, 1.0, 0.0, frozen, 96x128, 0.0, 0, 600, 3000]
     - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, 5, 2000, 8000]
+    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, 2000, 8000]
   reproduce:
     - .venv/bin/python -m train -m +experiment=shift_oracle,shift_full
     - .venv/bin/python -m train -m +experiment=shift_all fit.steps=6000
     - .venv/bin/python -m train -m +experiment=shift_all_positions
     - .venv/bin/python -m train -m +experiment=recipe_referral_window
+    - .venv/bin/python -m train -m +experiment=recipe_referral_window_top
   notes: >-
-    The cells of table 1 for the oracle, the full-view baseline, every augmentation at 6000 steps, the decoder that reads positions only and the second scale with referrals and windowed keypoints, one row per preset. Pixel columns: the focus
+    The cells of table 1 for the oracle, the full-view baseline, every augmentation at 6000 steps, the decoder that reads positions only and the second scale with referrals and windowed keypoints (on both cameras, and on the top camera only), one row per preset. Pixel columns: the focus
     backbone's keypoint of the sub-task's target against the centroid of its true mask, median over every policy
     call where the target is in view (in brackets: the share 8 px or more off, two heat-map cells); 3-D columns: the
     position head's estimate against the true position, median in cm (in brackets: the share 2 cm or more off). The

@@ -1,7 +1,7 @@
 """Where one π training step and one π inference chunk spend their time on this CPU (issue 28), beside the focus ACT.
 
     .venv/bin/python scripts/bench_pi_profile.py [--dataset DIR/collect --segments DIR/segment] [--batch 32]
-        [--steps 5] [--draws 1,4] [--layers 3] [--threads 0]
+        [--steps 5] [--draws 1,4] [--layers 3] [--fusion late/frozen,late/dora] [--threads 0]
 
 The policy is table 0's π row (configs/experiment/ladder_pi.yaml: policy=pi with the focus backbone as the prefix's
 vision tower and localisation supervision), on real `stage=fit` batches (train.loop's dataset: sub-tasks, focus
@@ -14,9 +14,11 @@ of the prefix (tokenizer, embeddings, state projection), the action expert, and 
 Backward: one step each with the prefix's output detached (the expert's backward only) and with the focus
 backbone's output detached (expert + language model), against the whole backward; the differences are each part's
 share. That changes what is trained, not what the parts cost. Optimizer: AdamW's step.
-Then training samples/s for each `flow.draws_per_sample` (flow times per prefix) and each `language.num_layers`
-(the language model cut to its first layers), the focus ACT's (configs/policy/act.yaml) on the same batches, and the
-ratios; and one inference chunk: the prefix once, the Euler steps, the mask read.
+Then training samples/s for each `flow.draws_per_sample` (flow times per prefix), each `language.num_layers`
+(the language model cut to its first layers) and each `language.fusion` / `language.mode` pair (late: the language
+model reads the instruction alone; frozen, once per instruction for the run), the focus ACT's
+(configs/policy/act.yaml) on the same batches, and the ratios; and one inference chunk: the prefix once, the Euler
+steps, the mask read.
 """
 
 from __future__ import annotations
@@ -186,6 +188,9 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=5, help="timed steps (after 2 warm-up steps)")
     parser.add_argument("--draws", default="1,4", help="flow.draws_per_sample values to time")
     parser.add_argument("--layers", default="3", help="language.num_layers values to time (the default: all)")
+    parser.add_argument("--fusion", default="late/frozen,late/dora",
+                        help="language.fusion/language.mode pairs to time (late: the language model reads the text "
+                             "alone, a frozen one once per instruction)")  # fmt: skip
     parser.add_argument("--reps", type=int, default=10, help="inference repetitions")
     parser.add_argument("--threads", type=int, default=0, help="torch threads; 0 = torch's default")
     args = parser.parse_args()
@@ -204,9 +209,13 @@ def main() -> None:
         for n in [int(s) for s in args.draws.split(",")]:
             policy, opt = build("pi", {**pi_cfg, "flow": {**pi_cfg["flow"], "draws_per_sample": n}}, train_set)
             variants[f"flow.draws_per_sample={n}"] = sum(median_parts(policy, opt, batches).values())
-        for n in [int(s) for s in args.layers.split(",") if s]:
-            policy, opt = build("pi", {**pi_cfg, "language": {**pi_cfg["language"], "num_layers": n}}, train_set)
-            variants[f"language.num_layers={n}"] = sum(median_parts(policy, opt, batches).values())
+        language = [{"num_layers": int(n)} for n in args.layers.split(",") if n]
+        pairs = [pair.split("/") for pair in args.fusion.split(",") if pair]
+        language += [dict(zip(("fusion", "mode"), pair, strict=True)) for pair in pairs]
+        for settings in language:
+            policy, opt = build("pi", {**pi_cfg, "language": {**pi_cfg["language"], **settings}}, train_set)
+            name = ", ".join(f"language.{k}={v}" for k, v in settings.items())
+            variants[name] = sum(median_parts(policy, opt, batches).values())
         act, opt = build("act", act_cfg, train_set)
         act_step = sum(median_parts(act, opt, batches).values())
         inference = profile_inference(pi, batches[0], args.reps)
@@ -219,12 +228,12 @@ def main() -> None:
     print(f"{'part of one training step':<44} {'ms':>8} {'share':>6}")
     for name, seconds in profile.items():
         print(f"{name:<44} {seconds * 1e3:>8.1f} {seconds / step:>6.0%}")
-    print(f"\n{'training step':<32} {'ms per step':>11} {'samples/s':>9} {'/ table 0':>9}")
+    print(f"\n{'training step':<48} {'ms per step':>11} {'samples/s':>9} {'/ table 0':>9}")
     base = step
-    print(f"{'pi as table 0 trained it':<32} {base * 1e3:>11.1f} {b / base:>9.1f} {1.0:>9.2f}")
+    print(f"{'pi as table 0 trained it':<48} {base * 1e3:>11.1f} {b / base:>9.1f} {1.0:>9.2f}")
     for name, total in variants.items():
-        print(f"{'pi, ' + name:<32} {total * 1e3:>11.1f} {b / total:>9.1f} {total / base:>9.2f}")
-    print(f"{'focus ACT (policy=act)':<32} {act_step * 1e3:>11.1f} {b / act_step:>9.1f} {act_step / base:>9.2f}")
+        print(f"{'pi, ' + name:<48} {total * 1e3:>11.1f} {b / total:>9.1f} {total / base:>9.2f}")
+    print(f"{'focus ACT (policy=act)':<48} {act_step * 1e3:>11.1f} {b / act_step:>9.1f} {act_step / base:>9.2f}")
     print(f"pi / ACT samples/s (table 0's pi): {act_step / base:.2f}")
     print(f"\n{'one inference chunk (1 observation)':<36} {'ms':>8}")
     for name, seconds in inference.items():

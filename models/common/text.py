@@ -37,6 +37,18 @@ PROJECTION_FILE = "projection.safetensors"
 CACHE_SIZE = 256
 
 
+def pad_rows(rows: list[Tensor]) -> tuple[Tensor, Tensor]:
+    """Per-string real-token states (L_i, H) -> hidden (U, L, H) zero-padded at the end, attention_mask (U, L) long
+    (1 = real): the batch a tokenizer with right padding would give, for states remembered per string."""
+    length = max(r.shape[0] for r in rows)
+    hidden = rows[0].new_zeros(len(rows), length, rows[0].shape[-1])
+    attention_mask = torch.zeros(len(rows), length, dtype=torch.long, device=rows[0].device)
+    for i, r in enumerate(rows):
+        hidden[i, : r.shape[0]] = r
+        attention_mask[i, : r.shape[0]] = 1
+    return hidden, attention_mask
+
+
 @dataclass
 class TextEncoderConfig:
     """How to build a TextEncoder.
@@ -215,14 +227,7 @@ class TextEncoder(nn.Module):
             hidden, attention_mask = self._encode(missing)
             for text, h, m in zip(missing, hidden, attention_mask, strict=True):
                 self._frozen_hidden[text] = h[m.bool()].detach()
-        rows = [self._frozen_hidden[t] for t in texts]
-        length = max(r.shape[0] for r in rows)
-        hidden = rows[0].new_zeros(len(rows), length, rows[0].shape[-1])
-        attention_mask = torch.zeros(len(rows), length, dtype=torch.long, device=device)
-        for i, r in enumerate(rows):
-            hidden[i, : r.shape[0]] = r
-            attention_mask[i, : r.shape[0]] = 1
-        return hidden, attention_mask
+        return pad_rows([self._frozen_hidden[t] for t in texts])
 
     def _encode(self, texts: list[str]) -> tuple[Tensor, Tensor]:
         device = self.proj.weight.device
@@ -336,6 +341,7 @@ __all__ = [
     "TextEncoder",
     "TextEncoderConfig",
     "cache_text_outputs",
+    "pad_rows",
     "default_target_modules",
     "load_tokenizer",
 ]

@@ -43,6 +43,8 @@ class PretrainedPartConfig:
 # small instruction-conditioned conv net with object heat maps that the CPU ACT uses, its tokens projected to the
 # language model's width and conditioned on the instruction's input embeddings).
 PI_BACKBONES = ("siglip", "focus")
+# `language.fusion`: what the language model reads (LanguageModelConfig).
+LANGUAGE_FUSIONS = ("joint", "late")
 
 
 @dataclass
@@ -79,11 +81,19 @@ class LanguageModelConfig(PretrainedPartConfig):
     above are neither loaded nor computed, unlike `hidden_layer` alone); None = all. `hidden_layer` then counts in the
     kept layers, and the last kept one goes through the model's final norm where it has one (Llama's does). On the
     CPU the language model is most of a π step (issue 28; scripts/bench_pi_profile.py).
+    fusion: what the language model reads. "joint" (π0): the image tokens, the state token and the instruction
+    together, and the expert attends to all of their hidden states. "late": the instruction alone; the expert attends
+    to the image tokens, the state token and the instruction's hidden states side by side, and the focus backbone's
+    FiLM condition is the mean of those hidden states (as ACT's). Then the language model runs once per distinct
+    instruction of a batch on its ~10 tokens, and a frozen one once per instruction for the whole run (its hidden
+    states are remembered like ACT's frozen text features): the CPU preset's lever (issue 28), at the price of the
+    images no longer being read through the pretrained model. Checkpoints without it read as "joint".
     """
 
     max_length: int = 32
     hidden_layer: int = -1
     num_layers: int | None = None
+    fusion: str = "joint"
     tokenizer_name_or_path: str | None = None
 
 
@@ -213,6 +223,10 @@ class PiConfig(PolicyConfig):
         need(
             n is None or (isinstance(n, int) and not isinstance(n, bool) and n >= 1),
             f"language.num_layers must be None (all) or an integer >= 1, got {n!r}",
+        )
+        need(
+            self.language.fusion in LANGUAGE_FUSIONS,
+            f"language.fusion must be one of {list(LANGUAGE_FUSIONS)}, got {self.language.fusion!r}",
         )
         e = self.expert
         need(e.dim >= 2 and e.dim % 2 == 0, f"expert.dim must be even and >= 2, got {e.dim}")

@@ -13,6 +13,11 @@ Choices where π0 / SmolVLA and the issue leave room:
   (π0 makes its prefix bidirectional by editing Gemma's mask, which is model-specific). The text comes last so a
   causal model's instruction tokens see the images and the state; the expert reads every prefix token anyway.
 - Padding sits at the end of the prefix (right-padded text) with an attention mask, so positions are contiguous.
+
+`language.fusion="late"` (issue 28's CPU lever) changes the last line: the language model reads the instruction
+alone, once per distinct instruction of a batch (a frozen one once per instruction for the run), and the memory is
+[images, state, hidden_states[hidden_layer] of the text] side by side; the focus backbone's FiLM condition is the mean
+of those hidden states, as ACT's is of its text encoder's.
 """
 
 from __future__ import annotations
@@ -24,7 +29,7 @@ from torch import Tensor, nn
 
 from models.common.adapters import adapt, base_model
 from models.common.focus import FocusEncoder, masked_mean
-from models.common.text import load_tokenizer
+from models.common.text import load_tokenizer, pad_rows
 from models.pi.configuration_pi import PiConfig
 
 
@@ -151,9 +156,15 @@ class PrefixEncoder(nn.Module):
                 f"language.hidden_layer={c.language.hidden_layer} is outside the {n_layers + 1} hidden states of "
                 f"{c.language.name_or_path!r} (embeddings + {n_layers} layers)"
             )
+        self.late = c.language.fusion == "late"
         self.max_prefix = len(c.cameras) * self.image_tokens + 1 + c.language.max_length
         context = getattr(language.config, "max_position_embeddings", None)
-        if isinstance(context, int) and self.max_prefix > context:
+        if isinstance(context, int) and self.late and c.language.max_length > context:
+            raise ValueError(
+                f"language.max_length={c.language.max_length} is longer than the language model's context of "
+                f"{context} (max_position_embeddings)"
+            )
+        if isinstance(context, int) and not self.late and self.max_prefix > context:
             raise ValueError(
                 f"the prefix can be {self.max_prefix} tokens ({len(c.cameras)} cameras x {self.image_tokens} image "
                 f"tokens + 1 state + language.max_length={c.language.max_length}), longer than the language model's "
@@ -177,6 +188,10 @@ class PrefixEncoder(nn.Module):
         self.state_proj = nn.Linear(c.max_state_dim, self.width)
         self.register_buffer("image_mean", torch.tensor(c.vision.image_mean).view(1, 3, 1, 1), persistent=False)
         self.register_buffer("image_std", torch.tensor(c.vision.image_std).view(1, 3, 1, 1), persistent=False)
+        # fusion="late" with a frozen language model: each instruction's real-token hidden states, computed once (the
+        # model is a fixed function of the string). Loading weights forgets them: they may be other weights.
+        self._frozen_text: dict[str, Tensor] = {}
+        self.register_load_state_dict_post_hook(lambda module, keys: module._frozen_text.clear())
 
     def train(self, mode: bool = True):
         super().train(mode)
@@ -226,17 +241,57 @@ class PrefixEncoder(nn.Module):
         device = self.state_proj.weight.device
         return batch["input_ids"].to(device), batch["attention_mask"].to(device)
 
+    def _hidden_state(self, out) -> Tensor:
+        """The language model's output -> hidden_states[language.hidden_layer]; a clear error if it has none."""
+        hidden_states = getattr(out, "hidden_states", None)
+        if not hidden_states:
+            raise ValueError(
+                f"language model at {self.config.language.name_or_path!r} returned no hidden_states "
+                f"(got {type(out).__name__}); allowed are models that honour output_hidden_states=True"
+            )
+        return hidden_states[self.config.language.hidden_layer]
+
+    def _instruction_states(self, texts: list[str]) -> tuple[Tensor, Tensor]:
+        """U distinct strings -> the language model's hidden states of them alone (U, L, width), mask (U, L)."""
+        input_ids, attention_mask = self.tokenize(texts)
+        with torch.set_grad_enabled(torch.is_grad_enabled() and self.config.language.mode != "frozen"):
+            out = self.language(input_ids=input_ids, attention_mask=attention_mask, output_hidden_states=True)
+        return self._hidden_state(out), attention_mask
+
+    def encode_instructions(self, texts: list[str]) -> tuple[Tensor, Tensor]:
+        """fusion="late": B strings -> hidden states (B, L, width), pad (B, L) bool (True = padding). The model runs
+        once per distinct string (a batch holds a handful: one per sub-task); a frozen one once per string for the
+        run. Real tokens do not depend on the padding (the attention mask keeps them from attending to it)."""
+        unique = list(dict.fromkeys(texts))
+        if self.config.language.mode == "frozen":
+            device = self.state_proj.weight.device
+            missing = [t for t in unique if t not in self._frozen_text or self._frozen_text[t].device != device]
+            if missing:
+                hidden, attention_mask = self._instruction_states(missing)
+                for text, h, m in zip(missing, hidden, attention_mask, strict=True):
+                    self._frozen_text[text] = h[m.bool()].detach()
+            hidden, attention_mask = pad_rows([self._frozen_text[t] for t in unique])
+        else:
+            hidden, attention_mask = self._instruction_states(unique)
+        row = {text: i for i, text in enumerate(unique)}
+        index = torch.tensor([row[t] for t in texts], device=hidden.device)
+        return hidden.index_select(0, index), attention_mask.index_select(0, index) == 0
+
     def forward(
         self, images: list[Tensor], state: Tensor, texts: list[str], aux: dict | None = None
     ) -> tuple[Tensor, Tensor]:
         """aux: a dict to receive the focus encoder's outputs (for the localisation losses)."""
         c = self.config
         b = state.shape[0]
-        input_ids, text_mask = self.tokenize(texts)
-        text = base_model(self.language).get_input_embeddings()(input_ids)
+        if self.late:
+            text, text_pad = self.encode_instructions(texts)
+        else:
+            input_ids, text_mask = self.tokenize(texts)
+            text, text_pad = base_model(self.language).get_input_embeddings()(input_ids), text_mask == 0
         if self.focus:
-            # FiLM from the instruction's input embeddings (mean over its real tokens), before the language model.
-            visual, focus_aux = self.encode_focus(images, masked_mean(text, text_mask == 0))
+            # FiLM from the mean over the instruction's real tokens: its input embeddings before the language model
+            # (joint), or its hidden states (late).
+            visual, focus_aux = self.encode_focus(images, masked_mean(text, text_pad))
             if aux is not None:
                 aux.update(focus_aux)
         else:
@@ -245,16 +300,11 @@ class PrefixEncoder(nn.Module):
         padded_state = F.pad(state, (0, c.max_state_dim - state.shape[1]))
         state_token = self.state_proj(padded_state.to(visual.dtype))[:, None]
         embeds = torch.cat([visual, state_token, text], dim=1)
-        real = torch.ones(b, visual.shape[1] + 1, dtype=text_mask.dtype, device=text_mask.device)
-        attention_mask = torch.cat([real, text_mask], dim=1)
-        out = self.language(inputs_embeds=embeds, attention_mask=attention_mask, output_hidden_states=True)
-        hidden_states = getattr(out, "hidden_states", None)
-        if not hidden_states:
-            raise ValueError(
-                f"language model at {c.language.name_or_path!r} returned no hidden_states "
-                f"(got {type(out).__name__}); allowed are models that honour output_hidden_states=True"
-            )
-        return hidden_states[c.language.hidden_layer], attention_mask == 0
+        pad = torch.cat([torch.zeros(b, visual.shape[1] + 1, dtype=torch.bool, device=text_pad.device), text_pad], 1)
+        if self.late:
+            return embeds, pad
+        out = self.language(inputs_embeds=embeds, attention_mask=(~pad).long(), output_hidden_states=True)
+        return self._hidden_state(out), pad
 
 
 __all__ = ["PrefixEncoder", "load_language_model", "load_vision_tower", "resize_with_pad"]

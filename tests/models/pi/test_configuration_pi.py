@@ -45,6 +45,7 @@ def test_defaults_need_both_backbones_named():
         ({"flow": {"draws_per_sample": 0}}, "flow.draws_per_sample must be an integer >= 1"),
         ({"language": {"max_length": 1}}, "language.max_length must be >= 2, got 1"),
         ({"language": {"num_layers": 0}}, "language.num_layers must be None (all) or an integer >= 1, got 0"),
+        ({"language": {"fusion": "early"}}, "language.fusion must be one of ['joint', 'late'], got 'early'"),
         ({"expert": 3}, "PiConfig.expert must be a ExpertConfig or a mapping, got int"),
     ],
 )

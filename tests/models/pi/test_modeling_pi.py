@@ -305,6 +305,68 @@ def test_bidirectional_language_model_lets_images_see_the_text(make_config, make
     assert out["action"].shape == (4, 8, 3) and torch.isfinite(out["action"]).all()
 
 
+def _language_batches(policy) -> list[int]:
+    """The batch size of every language-model call from now on."""
+    sizes: list[int] = []
+    policy.model.prefix.language.register_forward_hook(
+        lambda m, args, kwargs, out: sizes.append(kwargs["input_ids"].shape[0]), with_kwargs=True
+    )
+    return sizes
+
+
+@pytest.mark.parametrize("model_path", ["tiny_llama_path", "tiny_bert_path"])
+def test_late_fusion_puts_the_instruction_s_own_states_beside_the_image_tokens(
+    make_config, make_policy_for, episodes, request, model_path
+):
+    """language.fusion=late: the memory is [image tokens, state, the language model's hidden states of the
+    instruction alone], the image tokens no longer depend on the text (SigLIP path), and the model runs once per
+    distinct instruction of a batch."""
+    path = request.getfixturevalue(model_path)
+    policy = make_policy_for(make_config(language={"name_or_path": path, "fusion": "late"})).eval()
+    prefix = policy.model.prefix
+    sizes = _language_batches(policy)
+    images, state = _one_observation_twice(episodes)
+    texts = ["pick the red cube", "open the box", "pick the red cube"]
+    images, state = [torch.cat([images[0], images[0][:1]])], torch.cat([state, state[:1]])
+    with torch.no_grad():
+        memory, pad = prefix(images, state, texts)
+        assert sizes == [2]  # two distinct instructions
+        ids = prefix.tokenize(["open the box"])[0]
+        alone = prefix.language(input_ids=ids, output_hidden_states=True).hidden_states[-1]
+    n = IMAGE_TOKENS + 1
+    assert memory.shape == (3, n + 4, 32)
+    assert pad.tolist()[1] == [False] * (n + 3) + [True]
+    torch.testing.assert_close(memory[0, :n], memory[1, :n])  # same images and state, different text
+    torch.testing.assert_close(memory[0], memory[2])
+    torch.testing.assert_close(memory[1, n : n + 3], alone[0], atol=1e-5, rtol=1e-5)
+    out = policy.predict_action_chunk(episodes.batch(FRAMES, seed=0), noise=_noise())
+    assert out["action"].shape == (4, 8, 3) and torch.isfinite(out["action"]).all()
+
+
+def test_late_fusion_with_a_frozen_language_model_caches_each_instruction_and_gives_the_uncached_loss(
+    make_config, make_policy_for, episodes
+):
+    """A frozen language model under late fusion runs once per instruction for the run (training included): the
+    second batch's loss, from the cached states, is the loss computed afresh, and loading weights forgets them."""
+    policy = make_policy_for(make_config(language={"mode": "frozen", "fusion": "late"}, vision={"backbone": "focus"}))
+    policy.train()
+    sizes = _language_batches(policy)
+    batch = episodes.batch(FRAMES, seed=0)
+    distinct = len(set(batch["task"]))
+    torch.manual_seed(1)
+    first, _ = policy(batch, step=0)
+    torch.manual_seed(1)
+    cached, _ = policy(batch, step=0)
+    assert sizes == [distinct]  # the second call read the cache
+    policy.load_state_dict(policy.state_dict())
+    torch.manual_seed(1)
+    fresh, _ = policy(batch, step=0)
+    assert sizes == [distinct, distinct]
+    assert torch.equal(first, cached) and torch.equal(first, fresh)
+    fresh.backward()
+    assert all(p.grad is None for p in policy.model.prefix.language.parameters())
+
+
 def test_hidden_layer_selects_the_hidden_state(make_config, make_policy_for, episodes):
     """hidden_layer = 0 is the embedding layer: the text part of the memory is the token embeddings."""
     policy = make_policy_for(make_config(language={"hidden_layer": 0, "mode": "frozen"})).eval()
@@ -400,10 +462,16 @@ def test_hidden_layer_out_of_range_is_a_clear_error(make_config, episodes, hidde
         PiPolicy(make_config(language={"hidden_layer": hidden_layer}), episodes.stats())
 
 
-@pytest.mark.parametrize("vision_mode, language_mode", [("full", "full"), ("dora", "dora")])
-def test_every_trainable_parameter_gets_a_gradient(make_config, make_policy_for, episodes, vision_mode, language_mode):
+@pytest.mark.parametrize(
+    "vision_mode, language_mode, fusion", [("full", "full", "joint"), ("dora", "dora", "joint"), ("dora", "dora", "late")]
+)
+def test_every_trainable_parameter_gets_a_gradient(
+    make_config, make_policy_for, episodes, vision_mode, language_mode, fusion
+):
     """No trainable parameter is dead weight (hidden_layer = -1): each gets a non-zero gradient from one loss."""
-    policy = make_policy_for(make_config(vision={"mode": vision_mode}, language={"mode": language_mode}))
+    policy = make_policy_for(
+        make_config(vision={"mode": vision_mode}, language={"mode": language_mode, "fusion": fusion})
+    )
     _steps(policy, episodes.batch(FRAMES, seed=0), n=1)  # DoRA's lora_B starts at 0, which zeroes lora_A's gradient
     policy.zero_grad()
     loss, _ = policy(episodes.batch(FRAMES, seed=0), step=0)
