@@ -58,7 +58,9 @@
     whose position head learns `ground_truth.object_positions` in training; nothing privileged at run time.
     `pixels`: the same network without that supervision. `pi pixels+loc`: the π-style policy (policy=pi) with the
     focus backbone as its prefix's vision tower and the same supervision (no position teacher or state input:
-    `none`). `views`: the training views (full frames; `none`: no pixels). `shift`: the random shift of the training
+    `none`); `pi late pixels+loc`: the same with `policy.language.fusion=late` and the language model frozen (it
+    reads the instruction alone, once per instruction for the run; the expert attends to the image tokens beside
+    its hidden states). `views`: the training views (full frames; `none`: no pixels). `shift`: the random shift of the training
     images in pixels. `teacher`: the share of training samples whose position tokens are made from the true
     positions instead of the estimate (`policy.vision.position_teacher`). `state`: the position head also reads the
     robot state, which places the wrist camera (`policy.vision.position_state`). `lr`: `fit.lr` (warm-up 200 steps,

@@ -23,7 +23,7 @@ from torch import Tensor, nn
 from data.keys import FOCUS_POSITIONS, FOCUS_PRESENT
 from models.act.configuration_act import ActConfig
 from models.base import Policy
-from models.common.focus import FocusEncoder, PositionTokens, masked_mean
+from models.common.focus import FocusEncoder, PositionTokens, masked_mean, position_teacher_slots, true_slots
 from models.common.fusion import BidirectionalCrossAttention
 from models.common.text import TextEncoder
 from models.common.vision import VisionBackbone
@@ -279,13 +279,6 @@ class ActModel(nn.Module):
         return actions, mask_logits, posterior
 
 
-def _true_slots(batch: Mapping[str, Any], device: torch.device) -> Tensor:
-    """(B, K, 4): each focus slot's true position (m, zero where the slot is empty) and its presence bit."""
-    positions = batch[FOCUS_POSITIONS].to(device=device, dtype=torch.float32)
-    present = batch[FOCUS_PRESENT].to(device=device, dtype=torch.float32)[..., None]
-    return torch.cat([positions * present, present], dim=-1)
-
-
 class ActPolicy(Policy):
     """ACT + action-validity mask head behind the `Policy` contract (see models/base.py)."""
 
@@ -308,7 +301,7 @@ class ActPolicy(Policy):
                         f"train it on segment output of a dataset with ground_truth.object_positions); "
                         f"batch has keys {sorted(batch)}"
                     )
-            return [], state, texts, _true_slots(batch, self.device)
+            return [], state, texts, true_slots(batch, self.device)
         return self.camera_images(batch, normalize=True), state, texts, None
 
     def forward(self, batch: dict, step: int) -> tuple[Tensor, dict[str, float]]:
@@ -321,14 +314,8 @@ class ActPolicy(Policy):
         images, state, texts, privileged = self._inputs(batch)
         target, is_pad = self.action_targets(batch)
         aux: dict = {}
-        teacher = None
-        if c.vision.backbone == "focus" and c.vision.position_teacher > 0:
-            if FOCUS_POSITIONS not in batch or FOCUS_PRESENT not in batch:
-                raise ValueError(
-                    f"vision.position_teacher={c.vision.position_teacher} needs the true object positions "
-                    f"(focus.positions, focus.present: segment output of a dataset with ground_truth.object_positions)"
-                )
-            teacher = _true_slots(batch, self.device)
+        focus = c.vision.backbone == "focus"
+        teacher = position_teacher_slots(batch, c.vision.position_teacher, self.device) if focus else None
         pred, mask_logits, posterior = self.model(
             images, state, texts, target, is_pad, aux=aux, privileged=privileged, teacher=teacher
         )

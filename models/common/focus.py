@@ -23,12 +23,14 @@ identity; the stem's 2x2 stride-2 "patchify" costs a tenth of a 3x3 conv at full
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 
+from data.keys import FOCUS_POSITIONS, FOCUS_PRESENT
 from models.common.vision import TemperatureScaledSpatialAttention, shared_or_new_tsa, sinusoidal_positions_2d
 
 # The two object slots every sub-task fills: the object it acts on and the one it relates it to (receptacle or base of
@@ -397,6 +399,26 @@ def masked_mean(tokens: Tensor, pad: Tensor) -> Tensor:
     return (tokens * keep).sum(1) / keep.sum(1).clamp_min(1.0)
 
 
+def true_slots(batch: Mapping[str, Any], device: torch.device) -> Tensor:
+    """(B, K, 4): each focus slot's true position (m, zero where the slot is empty) and its presence bit."""
+    positions = batch[FOCUS_POSITIONS].to(device=device, dtype=torch.float32)
+    present = batch[FOCUS_PRESENT].to(device=device, dtype=torch.float32)[..., None]
+    return torch.cat([positions * present, present], dim=-1)
+
+
+def position_teacher_slots(batch: Mapping[str, Any], position_teacher: float, device: torch.device) -> Tensor | None:
+    """The true slots a training batch gives `vision.position_teacher` (None when it is 0); a clear error when the
+    batch has no positions (a dataset recorded without ground_truth.object_positions)."""
+    if position_teacher <= 0:
+        return None
+    if FOCUS_POSITIONS not in batch or FOCUS_PRESENT not in batch:
+        raise ValueError(
+            f"vision.position_teacher={position_teacher} needs the true object positions "
+            f"(focus.positions, focus.present: segment output of a dataset with ground_truth.object_positions)"
+        )
+    return true_slots(batch, device)
+
+
 __all__ = [
     "ENCODER_TOKENS",
     "FOCUS_SLOTS",
@@ -409,6 +431,8 @@ __all__ = [
     "ObjectEmbedding",
     "PositionTokens",
     "masked_mean",
+    "position_teacher_slots",
     "pixel_coordinates",
+    "true_slots",
     "soft_argmax",
 ]

@@ -68,6 +68,10 @@ class VisionTowerConfig(PretrainedPartConfig):
     position_tokens: bool = True
     peak_window: int | list[int] = 0
     robot_slot: bool = False  # as ActConfig.vision.robot_slot
+    # As ActConfig.vision's (focus only): training samples whose position tokens come from the true positions, and
+    # the position head reading the robot state. Off for checkpoints before the fields.
+    position_teacher: float = 0.0
+    position_state: bool = False
 
 
 @dataclass
@@ -205,6 +209,17 @@ class PiConfig(PolicyConfig):
         need(
             not (self.localization.enabled and v.backbone != "focus"),
             f"localization.enabled needs vision.backbone='focus' (the heat maps it trains), got {v.backbone!r}",
+        )
+        need(0.0 <= v.position_teacher <= 1.0, f"vision.position_teacher must be in [0, 1], got {v.position_teacher}")
+        for field_name in ("position_teacher", "position_state"):
+            need(
+                not getattr(v, field_name) or v.backbone == "focus",
+                f"vision.{field_name} is the focus backbone's (its position tokens and head), got "
+                f"backbone={v.backbone!r}",
+            )
+        need(
+            v.position_teacher == 0 or v.position_tokens,
+            "vision.position_teacher makes position tokens; it needs vision.position_tokens=true",
         )
         for name, part in (("vision", self.vision), ("language", self.language)):
             if name == "vision" and v.backbone == "focus":

@@ -22,6 +22,7 @@ import torch.nn.functional as F
 from torch import Tensor, nn
 
 from models.base import Policy
+from models.common.focus import position_teacher_slots
 from models.pi.configuration_pi import PiConfig
 from models.pi.expert import ActionExpert
 from models.pi.flow import euler, interpolate, sample_time
@@ -83,7 +84,9 @@ class PiPolicy(Policy):
         x_t, u = interpolate(target, noise, t)
         m = self.model
         aux: dict = {}
-        cache = m.expert.cache(*m.prefix(images, state, texts, aux=aux)).repeat_interleave(n)
+        focus = c.vision.backbone == "focus"
+        teacher = position_teacher_slots(batch, c.vision.position_teacher, self.device) if focus else None
+        cache = m.expert.cache(*m.prefix(images, state, texts, aux=aux, teacher=teacher)).repeat_interleave(n)
         velocity, logits = m.expert(x_t, t, cache)
 
         valid = (~is_pad).to(velocity.dtype)

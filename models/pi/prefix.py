@@ -132,10 +132,11 @@ class PrefixEncoder(nn.Module):
             vision = FocusEncoder(
                 self.width, self.width, len(c.cameras), v.channels, v.map_pool, v.use_tsa, v.tsa_temperature,
                 v.tsa_kernel_size, v.position_tokens, v.peak_window, c.localization.object_embedding_weight > 0,
-                robot_slot=v.robot_slot,
+                robot_slot=v.robot_slot, state_dim=c.state_dim if v.position_state else 0,
             )  # fmt: skip
             with torch.no_grad():  # the token count at the camera resolution
-                tokens, _, _ = vision([torch.zeros(1, 3, *c.image_size)] * len(c.cameras), None)
+                zeros = [torch.zeros(1, 3, *c.image_size)] * len(c.cameras)
+                tokens, _, _ = vision(zeros, None, state=torch.zeros(1, c.state_dim) if v.position_state else None)
             # Per camera, for the prefix budget below (the K position tokens counted with the cameras').
             self.image_tokens = -(-int(tokens.shape[1]) // len(c.cameras))
             self.vision_image_size = 0
@@ -210,11 +211,17 @@ class PrefixEncoder(nn.Module):
                 out.extend(p for p in module.parameters() if p.requires_grad)
         return out
 
-    def encode_focus(self, images: list[Tensor], cond: Tensor) -> tuple[Tensor, dict]:
-        """The focus path: one (B, 3, H, W) uint8 tensor per camera, cond (B, width) -> tokens (B, T, width) with their
-        2-D / slot positions added (the language model numbers its inputs itself), and the encoder's aux dict."""
+    def encode_focus(
+        self, images: list[Tensor], cond: Tensor, state: Tensor, teacher: Tensor | None = None
+    ) -> tuple[Tensor, dict]:
+        """The focus path: one (B, 3, H, W) uint8 tensor per camera, cond (B, width), state (B, state_dim) -> tokens
+        (B, T, width) with their 2-D / slot positions added (the language model numbers its inputs itself), and the
+        encoder's aux dict. teacher: the true slots (B, K, 4) for vision.position_teacher, in training only."""
+        v = self.config.vision
         pixels = [(self._unit(i) - self.image_mean) / self.image_std for i in images]
-        tokens, pos, aux = self.vision(pixels, cond)
+        teacher_prob = v.position_teacher if self.training else 0.0
+        state = state if v.position_state else None
+        tokens, pos, aux = self.vision(pixels, cond, teacher=teacher, teacher_prob=teacher_prob, state=state)
         return tokens + pos, aux
 
     def _unit(self, images: Tensor) -> Tensor:
@@ -278,9 +285,15 @@ class PrefixEncoder(nn.Module):
         return hidden.index_select(0, index), attention_mask.index_select(0, index) == 0
 
     def forward(
-        self, images: list[Tensor], state: Tensor, texts: list[str], aux: dict | None = None
+        self,
+        images: list[Tensor],
+        state: Tensor,
+        texts: list[str],
+        aux: dict | None = None,
+        teacher: Tensor | None = None,
     ) -> tuple[Tensor, Tensor]:
-        """aux: a dict to receive the focus encoder's outputs (for the localisation losses)."""
+        """aux: a dict to receive the focus encoder's outputs (for the localisation losses); teacher: the true slots
+        for vision.position_teacher (training only)."""
         c = self.config
         b = state.shape[0]
         if self.late:
@@ -291,7 +304,7 @@ class PrefixEncoder(nn.Module):
         if self.focus:
             # FiLM from the mean over the instruction's real tokens: its input embeddings before the language model
             # (joint), or its hidden states (late).
-            visual, focus_aux = self.encode_focus(images, masked_mean(text, text_pad))
+            visual, focus_aux = self.encode_focus(images, masked_mean(text, text_pad), state, teacher)
             if aux is not None:
                 aux.update(focus_aux)
         else:

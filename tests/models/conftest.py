@@ -67,6 +67,21 @@ class SyntheticEpisodes:
         )
         return out
 
+    def focus_batch(self, frames: list[tuple[int, int]], seed: int) -> dict:
+        """`batch` plus the focus targets the training set adds from segment output: a square per slot, positions."""
+        from data.keys import FOCUS_POSITIONS, FOCUS_PRESENT, focus_mask_key
+
+        out = self.batch(frames, seed)
+        b, s = len(frames), self.size
+        masks = torch.zeros(b, 2, s, s, dtype=torch.uint8)
+        masks[:, 0, 10:20, 30:40] = 1
+        masks[:, 1, 40:50, 5:15] = 1
+        out[FOCUS_POSITIONS] = torch.tensor([[0.1, 0.2, 0.02], [-0.1, 0.0, 0.01]]).expand(b, 2, 3).clone()
+        out[FOCUS_PRESENT] = torch.ones(b, 2, dtype=torch.bool)
+        for cam in self.cameras:
+            out[focus_mask_key(cam)] = masks
+        return out
+
 
 @pytest.fixture
 def episodes() -> SyntheticEpisodes:

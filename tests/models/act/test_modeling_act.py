@@ -160,27 +160,12 @@ def test_without_mask_head_every_step_is_valid(make_config, episodes):
     assert torch.equal(out["valid_prob"], torch.ones(4, 8))
 
 
-def _focus_batch(batch: dict, cameras=("top",)) -> dict:
-    """`batch` plus the focus targets the training set adds from segment output: a square per slot, positions."""
-    from data.keys import FOCUS_POSITIONS, FOCUS_PRESENT, focus_mask_key
-
-    b = batch[ACTION].shape[0]
-    masks = torch.zeros(b, 2, 64, 64, dtype=torch.uint8)
-    masks[:, 0, 10:20, 30:40] = 1
-    masks[:, 1, 40:50, 5:15] = 1
-    out = {**batch, FOCUS_POSITIONS: torch.tensor([[0.1, 0.2, 0.02], [-0.1, 0.0, 0.01]]).expand(b, 2, 3).clone()}
-    out[FOCUS_PRESENT] = torch.ones(b, 2, dtype=torch.bool)
-    for cam in cameras:
-        out[focus_mask_key(cam)] = masks
-    return out
-
-
 def test_focus_act_trains_its_localisation_and_the_position_teacher_needs_positions(make_config, episodes):
     from data.keys import FOCUS_POSITIONS
 
     focus = {"backbone": "focus", "channels": 16, "map_pool": 4, "position_teacher": 0.5}
     policy = _policy(make_config, episodes, vision=focus, localization={"enabled": True}).train()
-    batch = _focus_batch(episodes.batch(FRAMES, seed=0))
+    batch = episodes.focus_batch(FRAMES, seed=0)
     loss, metrics = policy(batch, step=0)
     assert torch.isfinite(loss) and {"loc_ce", "loc_px", "loc_pos"} <= set(metrics)
     loss.backward()
@@ -199,7 +184,7 @@ def test_referrals_train_the_heat_maps_on_the_named_object_under_its_own_instruc
 
     focus = {"backbone": "focus", "channels": 16, "map_pool": 4, "position_teacher": 0.0}
     policy = _policy(make_config, episodes, text=True, vision=focus, localization={"enabled": True}).train()
-    batch = _focus_batch(episodes.batch(FRAMES, seed=0))
+    batch = episodes.focus_batch(FRAMES, seed=0)
     b = batch[ACTION].shape[0]
     referral = torch.zeros(b, 2, 64, 64, dtype=torch.uint8)
     referral[:, 0, 40:50, 40:50] = 1

@@ -46,6 +46,15 @@ def test_defaults_need_both_backbones_named():
         ({"language": {"max_length": 1}}, "language.max_length must be >= 2, got 1"),
         ({"language": {"num_layers": 0}}, "language.num_layers must be None (all) or an integer >= 1, got 0"),
         ({"language": {"fusion": "early"}}, "language.fusion must be one of ['joint', 'late'], got 'early'"),
+        ({"vision": {"position_state": True}}, "vision.position_state is the focus backbone's"),
+        (
+            {"vision": {"backbone": "focus", "position_teacher": 1.5}},
+            "vision.position_teacher must be in [0, 1], got 1.5",
+        ),
+        (
+            {"vision": {"backbone": "focus", "position_teacher": 0.5, "position_tokens": False}},
+            "vision.position_teacher makes position tokens; it needs vision.position_tokens=true",
+        ),
         ({"expert": 3}, "PiConfig.expert must be a ExpertConfig or a mapping, got int"),
     ],
 )

@@ -367,6 +367,51 @@ def test_late_fusion_with_a_frozen_language_model_caches_each_instruction_and_gi
     assert all(p.grad is None for p in policy.model.prefix.language.parameters())
 
 
+def test_focus_pi_takes_act_s_position_teacher_and_state_and_reads_nothing_privileged_at_run_time(
+    make_config, make_policy_for, episodes
+):
+    """vision.position_teacher / position_state as ACT's: a taught sample's position tokens are the true positions
+    (moving them moves the flow loss, which they cannot move untaught), the position head reads the state, and at
+    run time the chunk comes from pixels, state and text alone."""
+    from data.keys import FOCUS_POSITIONS
+
+    def policy_with(teacher: float):
+        vision = {
+            "backbone": "focus",
+            "channels": 16,
+            "map_pool": 4,
+            "position_teacher": teacher,
+            "position_state": True,
+        }
+        return make_policy_for(make_config(vision=vision, localization={"enabled": True})).train()
+
+    batch = episodes.focus_batch(FRAMES, seed=0)
+    moved = {**batch, FOCUS_POSITIONS: batch[FOCUS_POSITIONS] + 0.05}
+
+    def flows(policy) -> tuple[float, float]:
+        out = []
+        for b in (batch, moved):
+            torch.manual_seed(0)
+            out.append(policy(b, step=0)[1]["flow"])
+        return out[0], out[1]
+
+    taught, untaught = policy_with(1.0), policy_with(0.0)
+    assert flows(untaught)[0] == flows(untaught)[1]
+    assert flows(taught)[0] != flows(taught)[1]
+    torch.manual_seed(0)
+    loss, metrics = taught(batch, step=0)
+    assert {"loc_ce", "loc_px", "loc_pos"} <= set(metrics)
+    loss.backward()
+    head = taught.model.prefix.vision.position_head[0].weight
+    assert head.shape[1] > 4 and head.grad[:, -4:].abs().sum() > 0  # its last 4 inputs: the state
+    without = {k: v for k, v in batch.items() if k != FOCUS_POSITIONS}
+    with pytest.raises(ValueError, match="vision.position_teacher=1.0 needs the true object positions"):
+        taught(without, step=0)
+    taught.eval()
+    out = taught.predict_action_chunk(episodes.batch(FRAMES, seed=0), noise=_noise())
+    assert out["action"].shape == (4, 8, 3) and torch.isfinite(out["action"]).all()
+
+
 def test_hidden_layer_selects_the_hidden_state(make_config, make_policy_for, episodes):
     """hidden_layer = 0 is the embedding layer: the text part of the memory is the token embeddings."""
     policy = make_policy_for(make_config(language={"hidden_layer": 0, "mode": "frozen"})).eval()
@@ -463,7 +508,8 @@ def test_hidden_layer_out_of_range_is_a_clear_error(make_config, episodes, hidde
 
 
 @pytest.mark.parametrize(
-    "vision_mode, language_mode, fusion", [("full", "full", "joint"), ("dora", "dora", "joint"), ("dora", "dora", "late")]
+    "vision_mode, language_mode, fusion",
+    [("full", "full", "joint"), ("dora", "dora", "joint"), ("dora", "dora", "late")],
 )
 def test_every_trainable_parameter_gets_a_gradient(
     make_config, make_policy_for, episodes, vision_mode, language_mode, fusion
