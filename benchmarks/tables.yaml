@@ -37,6 +37,7 @@
     - [pixels+loc, focus, true, full, 0, 0.5, true, 0.001, 2000, 8000, 3]
     - [pi pixels+loc, focus, true, full, 0, none, none, 0.001, 600, 3000, 3]
     - [pi late pixels+loc, focus, true, full, 0, none, none, 0.001, 600, 3000, 3]
+    - [pi late pixels+loc, focus, true, full, 0, 0.5, true, 0.001, 600, 3000, 3]
   reproduce:
     - .venv/bin/python -m train -m +experiment=ladder_oracle,ladder_pixels_loc collect.episodes=400 fit.steps=6000 fit.lr=0.0003 policy.vision.position_state=false
     - .venv/bin/python -m train -m +experiment=ladder_pixels_loc collect.episodes=400 fit.steps=6000 fit.data.shift_pad=4 policy.vision.position_teacher=0.0 fit.lr=0.0003 policy.vision.position_state=false
@@ -49,6 +50,7 @@
     - .venv/bin/python -m train -m +experiment=ladder_recipe
     - .venv/bin/python -m train -m +experiment=ladder_pi collect.episodes=600
     - .venv/bin/python -m train -m +experiment=ladder_pi_late collect.episodes=600
+    - .venv/bin/python -m train -m +experiment=ladder_pi_late_teacher collect.episodes=600
   notes: >-
     The CPU ACT (configs/policy/act.yaml: dim 128, no VAE, frozen MiniLM, mask head; batch 32) on `pick_place` among
     3 distractors, 400 to 2000 demonstrations (`demos`), evaluated on 50 `clean` layouts it never saw. `oracle`: the
@@ -60,7 +62,8 @@
     focus backbone as its prefix's vision tower and the same supervision (no position teacher or state input:
     `none`); `pi late pixels+loc`: the same with `policy.language.fusion=late` and the language model frozen (it
     reads the instruction alone, once per instruction for the run; the expert attends to the image tokens beside
-    its hidden states). `views`: the training views (full frames; `none`: no pixels). `shift`: the random shift of the training
+    its hidden states); with `teacher` 0.5 and `state` true it takes the ACT rungs' position teacher and state input
+    (`+experiment=ladder_pi_late_teacher`). `views`: the training views (full frames; `none`: no pixels). `shift`: the random shift of the training
     images in pixels. `teacher`: the share of training samples whose position tokens are made from the true
     positions instead of the estimate (`policy.vision.position_teacher`). `state`: the position head also reads the
     robot state, which places the wrist camera (`policy.vision.position_state`). `lr`: `fit.lr` (warm-up 200 steps,

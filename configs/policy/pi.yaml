@@ -31,6 +31,7 @@ language:
   max_length: 32
   hidden_layer: -1  # which hidden state the expert reads (-1 = the last layer's)
   num_layers: null  # keep only the first n layers (null = all; issue 28: the language model is most of a step)
+  fusion: joint  # joint (π0: it reads images, state and instruction) | late (the instruction alone; issue 28)
   tokenizer_name_or_path: null
 expert:
   dim: 128
