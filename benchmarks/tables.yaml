@@ -22,7 +22,7 @@
     - {header: camera, metric: success, preset: camera}
     - {header: all, metric: success, preset: all}
   order:
-    rung: [oracle, pixels+loc, pixels, pi pixels+loc, pi late pixels+loc]
+    rung: [oracle, pixels+loc, pixels, pi pixels+loc, pi late oracle, pi late pixels+loc]
   planned:
     - [oracle, oracle, false, none, none, none, none, 0.0003, 400, 6000, 3]
     - [pixels+loc, focus, true, full, 4, 0.0, false, 0.0003, 400, 6000, 3]
@@ -36,6 +36,7 @@
     - [pixels+loc, focus, true, full, 0, 0.5, true, 0.001, 1000, 6000, 3]
     - [pixels+loc, focus, true, full, 0, 0.5, true, 0.001, 2000, 8000, 3]
     - [pi pixels+loc, focus, true, full, 0, none, none, 0.001, 600, 3000, 3]
+    - [pi late oracle, oracle, false, none, none, none, none, 0.001, 600, 3000, 3]
     - [pi late pixels+loc, focus, true, full, 0, none, none, 0.001, 600, 3000, 3]
     - [pi late pixels+loc, focus, true, full, 0, 0.5, true, 0.001, 600, 3000, 3]
   reproduce:
@@ -50,6 +51,7 @@
     - .venv/bin/python -m train -m +experiment=ladder_recipe
     - .venv/bin/python -m train -m +experiment=ladder_pi collect.episodes=600
     - .venv/bin/python -m train -m +experiment=ladder_pi_late collect.episodes=600
+    - .venv/bin/python -m train -m +experiment=ladder_pi_oracle collect.episodes=600
     - .venv/bin/python -m train -m +experiment=ladder_pi_late_teacher collect.episodes=600
   notes: >-
     The CPU ACT (configs/policy/act.yaml: dim 128, no VAE, frozen MiniLM, mask head; batch 32) on `pick_place` among
@@ -63,7 +65,8 @@
     `none`); `pi late pixels+loc`: the same with `policy.language.fusion=late` and the language model frozen (it
     reads the instruction alone, once per instruction for the run; the expert attends to the image tokens beside
     its hidden states); with `teacher` 0.5 and `state` true it takes the ACT rungs' position teacher and state input
-    (`+experiment=ladder_pi_late_teacher`). `views`: the training views (full frames; `none`: no pixels). `shift`: the random shift of the training
+    (`+experiment=ladder_pi_late_teacher`); `pi late oracle`: that π fed the true object positions as its prefix's
+    image tokens, no pixels (`+experiment=ladder_pi_oracle`, π's first rung). `views`: the training views (full frames; `none`: no pixels). `shift`: the random shift of the training
     images in pixels. `teacher`: the share of training samples whose position tokens are made from the true
     positions instead of the estimate (`policy.vision.position_teacher`). `state`: the position head also reads the
     robot state, which places the wrist camera (`policy.vision.position_state`). `lr`: `fit.lr` (warm-up 200 steps,

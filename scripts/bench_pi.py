@@ -55,7 +55,7 @@ def batch(b: int, seed: int = 0) -> dict:
 def sample_without_cache(policy, obs: dict) -> torch.Tensor:
     """The competitor: the same Euler integration and mask read, with the prefix recomputed for every expert call."""
     m, c = policy.model, policy.config
-    images, state, texts = policy._inputs(obs)
+    images, state, texts, _ = policy._inputs(obs)
     noise = torch.randn(1, c.chunk_size, c.max_action_dim)
 
     def expert(x, t):

@@ -160,7 +160,7 @@ def profile_inference(policy, batch, reps: int) -> dict[str, float]:
     policy.eval()
     m, c = policy.model, policy.config
     obs = {k: (v[:1] if torch.is_tensor(v) else v[:1]) for k, v in batch.items()}
-    images, state, texts = policy._inputs(obs)
+    images, state, texts, _ = policy._inputs(obs)
     cache = m.expert.cache(*m.prefix(images, state, texts))
     noise = torch.randn(1, c.chunk_size, c.max_action_dim)
     t_min = torch.full((1,), c.flow.time_min)

@@ -20,10 +20,9 @@ from typing import Any
 import torch
 from torch import Tensor, nn
 
-from data.keys import FOCUS_POSITIONS, FOCUS_PRESENT
 from models.act.configuration_act import ActConfig
 from models.base import Policy
-from models.common.focus import FocusEncoder, PositionTokens, masked_mean, position_teacher_slots, true_slots
+from models.common.focus import FocusEncoder, PositionTokens, masked_mean, oracle_slots, position_teacher_slots
 from models.common.fusion import BidirectionalCrossAttention
 from models.common.text import TextEncoder
 from models.common.vision import VisionBackbone
@@ -294,14 +293,7 @@ class ActPolicy(Policy):
         """(images, normalised state, texts, true slots (B, K, 4) for the oracle else None)."""
         state, texts = self.state_input(batch), self.texts_input(batch)
         if self.config.privileged:
-            for key in (FOCUS_POSITIONS, FOCUS_PRESENT):
-                if key not in batch:
-                    raise ValueError(
-                        f"batch is missing key '{key}' (vision.backbone='oracle' reads the true object positions; "
-                        f"train it on segment output of a dataset with ground_truth.object_positions); "
-                        f"batch has keys {sorted(batch)}"
-                    )
-            return [], state, texts, true_slots(batch, self.device)
+            return [], state, texts, oracle_slots(batch, self.device)
         return self.camera_images(batch, normalize=True), state, texts, None
 
     def forward(self, batch: dict, step: int) -> tuple[Tensor, dict[str, float]]:

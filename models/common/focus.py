@@ -406,6 +406,19 @@ def true_slots(batch: Mapping[str, Any], device: torch.device) -> Tensor:
     return torch.cat([positions * present, present], dim=-1)
 
 
+def oracle_slots(batch: Mapping[str, Any], device: torch.device) -> Tensor:
+    """The true slots an oracle policy (vision.backbone="oracle") reads instead of pixels; a clear error naming the
+    missing key."""
+    for key in (FOCUS_POSITIONS, FOCUS_PRESENT):
+        if key not in batch:
+            raise ValueError(
+                f"batch is missing key '{key}' (vision.backbone='oracle' reads the true object positions; "
+                f"train it on segment output of a dataset with ground_truth.object_positions); "
+                f"batch has keys {sorted(batch)}"
+            )
+    return true_slots(batch, device)
+
+
 def position_teacher_slots(batch: Mapping[str, Any], position_teacher: float, device: torch.device) -> Tensor | None:
     """The true slots a training batch gives `vision.position_teacher` (None when it is 0); a clear error when the
     batch has no positions (a dataset recorded without ground_truth.object_positions)."""
@@ -431,6 +444,7 @@ __all__ = [
     "ObjectEmbedding",
     "PositionTokens",
     "masked_mean",
+    "oracle_slots",
     "position_teacher_slots",
     "pixel_coordinates",
     "true_slots",

@@ -41,8 +41,9 @@ class PretrainedPartConfig:
 
 # `vision.backbone`: "siglip" (a transformers vision tower, π0's) or "focus" (models/common/focus.py, issue 17: the
 # small instruction-conditioned conv net with object heat maps that the CPU ACT uses, its tokens projected to the
-# language model's width and conditioned on the instruction's input embeddings).
-PI_BACKBONES = ("siglip", "focus")
+# language model's width and conditioned on the instruction's input embeddings) or "oracle" (the ladder's first rung, as
+# ActConfig's: one token per object slot from its true position, no pixels; privileged, for diagnosis only).
+PI_BACKBONES = ("siglip", "focus", "oracle")
 # `language.fusion`: what the language model reads (LanguageModelConfig).
 LANGUAGE_FUSIONS = ("joint", "late")
 
@@ -222,8 +223,8 @@ class PiConfig(PolicyConfig):
             "vision.position_teacher makes position tokens; it needs vision.position_tokens=true",
         )
         for name, part in (("vision", self.vision), ("language", self.language)):
-            if name == "vision" and v.backbone == "focus":
-                continue  # trained from scratch: no checkpoint, no adapter mode
+            if name == "vision" and v.backbone != "siglip":
+                continue  # trained from scratch (focus) or no pixels at all (oracle): no checkpoint, no adapter mode
             need(bool(part.name_or_path), f"{name}.name_or_path must name a model or a local folder, got None")
             need(part.mode in ADAPTER_MODES, f"{name}.mode must be one of {ADAPTER_MODES}, got {part.mode!r}")
             need(part.lora_r >= 1, f"{name}.lora_r must be >= 1, got {part.lora_r}")
@@ -264,3 +265,8 @@ class PiConfig(PolicyConfig):
         return errors
 
     # use_text: PolicyConfig's True (the instruction is part of the prefix, always).
+
+    @property
+    def privileged(self) -> bool:
+        """The policy reads simulator state (`focus.positions`, `focus.present`) at inference: the oracle rung."""
+        return self.vision.backbone == "oracle"

@@ -22,7 +22,7 @@ import torch.nn.functional as F
 from torch import Tensor, nn
 
 from models.base import Policy
-from models.common.focus import position_teacher_slots
+from models.common.focus import oracle_slots, position_teacher_slots
 from models.pi.configuration_pi import PiConfig
 from models.pi.expert import ActionExpert
 from models.pi.flow import euler, interpolate, sample_time
@@ -38,10 +38,18 @@ class PiModel(nn.Module):
         self.prefix = PrefixEncoder(c)
         self.expert = ActionExpert(c.expert, self.prefix.width, c.chunk_size, c.max_action_dim, c.mask.enabled)
 
-    def sample(self, images: list[Tensor], state: Tensor, texts: list[str], noise: Tensor | None = None):
-        """(actions (B, k, max_action_dim) normalised, mask logits (B, k) or None), integrating from `noise`."""
+    def sample(
+        self,
+        images: list[Tensor],
+        state: Tensor,
+        texts: list[str],
+        noise: Tensor | None = None,
+        privileged: Tensor | None = None,
+    ):
+        """(actions (B, k, max_action_dim) normalised, mask logits (B, k) or None), integrating from `noise`.
+        privileged: the oracle's true slots (B, K, 4)."""
         c = self.config
-        cache = self.expert.cache(*self.prefix(images, state, texts))
+        cache = self.expert.cache(*self.prefix(images, state, texts, privileged=privileged))
         if noise is None:
             noise = torch.randn(state.shape[0], c.chunk_size, c.max_action_dim, device=state.device)
         actions = euler(lambda x, t: self.expert(x, t, cache)[0], noise, c.flow.num_steps)
@@ -63,15 +71,19 @@ class PiPolicy(Policy):
         super().__init__(config, stats)
         self.model = PiModel(config)
 
-    def _inputs(self, batch: Mapping[str, Any]) -> tuple[list[Tensor], Tensor, list[str]]:
+    def _inputs(self, batch: Mapping[str, Any]) -> tuple[list[Tensor], Tensor, list[str], Tensor | None]:
+        """(images, normalised state, texts, the oracle's true slots (B, K, 4) else None)."""
+        state, texts = self.state_input(batch), self.texts_input(batch)
+        if self.config.privileged:
+            return [], state, texts, oracle_slots(batch, self.device)
         # Images stay uint8: the prefix normalises them with its vision tower's own statistics.
-        return self.camera_images(batch, normalize=False), self.state_input(batch), self.texts_input(batch)
+        return self.camera_images(batch, normalize=False), state, texts, None
 
     def forward(self, batch: dict, step: int) -> tuple[Tensor, dict[str, float]]:
         """Loss = flow MSE over real steps and action dims + λ(step)·BCE over all k steps; metrics as floats."""
         c = self.config
         b = self.check_batch(batch, training=True)
-        images, state, texts = self._inputs(batch)
+        images, state, texts, privileged = self._inputs(batch)
         target, is_pad = self.action_targets(batch)
         target = F.pad(target, (0, c.max_action_dim - c.action_dim))
         # Padded steps carry no flow loss, and their made-up targets must not reach the real steps either: the
@@ -86,7 +98,8 @@ class PiPolicy(Policy):
         aux: dict = {}
         focus = c.vision.backbone == "focus"
         teacher = position_teacher_slots(batch, c.vision.position_teacher, self.device) if focus else None
-        cache = m.expert.cache(*m.prefix(images, state, texts, aux=aux, teacher=teacher)).repeat_interleave(n)
+        memory = m.prefix(images, state, texts, aux=aux, teacher=teacher, privileged=privileged)
+        cache = m.expert.cache(*memory).repeat_interleave(n)
         velocity, logits = m.expert(x_t, t, cache)
 
         valid = (~is_pad).to(velocity.dtype)
@@ -104,8 +117,8 @@ class PiPolicy(Policy):
     def predict_action_chunk(self, batch: dict, noise: Tensor | None = None) -> dict[str, Tensor]:
         """{"action": (B, k, D) unnormalised, "valid_prob": (B, k)}. noise: (B, k, max_action_dim) to fix the draw."""
         self.check_batch(batch, training=False)
-        images, state, texts = self._inputs(batch)
-        actions, logits = self.model.sample(images, state, texts, noise)
+        images, state, texts, privileged = self._inputs(batch)
+        actions, logits = self.model.sample(images, state, texts, noise, privileged)
         return self.chunk_output(self.processor.unnormalize_action(actions[..., : self.config.action_dim]), logits)
 
     def backbone_parameters(self) -> list[nn.Parameter]:

@@ -28,7 +28,7 @@ import transformers
 from torch import Tensor, nn
 
 from models.common.adapters import adapt, base_model
-from models.common.focus import FocusEncoder, masked_mean
+from models.common.focus import FOCUS_SLOTS, FocusEncoder, PositionTokens, masked_mean
 from models.common.text import load_tokenizer, pad_rows
 from models.pi.configuration_pi import PiConfig
 
@@ -127,7 +127,14 @@ class PrefixEncoder(nn.Module):
         language = load_language_model(c.language.name_or_path, c.language.num_layers)
         self.width = int(language.config.hidden_size)
         self.focus = c.vision.backbone == "focus"
-        if self.focus:
+        # The oracle rung (issue 28, as ACT's): one token per object slot from its true position, no pixels.
+        self.oracle = c.vision.backbone == "oracle"
+        # A vision part trained from scratch with the rest: no checkpoint, no adapter mode, no projector.
+        self.own_vision = self.focus or self.oracle
+        if self.oracle:
+            vision, self.position_tokens = None, PositionTokens(self.width)
+            self.image_tokens, self.vision_image_size = len(FOCUS_SLOTS), 0
+        elif self.focus:
             v = c.vision
             vision = FocusEncoder(
                 self.width, self.width, len(c.cameras), v.channels, v.map_pool, v.use_tsa, v.tsa_temperature,
@@ -158,7 +165,8 @@ class PrefixEncoder(nn.Module):
                 f"{c.language.name_or_path!r} (embeddings + {n_layers} layers)"
             )
         self.late = c.language.fusion == "late"
-        self.max_prefix = len(c.cameras) * self.image_tokens + 1 + c.language.max_length
+        image_tokens = self.image_tokens if self.oracle else len(c.cameras) * self.image_tokens
+        self.max_prefix = image_tokens + 1 + c.language.max_length
         context = getattr(language.config, "max_position_embeddings", None)
         if isinstance(context, int) and self.late and c.language.max_length > context:
             raise ValueError(
@@ -167,8 +175,8 @@ class PrefixEncoder(nn.Module):
             )
         if isinstance(context, int) and not self.late and self.max_prefix > context:
             raise ValueError(
-                f"the prefix can be {self.max_prefix} tokens ({len(c.cameras)} cameras x {self.image_tokens} image "
-                f"tokens + 1 state + language.max_length={c.language.max_length}), longer than the language model's "
+                f"the prefix can be {self.max_prefix} tokens ({image_tokens} image or position tokens + 1 state + "
+                f"language.max_length={c.language.max_length}), longer than the language model's "
                 f"context of {context} (max_position_embeddings); use fewer cameras, a smaller vision image_size or "
                 "a shorter max_length"
             )
@@ -177,15 +185,15 @@ class PrefixEncoder(nn.Module):
             lora_r=part.lora_r, lora_alpha=part.lora_alpha, lora_dropout=part.lora_dropout,
             target_modules=part.target_modules,
         )  # fmt: skip
-        if self.focus:
+        if self.own_vision:
             self.vision, self.vision_targets = vision, None
         else:
             self.vision, self.vision_targets = adapt(vision, c.vision.mode, **lora(c.vision))
         self.language, self.language_targets = adapt(language, c.language.mode, **lora(c.language))
 
         # The "multi-modal projector" and camera embeddings of the SigLIP path (the focus encoder has its own).
-        self.image_proj = None if self.focus else nn.Linear(vision_width, self.width)
-        self.camera_embed = None if self.focus else nn.Parameter(torch.randn(len(c.cameras), self.width) * 0.02)
+        self.image_proj = None if self.own_vision else nn.Linear(vision_width, self.width)
+        self.camera_embed = None if self.own_vision else nn.Parameter(torch.randn(len(c.cameras), self.width) * 0.02)
         self.state_proj = nn.Linear(c.max_state_dim, self.width)
         self.register_buffer("image_mean", torch.tensor(c.vision.image_mean).view(1, 3, 1, 1), persistent=False)
         self.register_buffer("image_std", torch.tensor(c.vision.image_std).view(1, 3, 1, 1), persistent=False)
@@ -197,7 +205,7 @@ class PrefixEncoder(nn.Module):
     def train(self, mode: bool = True):
         super().train(mode)
         for part, module in ((self.config.vision, self.vision), (self.config.language, self.language)):
-            if part.mode == "frozen" and not (module is self.vision and self.focus):
+            if module is not None and part.mode == "frozen" and not (module is self.vision and self.own_vision):
                 module.eval()  # a frozen model's features are a fixed function of its input: no dropout
         return self
 
@@ -205,7 +213,7 @@ class PrefixEncoder(nn.Module):
         """Trainable parameters of the vision tower and language model that are in `mode`."""
         out = []
         for part, module in ((self.config.vision, self.vision), (self.config.language, self.language)):
-            if module is self.vision and self.focus:
+            if module is self.vision and self.own_vision:
                 continue  # trained from scratch with the rest ("other")
             if part.mode == mode:
                 out.extend(p for p in module.parameters() if p.requires_grad)
@@ -291,9 +299,11 @@ class PrefixEncoder(nn.Module):
         texts: list[str],
         aux: dict | None = None,
         teacher: Tensor | None = None,
+        privileged: Tensor | None = None,
     ) -> tuple[Tensor, Tensor]:
         """aux: a dict to receive the focus encoder's outputs (for the localisation losses); teacher: the true slots
-        for vision.position_teacher (training only)."""
+        for vision.position_teacher (training only); privileged: the true slots (B, K, 4) the oracle reads instead of
+        images (always)."""
         c = self.config
         b = state.shape[0]
         if self.late:
@@ -301,7 +311,12 @@ class PrefixEncoder(nn.Module):
         else:
             input_ids, text_mask = self.tokenize(texts)
             text, text_pad = base_model(self.language).get_input_embeddings()(input_ids), text_mask == 0
-        if self.focus:
+        if self.oracle:
+            if privileged is None:
+                raise ValueError("the oracle policy needs the true object positions (focus.positions, focus.present)")
+            tokens, pos = self.position_tokens(privileged.to(self.state_proj.weight.dtype))
+            visual = tokens + pos
+        elif self.focus:
             # FiLM from the mean over the instruction's real tokens: its input embeddings before the language model
             # (joint), or its hidden states (late).
             visual, focus_aux = self.encode_focus(images, masked_mean(text, text_pad), state, teacher)

@@ -228,3 +228,16 @@ def test_the_referral_cell_runs_end_to_end_and_trains_on_referrals(tmp_path, tra
     assert any("loc_ref_ce" in row for row in logged)
     (cell,) = json.loads((results / "shift.json").read_text())["cells"]
     assert cell["labels"]["referral"] == 0.5 and cell["labels"]["window"] == 0
+
+
+@pytest.mark.slow
+def test_pi_s_oracle_rung_runs_end_to_end_reading_positions_and_no_pixels(tmp_path, train_cli):
+    """`+experiment=ladder_pi_oracle` at debug sizes: π with the true positions as its prefix tokens, fitted, exported
+    and evaluated through the privileged inference path; its cell says so."""
+    results, _ = _run_debug_cell(tmp_path, train_cli, "ladder_pi_oracle", "fit.rollout_every=0")
+    exported = json.loads((tmp_path / "w" / "export" / "config.json").read_text())
+    assert exported["policy"] == "pi" and exported["config"]["vision"]["backbone"] == "oracle"
+    assert exported["config"]["language"]["fusion"] == "late"
+    (cell,) = json.loads((results / "ladder.json").read_text())["cells"]
+    assert cell["labels"]["rung"] == "pi late oracle" and cell["labels"]["backbone"] == "oracle"
+    assert cell["presets"]["clean"]["episodes"] >= 1

@@ -58,7 +58,7 @@ def test_predict_action_chunk_contract(make_config, make_policy_for, episodes):
     assert out["action"].shape == (4, 8, 3) and out["valid_prob"].shape == (4, 8)
     assert ((out["valid_prob"] > 0) & (out["valid_prob"] < 1)).all()
     # Actions come back in the dataset's units: the sampler's normalised output (first action_dim dims), unnormalised.
-    images, state, texts = policy._inputs(batch)
+    images, state, texts, _ = policy._inputs(batch)
     with torch.no_grad():
         raw, logits = policy.model.sample(images, state, texts, _noise())
     assert raw.shape == (4, 8, 8)
@@ -412,6 +412,33 @@ def test_focus_pi_takes_act_s_position_teacher_and_state_and_reads_nothing_privi
     assert out["action"].shape == (4, 8, 3) and torch.isfinite(out["action"]).all()
 
 
+@pytest.mark.parametrize("fusion", ["joint", "late"])
+def test_oracle_pi_reads_the_true_positions_and_no_pixels(make_config, make_policy_for, episodes, fusion):
+    """The ladder's first rung for π (issue 28): one prefix token per object slot from its true position, as ACT's
+    oracle; the images change nothing, the positions change the chunk, and a batch without them names the key."""
+    from data.keys import FOCUS_POSITIONS, FOCUS_PRESENT
+
+    config = make_config(vision={"backbone": "oracle"}, language={"mode": "frozen", "fusion": fusion})
+    assert config.privileged
+    policy = make_policy_for(config).train()
+    assert policy.model.prefix.vision is None
+    batch = episodes.focus_batch(FRAMES, seed=0)
+    torch.manual_seed(0)
+    loss, _ = policy(batch, step=0)
+    loss.backward()
+    assert policy.model.prefix.position_tokens.proj[0].weight.grad.abs().sum() > 0
+    other_images = {**batch, "observation.images.top": torch.zeros_like(batch["observation.images.top"])}
+    torch.manual_seed(0)
+    assert policy(other_images, step=0)[0].item() == loss.item()
+    policy.eval()
+    no_pixels = {k: v for k, v in batch.items() if not k.startswith("observation.images.")}
+    chunk = policy.predict_action_chunk(no_pixels, noise=_noise())["action"]
+    moved = {**no_pixels, FOCUS_POSITIONS: no_pixels[FOCUS_POSITIONS] + 0.1}
+    assert not torch.allclose(chunk, policy.predict_action_chunk(moved, noise=_noise())["action"])
+    with pytest.raises(ValueError, match=f"batch is missing key '{FOCUS_PRESENT}'"):
+        policy.predict_action_chunk({k: v for k, v in no_pixels.items() if k != FOCUS_PRESENT})
+
+
 def test_hidden_layer_selects_the_hidden_state(make_config, make_policy_for, episodes):
     """hidden_layer = 0 is the embedding layer: the text part of the memory is the token embeddings."""
     policy = make_policy_for(make_config(language={"hidden_layer": 0, "mode": "frozen"})).eval()
@@ -445,7 +472,7 @@ def test_num_layers_cuts_the_language_model_and_keeps_the_kept_layers_output(
     result = cut.load_state_dict(full.state_dict(), strict=False)
     assert result.missing_keys == []
     assert result.unexpected_keys and all(".1." in key for key in result.unexpected_keys)  # layer index 1 only
-    images, state, texts = full._inputs(episodes.batch(FRAMES, seed=0))
+    images, state, texts, _ = full._inputs(episodes.batch(FRAMES, seed=0))
     with torch.no_grad():
         memory, pad = full.model.prefix(images, state, texts)
         cut_memory, cut_pad = cut.model.prefix(images, state, texts)
