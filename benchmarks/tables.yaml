@@ -73,7 +73,10 @@
     then cosine). Closed-loop success on 20 of the same layouts every 1000 steps is in each run's fit/rollouts.jsonl
     (and the issue notes). The 6000-step cells ran two at a time with one thread each (hence ~70-80 samples/s; alone
     with 2 threads the focus ACT trained at 100-155). The 2000-demonstration, 8000-step cell (`+experiment=ladder_recipe`)
-    also exports an EMA of the weights (decay 0.999); every other cell exports the raw weights.
+    also exports an EMA of the weights (decay 0.999); every other cell exports the raw weights. **Late fusion lifts π** (2026-12-22, 1 thread beside
+    another run, AMD EPYC: 62 samples/s, 25.7 min of training steps against joint fusion's 55 min at 29): `pi late
+    pixels+loc` 31/50 against π0's joint fusion's 24/50 (+0.14 [-0.05, +0.32]), still under the focus ACT's 40/50 on
+    the same data and steps (-0.18 [-0.34, -0.00]); its rollouts 2 -> 10 /20 at steps 1000 / 2000 (joint: 1 -> 4).
 
 - name: shift
   title: '1. Object-centric views and augmentation under visual shift (paper 002, Table 2, on the focus ACT)'
