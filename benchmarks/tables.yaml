@@ -77,6 +77,9 @@
     another run, AMD EPYC: 62 samples/s, 25.7 min of training steps against joint fusion's 55 min at 29): `pi late
     pixels+loc` 31/50 against π0's joint fusion's 24/50 (+0.14 [-0.05, +0.32]), still under the focus ACT's 40/50 on
     the same data and steps (-0.18 [-0.34, -0.00]); its rollouts 2 -> 10 /20 at steps 1000 / 2000 (joint: 1 -> 4).
+    **π's oracle rung places the gap in perception**: fed the true positions (`pi late oracle`, same data and steps,
+    228 samples/s, 7.0 min of training steps) it is 50/50, its rollouts 16 -> 20 /20 at steps 1000 / 2000: the flow
+    head, the mask head and their execution are not what costs π the 19 layouts.
 
 - name: shift
   title: '1. Object-centric views and augmentation under visual shift (paper 002, Table 2, on the focus ACT)'
