@@ -71,18 +71,25 @@ def check_execution_fits(execution: str, meta: dict[str, Any], where: str) -> No
             f"{where}: {execution} compares the end-effector pose in the state with the actions, and this policy's "
             f"actions are deltas (detected from its training data); allowed: naive, ensemble"
         )
+
+
 SWITCHINGS = ("mask", "fixed")
 ON_NAN = ("raise", "hold")
+# What the controller does once the plan is done: "hold" the last action (stay where the robot is rather than act on
+# no instruction), or "continue" with the last sub-task's policy, for a world whose last sub-task ends only when the
+# env says so: a completion that fires early (issue 27's bimanual handover) then costs a few steps, not the episode.
+AFTER_PLAN = ("hold", "continue")
 
 
 class InferencePolicy:
     """Closed-loop controller around a `Policy`. See the module docstring for the execution and switching rules.
 
-    Attributes after each call: `subtask_index` (sub-tasks completed so far = index of the current one),
-    `done`, `instruction` (None once done), `n_predictions` (policy calls since reset) and `last_info`:
-    {"valid_prob": float, "replanned": bool, "chunk_index": int | None (None in ensemble mode / when held),
-    "i_star": int | None, "start": int | None (set on an aligned re-plan), "subtask_index": int (of the action
-    returned), "switched": None | "mask" | "fixed" | "budget", "held": bool, "done": bool, "step": int,
+    Attributes after each call: `subtask_index` (sub-tasks completed so far = index of the current one; with
+    after_plan="continue" it stays on the last), `done`, `instruction` (None once done, unless
+    after_plan="continue"), `n_predictions` (policy calls since reset) and `last_info`: {"valid_prob": float,
+    "replanned": bool, "chunk_index": int | None (None in ensemble mode / when held), "i_star": int | None, "start":
+    int | None (set on an aligned re-plan), "subtask_index": int (of the action returned), "switched": None | "mask"
+    | "fixed" | "budget", "held": bool, "done": bool, "step": int,
     "latency_s": float (the whole call), "policy_latency_s": float (predict_action_chunk only, 0 if not run)}.
     """
 
@@ -133,6 +140,7 @@ class InferencePolicy:
         steps_per_subtask: int | Sequence[int] | None = None,
         max_steps_per_subtask: int | None = None,
         on_nan: str = "raise",
+        after_plan: str = "hold",
     ):
         """policy: a `Policy` whose config has cameras, image_size (H, W), state_dim, action_dim, n_action_steps.
 
@@ -141,7 +149,8 @@ class InferencePolicy:
         observation.state and action; align_window: search i* in the chunk's first `align_window` steps only
         (None = the whole chunk; see `models.chunking.align_index`); ensemble_m: temporal-ensembling coefficient;
         completion_n / completion_threshold: the checker; steps_per_subtask: for switching="fixed";
-        max_steps_per_subtask: the fallback budget (None = none); on_nan: "raise" | "hold".
+        max_steps_per_subtask: the fallback budget (None = none); on_nan: "raise" | "hold"; after_plan: "hold" |
+        "continue" (AFTER_PLAN).
         """
         cfg = policy.config
         errors: list[str] = []
@@ -153,6 +162,7 @@ class InferencePolicy:
         need(execution in EXECUTIONS, f"execution must be one of {EXECUTIONS}, got {execution!r}")
         need(switching in SWITCHINGS, f"switching must be one of {SWITCHINGS}, got {switching!r}")
         need(on_nan in ON_NAN, f"on_nan must be one of {ON_NAN}, got {on_nan!r}")
+        need(after_plan in AFTER_PLAN, f"after_plan must be one of {AFTER_PLAN}, got {after_plan!r}")
         n_action_steps = cfg.n_action_steps if n_action_steps is None else n_action_steps
         chunk_size = getattr(cfg, "chunk_size", None)
         need(
@@ -209,7 +219,7 @@ class InferencePolicy:
         # The oracle rung (vision.backbone="oracle") reads the true positions of the sub-task's objects: the
         # observation carries ground_truth.object_positions and reset() the plan's object ids.
         self.privileged = bool(getattr(cfg, "privileged", False))
-        self.execution, self.switching, self.on_nan = execution, switching, on_nan
+        self.execution, self.switching, self.on_nan, self.after_plan = execution, switching, on_nan, after_plan
         self.n_action_steps, self.offset, self.align_dims = int(n_action_steps), int(offset), align_dims
         self.align_window = align_window
         self.steps_per_subtask = (
@@ -281,8 +291,8 @@ class InferencePolicy:
 
     @property
     def instruction(self) -> str | None:
-        """The instruction of the current sub-task; None once the plan is done."""
-        return None if self.done else self.plan[self.subtask_index]
+        """The instruction of the current sub-task; None once the plan is done (and held)."""
+        return None if self.done and self.after_plan == "hold" else self.plan[self.subtask_index]
 
     def _start_subtask(self) -> None:
         self._subtask_steps = 0
@@ -310,7 +320,7 @@ class InferencePolicy:
             "policy_latency_s": 0.0,
             "subtask_index": self.subtask_index,
         }
-        if self.done:
+        if self.done and self.after_plan == "hold":
             # The plan is finished: stay where the last action put the robot rather than act on no instruction.
             if self._last_action is None:
                 raise RuntimeError("the plan is done and no action was ever returned; call reset()")
@@ -388,6 +398,8 @@ class InferencePolicy:
         """Count the step, run the switching rule; switch sub-task if it fires. Returns the reason or None."""
         self.steps += 1
         self._subtask_steps += 1
+        if self.done:  # after_plan="continue": the last sub-task's policy runs on, nothing left to switch to
+            return None
         reason = None
         if self.switching == "fixed":
             n = self.steps_per_subtask
@@ -400,6 +412,9 @@ class InferencePolicy:
             if self._subtask_steps >= self.max_steps_per_subtask:
                 reason = "budget"
         if reason is not None:
+            if self.after_plan == "continue" and self.subtask_index + 1 == len(self.plan):
+                self.done = True  # the index stays on the last sub-task, whose chunks keep executing
+                return reason
             self.subtask_index += 1
             self.done = self.subtask_index >= len(self.plan)
             self._start_subtask()

@@ -41,6 +41,29 @@ def test_mask_switches_after_exactly_n_invalid_executed_steps(act, monkeypatch):
     np.testing.assert_array_equal(held, last)
 
 
+def test_after_plan_continue_runs_the_last_sub_task_s_policy_on(act, monkeypatch):
+    """after_plan="continue": once the last sub-task is called done, its instruction keeps planning chunks (a world
+    whose success the env decides must not be held by an early completion) and nothing switches again."""
+    calls = stub(monkeypatch, act, valid_fn=lambda c: np.zeros(K, np.float32))  # "invalid" throughout
+    wrapper = InferencePolicy(
+        act, execution="naive", switching="fixed", steps_per_subtask=[2, 2], after_plan="continue"
+    )
+    wrapper.reset(plan=["a", "b"])
+    reasons = []
+    for _ in range(4):
+        wrapper(obs())
+        reasons.append(wrapper.last_info["switched"])
+    assert reasons == [None, "fixed", None, "fixed"] and wrapper.done
+    at_done = len(calls)
+    for _ in range(2 * K):  # past any chunk planned before the plan ended
+        wrapper(obs())
+        assert wrapper.last_info["switched"] is None and not wrapper.last_info["held"] and wrapper.last_info["done"]
+    assert wrapper.subtask_index == 1 and wrapper.instruction == "b"
+    assert len(calls) > at_done and all(c[TASK] == ["b"] for c in calls[at_done:])  # "b" plans on
+    with pytest.raises(ValueError, match=r"after_plan must be one of \('hold', 'continue'\), got 'stop'"):
+        InferencePolicy(act, after_plan="stop")
+
+
 def test_mask_never_switches_at_or_below_the_threshold(act, monkeypatch):
     stub(monkeypatch, act, valid_fn=lambda c: np.full(K, 0.25, np.float32))  # invalid = 0.75 exactly
     wrapper = InferencePolicy(act, execution="align")
