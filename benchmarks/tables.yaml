@@ -79,7 +79,11 @@
     the same data and steps (-0.18 [-0.34, -0.00]); its rollouts 2 -> 10 /20 at steps 1000 / 2000 (joint: 1 -> 4).
     **π's oracle rung places the gap in perception**: fed the true positions (`pi late oracle`, same data and steps,
     228 samples/s, 7.0 min of training steps) it is 50/50, its rollouts 16 -> 20 /20 at steps 1000 / 2000: the flow
-    head, the mask head and their execution are not what costs π the 19 layouts.
+    head, the mask head and their execution are not what costs π the 19 layouts. **With ACT's position teacher and
+    state input it is level with ACT at the same training time** (`teacher 0.5`, `state` true,
+    `+experiment=ladder_pi_late_teacher`, 2 threads alone: 146 samples/s, 11.0 min of training steps against the focus
+    ACT's 11.5 at 139): 35/50 against ACT's 40/50 (-0.10 [-0.26, +0.07]), without them 31/50 (+0.08 [-0.10, +0.26]),
+    π0's joint fusion 24/50 (+0.22 [+0.03, +0.39]); rollouts 3 -> 12 /20 at steps 1000 / 2000.
 
 - name: shift
   title: '1. Object-centric views and augmentation under visual shift (paper 002, Table 2, on the focus ACT)'
