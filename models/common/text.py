@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -37,9 +38,23 @@ PROJECTION_FILE = "projection.safetensors"
 CACHE_SIZE = 256
 
 
-def pad_rows(rows: list[Tensor]) -> tuple[Tensor, Tensor]:
-    """Per-string real-token states (L_i, H) -> hidden (U, L, H) zero-padded at the end, attention_mask (U, L) long
-    (1 = real): the batch a tokenizer with right padding would give, for states remembered per string."""
+def remembered_states(
+    memory: dict[str, Tensor],
+    texts: list[str],
+    encode: Callable[[list[str]], tuple[Tensor, Tensor]],
+    device: torch.device,
+) -> tuple[Tensor, Tensor]:
+    """A frozen encoder's states of `texts`, each string encoded once: `memory` keeps its real-token states (L_i, H);
+    the strings not in it (or on another device) go through `encode` (U strings -> hidden (U, L, H), attention_mask
+    (U, L)) together. Returns hidden (U, L, H) zero-padded at the end, attention_mask (U, L) long (1 = real): the batch
+    a tokenizer with right padding would give. Real tokens do not depend on the padding: the attention mask keeps
+    every real token from attending to pads."""
+    missing = [t for t in texts if t not in memory or memory[t].device != device]
+    if missing:
+        hidden, attention_mask = encode(missing)
+        for text, h, m in zip(missing, hidden, attention_mask, strict=True):
+            memory[text] = h[m.bool()].detach()
+    rows = [memory[t] for t in texts]
     length = max(r.shape[0] for r in rows)
     hidden = rows[0].new_zeros(len(rows), length, rows[0].shape[-1])
     attention_mask = torch.zeros(len(rows), length, dtype=torch.long, device=rows[0].device)
@@ -219,15 +234,8 @@ class TextEncoder(nn.Module):
 
     def _encode_frozen(self, texts: list[str]) -> tuple[Tensor, Tensor]:
         """encode_unique for a frozen encoder: each string's real-token hidden states are computed once and kept;
-        a batch pads them (zeros, masked) to its longest. Real tokens do not depend on the padding: the attention
-        mask keeps every real token from attending to pads."""
-        device = self.proj.weight.device
-        missing = [t for t in texts if t not in self._frozen_hidden or self._frozen_hidden[t].device != device]
-        if missing:
-            hidden, attention_mask = self._encode(missing)
-            for text, h, m in zip(missing, hidden, attention_mask, strict=True):
-                self._frozen_hidden[text] = h[m.bool()].detach()
-        return pad_rows([self._frozen_hidden[t] for t in texts])
+        a batch pads them (zeros, masked) to its longest (`remembered_states`)."""
+        return remembered_states(self._frozen_hidden, texts, self._encode, self.proj.weight.device)
 
     def _encode(self, texts: list[str]) -> tuple[Tensor, Tensor]:
         device = self.proj.weight.device
@@ -341,7 +349,7 @@ __all__ = [
     "TextEncoder",
     "TextEncoderConfig",
     "cache_text_outputs",
-    "pad_rows",
+    "remembered_states",
     "default_target_modules",
     "load_tokenizer",
 ]

@@ -96,8 +96,8 @@ class PiPolicy(Policy):
         x_t, u = interpolate(target, noise, t)
         m = self.model
         aux: dict = {}
-        focus = c.vision.backbone == "focus"
-        teacher = position_teacher_slots(batch, c.vision.position_teacher, self.device) if focus else None
+        # None unless vision.position_teacher > 0, which the config allows only with the focus backbone.
+        teacher = position_teacher_slots(batch, c.vision.position_teacher, self.device)
         memory = m.prefix(images, state, texts, aux=aux, teacher=teacher, privileged=privileged)
         cache = m.expert.cache(*memory).repeat_interleave(n)
         velocity, logits = m.expert(x_t, t, cache)

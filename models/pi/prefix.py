@@ -29,7 +29,7 @@ from torch import Tensor, nn
 
 from models.common.adapters import adapt, base_model
 from models.common.focus import FOCUS_SLOTS, FocusEncoder, PositionTokens, masked_mean
-from models.common.text import load_tokenizer, pad_rows
+from models.common.text import load_tokenizer, remembered_states
 from models.pi.configuration_pi import PiConfig
 
 
@@ -280,12 +280,7 @@ class PrefixEncoder(nn.Module):
         unique = list(dict.fromkeys(texts))
         if self.config.language.mode == "frozen":
             device = self.state_proj.weight.device
-            missing = [t for t in unique if t not in self._frozen_text or self._frozen_text[t].device != device]
-            if missing:
-                hidden, attention_mask = self._instruction_states(missing)
-                for text, h, m in zip(missing, hidden, attention_mask, strict=True):
-                    self._frozen_text[text] = h[m.bool()].detach()
-            hidden, attention_mask = pad_rows([self._frozen_text[t] for t in unique])
+            hidden, attention_mask = remembered_states(self._frozen_text, unique, self._instruction_states, device)
         else:
             hidden, attention_mask = self._instruction_states(unique)
         row = {text: i for i, text in enumerate(unique)}
