@@ -41,3 +41,4 @@ results:
     image: ${env.height}x${env.width}  # the cameras' resolution in collect, fit and evaluation alike
     referral: ${fit.data.referral}  # the share of samples that also learn to find an object named instead (fit.data)
     window: ${policy.vision.peak_window}  # the keypoints' soft-argmax window around the peak (0 = the whole map)
+    swap: ${policy.vision.position_swap}  # the share of a camera's position-head inputs taken from another sample

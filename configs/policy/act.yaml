@@ -44,6 +44,9 @@ vision:
   tokens: all
   # focus: what the position head reads: slots (slot tokens, appearance included) | keypoints (keypoint + visibility)
   position_from: slots
+  # focus, training only: the share of samples whose camera input to the position head (one share, or one per camera)
+  # comes from another sample, so the head learns to doubt a camera on the wrong thing (issue 25); 0 = off
+  position_swap: 0.0
   weights: null  # resnet18: a local ImageNet file (.pth/.safetensors), `imagenet` (torchvision's cache), or random
   use_tsa: true
   tsa_temperature: 1.0

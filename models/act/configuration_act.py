@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 from typing import ClassVar
 
 from models.base import PolicyConfig
-from models.common.focus import ENCODER_TOKENS, POSITION_INPUTS, valid_peak_window
+from models.common.focus import ENCODER_TOKENS, POSITION_INPUTS, valid_peak_window, valid_position_swap
 from models.common.localization import LocalizationConfig
 from models.common.mask_head import MaskHeadConfig
 from models.common.text import TEXT_MODES, TextEncoderConfig
@@ -81,6 +81,12 @@ class VisionConfig:
     # features pooled under the heat map: appearance). "keypoints": each slot's keypoint and visibility only (and the
     # state with position_state), so a position moves only when a keypoint moves.
     position_from: str = "slots"
+    # Focus only, training only: the share of samples (a number for every camera, or a list in `cameras` order) whose
+    # camera input to the position head comes from another sample of the batch, the target staying the truth, so the
+    # head learns to doubt a camera that disagrees with the others and the state (issue 25: the recipe's failures
+    # start with a wrist keypoint on the wrong thing; models.common.focus.swap_camera_inputs). 0 = off (checkpoints
+    # before the field: off). The tokens the decoder reads are never swapped; at run time nothing is.
+    position_swap: float | list[float] = 0.0
 
 
 def _default_text() -> TextEncoderConfig:
@@ -194,6 +200,15 @@ class ActConfig(PolicyConfig):
             f"vision.tokens='positions' reads the focus backbone's position tokens; it needs vision.backbone=focus and "
             f"vision.position_tokens=true, got backbone={self.vision.backbone!r}, "
             f"position_tokens={self.vision.position_tokens}",
+        )
+        need(
+            valid_position_swap(self.vision.position_swap, n_cameras),
+            f"vision.position_swap must be a share in [0, 1] or a list of one per camera ({n_cameras or 'any number'}), "
+            f"got {self.vision.position_swap!r}",
+        )
+        need(
+            self.vision.position_swap in (0, 0.0) or self.vision.backbone == "focus",
+            f"vision.position_swap is the focus backbone's position head, not '{self.vision.backbone}'",
         )
         need(
             0.0 <= self.vision.position_teacher <= 1.0,

@@ -129,6 +129,7 @@ class ActModel(nn.Module):
                 robot_slot=c.vision.robot_slot,
                 tokens=c.vision.tokens,
                 position_from=c.vision.position_from,
+                position_swap=c.vision.position_swap,
             )
         else:
             self.vision = VisionBackbone(

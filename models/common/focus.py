@@ -87,6 +87,46 @@ def valid_peak_window(peak_window, n_cameras: int | None) -> bool:
     return is_window(peak_window)
 
 
+def valid_position_swap(position_swap, n_cameras: int | None) -> bool:
+    """A share in [0, 1], or a list of them with one per camera (any length while the cameras are not known)."""
+    is_share = lambda p: isinstance(p, (int, float)) and not isinstance(p, bool) and 0.0 <= p <= 1.0  # noqa: E731
+    if isinstance(position_swap, (list, tuple)):
+        return (n_cameras is None or len(position_swap) == n_cameras) and all(map(is_share, position_swap))
+    return is_share(position_swap)
+
+
+def camera_swaps(position_swap: float | Sequence[float], n_cameras: int) -> list[float]:
+    """`vision.position_swap` as one share per camera (a number for every camera, or a list in `cameras` order)."""
+    if not valid_position_swap(position_swap, n_cameras):
+        raise ValueError(
+            f"vision.position_swap={position_swap!r} must be a share in [0, 1] or a list of one per camera "
+            f"({n_cameras}); 0 = off"
+        )
+    return [float(position_swap)] * n_cameras if isinstance(position_swap, (int, float)) else list(map(float, position_swap))
+
+
+def swap_camera_inputs(per_camera: Tensor, shares: Sequence[float]) -> Tensor:
+    """per_camera: (n_cam, B, F), one camera's position-head input per sample. With probability shares[c] per
+    sample, camera c's input is replaced by camera c's input of another sample of the batch (the others untouched).
+
+    Why (issue 25, table 1b): the recipe's clean failures mostly start with a top-camera keypoint under 1 px off and
+    a wrist keypoint 25-60 px off, on another thing in the wrist view; the position head trusts the wrist and its
+    3-D estimate lands 3-8 cm away, beyond the 2 cm the decoder tolerates (table 1c). A wrist view that is right
+    in 99 % of the training samples never teaches the head to doubt it; one that disagrees with the top camera
+    and the state in a share of them does, while the target stays the truth."""
+    n_cam, b = per_camera.shape[:2]
+    if b < 2 or not any(shares):
+        return per_camera
+    out = per_camera.clone()
+    for c, share in enumerate(shares):
+        if share <= 0:
+            continue
+        other = (torch.arange(b, device=per_camera.device) + torch.randint(1, b, (b,), device=per_camera.device)) % b
+        swap = torch.rand(b, device=per_camera.device) < share
+        out[c] = torch.where(swap[:, None], per_camera[c, other], per_camera[c])
+    return out
+
+
 def soft_argmax(logits: Tensor, window: int | Tensor = 0) -> tuple[Tensor, Tensor]:
     """logits: (N, K, h, w) -> probabilities (N, K, h, w) (softmax over each map), keypoints (N, K, 2) as (x, y).
 
@@ -293,6 +333,7 @@ class FocusEncoder(nn.Module):
         robot_slot: bool = False,
         tokens: str = "all",
         position_from: str = "slots",
+        position_swap: float | Sequence[float] = 0.0,
     ):
         super().__init__()
         if tokens not in ENCODER_TOKENS or (tokens == "positions" and not position_tokens):
@@ -306,6 +347,7 @@ class FocusEncoder(nn.Module):
         self.position_from = position_from
         heat_slots = k + int(robot_slot)  # the objects' slots, then the gripper's
         self.windows = camera_windows(peak_window, n_cameras)
+        self.swaps = camera_swaps(position_swap, n_cameras)  # training only: see swap_camera_inputs
         uniform = len(set(self.windows)) <= 1
         self.backbone = FocusBackbone(
             dim_model, dim_model, channels, map_pool, use_tsa, tsa_temperature, tsa_kernel_size,
@@ -365,7 +407,10 @@ class FocusEncoder(nn.Module):
             per_slot = torch.cat([out["keypoints"].float(), visible[..., None]], dim=-1).to(out["slot_features"].dtype)
         else:
             per_slot = out["slot_features"]
-        slots = per_slot.reshape(n_cam, b, -1).permute(1, 0, 2).reshape(b, -1)
+        slots = per_slot.reshape(n_cam, b, -1)
+        if self.training:
+            slots = swap_camera_inputs(slots, self.swaps)
+        slots = slots.permute(1, 0, 2).reshape(b, -1)
         if self.state_dim:
             if state is None or state.shape != (b, self.state_dim):
                 got = None if state is None else tuple(state.shape)
@@ -449,4 +494,6 @@ __all__ = [
     "pixel_coordinates",
     "true_slots",
     "soft_argmax",
+    "swap_camera_inputs",
+    "valid_position_swap",
 ]

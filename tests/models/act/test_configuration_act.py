@@ -46,6 +46,12 @@ def test_defaults_are_the_paper_setting_and_round_trip_through_json():
             "vision.peak_window must be an integer >= 0 or a list of one per camera (2), got [5]",
         ),
         ({"vision": {"peak_window": -1}}, "vision.peak_window must be an integer >= 0"),
+        (
+            {"cameras": ["top", "wrist"], "vision": {"backbone": "focus", "position_swap": [0.3]}},
+            "vision.position_swap must be a share in [0, 1] or a list of one per camera (2), got [0.3]",
+        ),
+        ({"vision": {"backbone": "focus", "position_swap": 1.5}}, "vision.position_swap must be a share in [0, 1]"),
+        ({"vision": {"position_swap": 0.3}}, "vision.position_swap is the focus backbone's position head, not 'resnet18'"),
     ],
 )
 def test_invalid_values_raise_naming_them(overrides, message):

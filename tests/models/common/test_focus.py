@@ -210,3 +210,33 @@ def test_a_keypoint_position_head_reads_no_appearance():
     assert enc.backbone.heat.weight.grad.abs().sum() > 0
     with pytest.raises(ValueError, match="position_from"):
         FocusEncoder(dim_model=32, cond_dim=16, n_cameras=2, position_from="pixels")
+
+
+def test_position_swap_takes_one_camera_s_head_input_from_another_sample_in_training_only():
+    from models.common.focus import swap_camera_inputs
+
+    torch.manual_seed(0)
+    per_camera = torch.arange(2 * 6 * 4, dtype=torch.float32).view(2, 6, 4)  # (cameras, batch, features)
+    swapped = swap_camera_inputs(per_camera, [0.0, 1.0])
+    torch.testing.assert_close(swapped[0], per_camera[0])  # the top camera untouched
+    for i in range(6):  # every wrist input is another sample's wrist input, never its own
+        matches = [j for j in range(6) if torch.equal(swapped[1, i], per_camera[1, j])]
+        assert len(matches) == 1 and matches[0] != i
+    torch.testing.assert_close(swap_camera_inputs(per_camera, [0.0, 0.0]), per_camera)
+
+    images, cond = [torch.randn(4, 3, 48, 64) for _ in range(2)], torch.randn(4, 16)
+    kw = dict(dim_model=32, cond_dim=16, n_cameras=2, channels=16, map_pool=4)
+    plain, swapping = FocusEncoder(**kw), FocusEncoder(**kw, position_swap=[0.0, 1.0])
+    swapping.load_state_dict(plain.state_dict())  # the same weights: only the swap differs
+    for enc in (plain, swapping):
+        enc.eval()
+    a, b = plain(images, cond), swapping(images, cond)
+    torch.testing.assert_close(a[0], b[0])  # at run time nothing is swapped
+    torch.testing.assert_close(a[2]["positions"], b[2]["positions"])
+    plain.train(), swapping.train()
+    a, b = plain(images, cond), swapping(images, cond)
+    assert not torch.allclose(a[2]["positions"], b[2]["positions"])  # training: the head read swapped wrist inputs
+    torch.testing.assert_close(a[2]["focus"]["heat_logits"], b[2]["focus"]["heat_logits"])
+    for bad in (1.5, [0.3], [-0.1, 0.2], True):
+        with pytest.raises(ValueError, match="position_swap"):
+            FocusEncoder(**kw, position_swap=bad)
