@@ -203,8 +203,8 @@ class ActConfig(PolicyConfig):
         )
         need(
             valid_position_swap(self.vision.position_swap, n_cameras),
-            f"vision.position_swap must be a share in [0, 1] or a list of one per camera ({n_cameras or 'any number'}), "
-            f"got {self.vision.position_swap!r}",
+            f"vision.position_swap must be a share in [0, 1] or a list of one per camera "
+            f"({n_cameras or 'any number'}), got {self.vision.position_swap!r}",
         )
         need(
             self.vision.position_swap in (0, 0.0) or self.vision.backbone == "focus",

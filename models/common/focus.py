@@ -102,7 +102,9 @@ def camera_swaps(position_swap: float | Sequence[float], n_cameras: int) -> list
             f"vision.position_swap={position_swap!r} must be a share in [0, 1] or a list of one per camera "
             f"({n_cameras}); 0 = off"
         )
-    return [float(position_swap)] * n_cameras if isinstance(position_swap, (int, float)) else list(map(float, position_swap))
+    if isinstance(position_swap, (int, float)):
+        return [float(position_swap)] * n_cameras
+    return [float(share) for share in position_swap]
 
 
 def swap_camera_inputs(per_camera: Tensor, shares: Sequence[float]) -> Tensor:

@@ -51,7 +51,10 @@ def test_defaults_are_the_paper_setting_and_round_trip_through_json():
             "vision.position_swap must be a share in [0, 1] or a list of one per camera (2), got [0.3]",
         ),
         ({"vision": {"backbone": "focus", "position_swap": 1.5}}, "vision.position_swap must be a share in [0, 1]"),
-        ({"vision": {"position_swap": 0.3}}, "vision.position_swap is the focus backbone's position head, not 'resnet18'"),
+        (
+            {"vision": {"position_swap": 0.3}},
+            "vision.position_swap is the focus backbone's position head, not 'resnet18'",
+        ),
     ],
 )
 def test_invalid_values_raise_naming_them(overrides, message):
