@@ -17,7 +17,7 @@ from typing import ClassVar
 
 from models.base import PolicyConfig
 from models.common.adapters import ADAPTER_MODES
-from models.common.focus import valid_peak_window
+from models.common.focus import valid_peak_window, valid_position_swap
 from models.common.localization import LocalizationConfig
 from models.common.mask_head import MaskHeadConfig
 
@@ -73,6 +73,8 @@ class VisionTowerConfig(PretrainedPartConfig):
     # the position head reading the robot state. Off for checkpoints before the fields.
     position_teacher: float = 0.0
     position_state: bool = False
+    # As ActConfig.vision.position_swap (focus only, training only); off for checkpoints before the field.
+    position_swap: float | list[float] = 0.0
 
 
 @dataclass
@@ -211,8 +213,13 @@ class PiConfig(PolicyConfig):
             not (self.localization.enabled and v.backbone != "focus"),
             f"localization.enabled needs vision.backbone='focus' (the heat maps it trains), got {v.backbone!r}",
         )
+        need(
+            valid_position_swap(v.position_swap, n_cameras),
+            f"vision.position_swap must be a share in [0, 1] or a list of one per camera "
+            f"({n_cameras or 'any number'}), got {v.position_swap!r}",
+        )
         need(0.0 <= v.position_teacher <= 1.0, f"vision.position_teacher must be in [0, 1], got {v.position_teacher}")
-        for field_name in ("position_teacher", "position_state"):
+        for field_name in ("position_teacher", "position_state", "position_swap"):
             need(
                 not getattr(v, field_name) or v.backbone == "focus",
                 f"vision.{field_name} is the focus backbone's (its position tokens and head), got "

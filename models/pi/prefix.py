@@ -140,6 +140,7 @@ class PrefixEncoder(nn.Module):
                 self.width, self.width, len(c.cameras), v.channels, v.map_pool, v.use_tsa, v.tsa_temperature,
                 v.tsa_kernel_size, v.position_tokens, v.peak_window, c.localization.object_embedding_weight > 0,
                 robot_slot=v.robot_slot, state_dim=c.state_dim if v.position_state else 0,
+                position_swap=v.position_swap,
             )  # fmt: skip
             with torch.no_grad():  # the token count at the camera resolution
                 zeros = [torch.zeros(1, 3, *c.image_size)] * len(c.cameras)

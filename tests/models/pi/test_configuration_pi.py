@@ -48,6 +48,14 @@ def test_defaults_need_both_backbones_named():
         ({"language": {"fusion": "early"}}, "language.fusion must be one of ['joint', 'late'], got 'early'"),
         ({"vision": {"position_state": True}}, "vision.position_state is the focus backbone's"),
         (
+            {"vision": {"backbone": "focus", "position_swap": [0.3, 0.3, 0.3]}, "cameras": ["top", "wrist"]},
+            "vision.position_swap must be a share in [0, 1] or a list of one per camera (2), got [0.3, 0.3, 0.3]",
+        ),
+        (
+            {"vision": {"position_swap": 0.3}},
+            "vision.position_swap is the focus backbone's (its position tokens and head), got backbone='siglip'",
+        ),
+        (
             {"vision": {"backbone": "focus", "position_teacher": 1.5}},
             "vision.position_teacher must be in [0, 1], got 1.5",
         ),
