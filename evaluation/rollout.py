@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import torch
 
 from data.keys import OBS_STATE
 from evaluation.envs import (
@@ -39,7 +40,20 @@ def rollout(
     plan, or the env truncates, or `budget` steps (`stop_when_done=False`: only the last two).
     probe: an evaluation.localisation.FocusProbe on `policy` (its env renders masks): every policy call is checked
     against the true masks and positions (EpisodeResult.localisation). oracle_offset_m: the oracle rung reads every
-    object position that far off (evaluation.envs.oracle_offsets); refused for a policy that reads pixels."""
+    object position that far off (evaluation.envs.oracle_offsets); refused for a policy that reads pixels.
+
+    A policy that samples (π's flow noise) draws from torch's global generator: it is seeded from the episode's seed
+    for the episode, so an episode plays the same whichever worker runs it and whatever ran before it (π's table 0
+    cell read 35/50 on `clean` with two workers and 38/50 with one before this), and the caller's generator is
+    restored afterwards (training's rollouts must not replay one random stream after every rollout)."""
+    devices = list(range(torch.cuda.device_count())) if torch.cuda.is_available() else []
+    with torch.random.fork_rng(devices=devices):
+        torch.manual_seed(seed)
+        return _rollout(env, policy, seed, budget, preset, episode, video, stop_when_done, default_fps, probe,
+                        oracle_offset_m)  # fmt: skip
+
+
+def _rollout(env, policy, seed, budget, preset, episode, video, stop_when_done, default_fps, probe, oracle_offset_m):
     obs, info = env.reset(seed=seed)
     plan, kinds = subtask_plan(env, info)
     # The oracle rung reads the true positions of the sub-task's objects (simulator state, tabletop only).

@@ -10,6 +10,7 @@ import av
 import gymnasium
 import numpy as np
 import pytest
+import torch
 
 from data.collect.demonstrations import CollectConfig, collect_demonstrations, episode_seed
 from data.errors import ConfigError
@@ -446,3 +447,31 @@ def test_an_oracle_offset_on_a_policy_that_reads_pixels_is_refused():
     env = TabletopEnv(render_masks=False, cameras=("top",))
     with pytest.raises(ValueError, match="eval.oracle_offset_m=0.01 moves the oracle rung's positions"):
         rollout(env, ExpertAsPolicy(env), episode_env_seed(0, 10_000), budget=5, oracle_offset_m=0.01)
+
+
+class NoisyExpert(ExpertAsPolicy):
+    """The expert with noise from torch's global generator on its actions, as π's flow noise is drawn."""
+
+    def __call__(self, obs):
+        action = super().__call__(obs)
+        return action + 0.01 * torch.randn(np.shape(action)).numpy().astype(np.asarray(action).dtype)
+
+
+def test_a_sampling_policy_s_episode_plays_the_same_whatever_ran_before_and_leaves_the_generator_as_it_was():
+    from data.sim import TabletopEnv
+    from evaluation.rollout import rollout
+
+    env = TabletopEnv(render_masks=False, cameras=("top",))
+    seed = episode_env_seed(0, 10_000)
+    torch.manual_seed(1)
+    first = rollout(env, NoisyExpert(env), seed, budget=8, preset="clean")
+    after_first = torch.rand(3)
+    torch.manual_seed(2)
+    torch.rand(100)  # another worker's history
+    second = rollout(env, NoisyExpert(env), seed, budget=8, preset="clean")
+    np.testing.assert_array_equal(first.actions, second.actions)
+    torch.manual_seed(1)
+    rollout(env, NoisyExpert(env), seed, budget=8, preset="clean")
+    torch.testing.assert_close(torch.rand(3), after_first)  # the caller's stream goes on as if nothing drew from it
+    other = rollout(env, NoisyExpert(env), episode_env_seed(1, 10_000), budget=8, preset="clean")
+    assert not np.array_equal(other.actions[:1], first.actions[:1])  # another episode, other draws (and layout)
