@@ -82,8 +82,14 @@
     head, the mask head and their execution are not what costs π the 19 layouts. **With ACT's position teacher and
     state input it is level with ACT at the same training time** (`teacher 0.5`, `state` true,
     `+experiment=ladder_pi_late_teacher`, 2 threads alone: 146 samples/s, 11.0 min of training steps against the focus
-    ACT's 11.5 at 139): 35/50 against ACT's 40/50 (-0.10 [-0.26, +0.07]), without them 31/50 (+0.08 [-0.10, +0.26]),
-    π0's joint fusion 24/50 (+0.22 [+0.03, +0.39]); rollouts 3 -> 12 /20 at steps 1000 / 2000.
+    ACT's 11.5 at 139): 38/50 against ACT's 40/50 (-0.04 [-0.20, +0.12]), without them 31/50 (+0.14 [-0.04, +0.31]),
+    π0's joint fusion 24/50 (+0.28 [+0.09, +0.44]); rollouts 3 -> 12 /20 at steps 1000 / 2000. It first read 35/50:
+    the evaluation drew π's flow noise from whatever state torch's generator was in, so two workers and one gave
+    different episodes; since 2026-12-22 every episode seeds it from its own seed (evaluation/rollout.py), and the
+    row is that re-evaluation (the other π rows predate it). **Under shift π fails as the full-view ACT does**
+    (evaluation only, the same export): 27/10/6/12/2 of 50 on distractors / table / lighting / camera / all, against
+    the main job's focus ACT export's 33/17/11/27/7 (table 1, `full` `none`; `camera` -0.30 [-0.46, -0.11], the
+    others -0.10 to -0.14 within the intervals): neither was trained with the object-centric levers of table 1.
 
 - name: shift
   title: '1. Object-centric views and augmentation under visual shift (paper 002, Table 2, on the focus ACT)'
