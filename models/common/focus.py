@@ -23,7 +23,7 @@ identity; the stem's 2x2 stride-2 "patchify" costs a tenth of a 3x3 conv at full
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import torch
@@ -79,20 +79,24 @@ def camera_windows(peak_window: int | Sequence[int], n_cameras: int) -> list[int
     return [peak_window] * n_cameras if isinstance(peak_window, int) else list(peak_window)
 
 
+def _valid_per_camera(value, n_cameras: int | None, valid_one: Callable[[Any], bool]) -> bool:
+    """One valid value for every camera, or a list of them with one per camera (any length while the cameras are
+    not known: None)."""
+    if isinstance(value, (list, tuple)):
+        return (n_cameras is None or len(value) == n_cameras) and all(map(valid_one, value))
+    return valid_one(value)
+
+
 def valid_peak_window(peak_window, n_cameras: int | None) -> bool:
-    """An integer >= 0, or a list of them with one per camera (any length while the cameras are not known: None)."""
+    """An integer >= 0, or a list of them with one per camera."""
     is_window = lambda w: isinstance(w, int) and not isinstance(w, bool) and w >= 0  # noqa: E731
-    if isinstance(peak_window, (list, tuple)):
-        return (n_cameras is None or len(peak_window) == n_cameras) and all(map(is_window, peak_window))
-    return is_window(peak_window)
+    return _valid_per_camera(peak_window, n_cameras, is_window)
 
 
 def valid_position_swap(position_swap, n_cameras: int | None) -> bool:
-    """A share in [0, 1], or a list of them with one per camera (any length while the cameras are not known)."""
+    """A share in [0, 1], or a list of them with one per camera."""
     is_share = lambda p: isinstance(p, (int, float)) and not isinstance(p, bool) and 0.0 <= p <= 1.0  # noqa: E731
-    if isinstance(position_swap, (list, tuple)):
-        return (n_cameras is None or len(position_swap) == n_cameras) and all(map(is_share, position_swap))
-    return is_share(position_swap)
+    return _valid_per_camera(position_swap, n_cameras, is_share)
 
 
 def camera_swaps(position_swap: float | Sequence[float], n_cameras: int) -> list[float]:
@@ -102,9 +106,8 @@ def camera_swaps(position_swap: float | Sequence[float], n_cameras: int) -> list
             f"vision.position_swap={position_swap!r} must be a share in [0, 1] or a list of one per camera "
             f"({n_cameras}); 0 = off"
         )
-    if isinstance(position_swap, (int, float)):
-        return [float(position_swap)] * n_cameras
-    return [float(share) for share in position_swap]
+    shares = position_swap if isinstance(position_swap, (list, tuple)) else [position_swap] * n_cameras
+    return [float(share) for share in shares]
 
 
 def swap_camera_inputs(per_camera: Tensor, shares: Sequence[float]) -> Tensor:
