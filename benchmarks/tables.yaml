@@ -138,8 +138,10 @@
     - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, wrist 0.3, 600, 3000]
     - [full, object+photo+geo, clean, true, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, wrist 0.3, 600, 3000]
     - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, wrist 0.3, 2000, 8000]
+    - [full, object+photo+geo, randomised, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, wrist 0.3, 600, 3000]
+    - [full, object+photo+geo, randomised, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, wrist 0.3, 2000, 8000]
   reproduce:
-    - .venv/bin/python -m train -m +experiment=shift_oracle,shift_full,shift_masked,shift_crop,shift_triplets,shift_object,shift_photo_geo,shift_all,shift_triplets_all,shift_all_robot,shift_randomised,shift_all_positions,shift_all_position_weight,shift_all_object_embedding,shift_all_dora,shift_all_image,shift_all_lookalikes,shift_all_referral,shift_all_referral_window,shift_all_referral_window_top,shift_all_referral_window_top_swap,shift_all_referral_window_top_swap_robot,shift_full_swap
+    - .venv/bin/python -m train -m +experiment=shift_oracle,shift_full,shift_masked,shift_crop,shift_triplets,shift_object,shift_photo_geo,shift_all,shift_triplets_all,shift_all_robot,shift_randomised,shift_all_positions,shift_all_position_weight,shift_all_object_embedding,shift_all_dora,shift_all_image,shift_all_lookalikes,shift_all_referral,shift_all_referral_window,shift_all_referral_window_top,shift_all_referral_window_top_swap,shift_all_referral_window_top_swap_robot,shift_full_swap,shift_all_referral_window_top_swap_randomised
     - .venv/bin/python -m train -m +experiment=shift_all_referral fit.steps=6000
     - .venv/bin/python -m train -m +experiment=shift_all_lookalikes fit.steps=6000
     - .venv/bin/python -m train -m +experiment=shift_all fit.steps=6000
@@ -147,6 +149,7 @@
     - .venv/bin/python -m train -m +experiment=recipe_referral_window
     - .venv/bin/python -m train -m +experiment=recipe_referral_window_top
     - .venv/bin/python -m train -m +experiment=recipe_referral_window_top_swap
+    - .venv/bin/python -m train -m +experiment=recipe_randomised
   notes: |-
     The main job's policy (the focus ACT with localisation supervision, configs/policy/act.yaml), data (600 `pick_place` demonstrations among 3 distractors) and budget (3000 steps, batch 32, lr 1e-3) unless a row says otherwise; per cell what the training samples look like. No training sample is rendered under a preset or reads its values. Every cell is evaluated on the same 50 layouts per preset, with align execution (offset 2, the default when they ran).
 
@@ -210,6 +213,7 @@
   order:
     views: [oracle, full, +masked, +crop, triplets]
     augment: [none, object, photo+geo, object+photo+geo]
+    collect: [clean, randomised]
   planned:
     - [oracle, none, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, 600, 3000]
     - [full, none, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, 600, 3000]
@@ -218,13 +222,17 @@
     - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, 5, 0.0, 2000, 8000]
     - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, 0.0, 2000, 8000]
     - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, wrist 0.3, 2000, 8000]
+    - [full, none, randomised, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, 600, 3000]
+    - [full, object+photo+geo, randomised, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, wrist 0.3, 600, 3000]
+    - [full, object+photo+geo, randomised, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, wrist 0.3, 2000, 8000]
   reproduce:
-    - .venv/bin/python -m train -m +experiment=shift_oracle,shift_full
+    - .venv/bin/python -m train -m +experiment=shift_oracle,shift_full,shift_randomised,shift_all_referral_window_top_swap_randomised
     - .venv/bin/python -m train -m +experiment=shift_all fit.steps=6000
     - .venv/bin/python -m train -m +experiment=shift_all_positions
     - .venv/bin/python -m train -m +experiment=recipe_referral_window
     - .venv/bin/python -m train -m +experiment=recipe_referral_window_top
     - .venv/bin/python -m train -m +experiment=recipe_referral_window_top_swap
+    - .venv/bin/python -m train -m +experiment=recipe_randomised
   notes: >-
     The cells of table 1 for the oracle, the full-view baseline, every augmentation at 6000 steps, the decoder that reads positions only and the second scale with referrals and windowed keypoints (on both cameras, and on the top camera only), one row per preset. Pixel columns: the focus
     backbone's keypoint of the sub-task's target against the centroid of its true mask, median over every policy
