@@ -6,7 +6,9 @@
 # right, the position head mapping a moved top camera's keypoints to the old place. The per-sample `geometric` warp
 # moves the keypoints without moving the camera, so it cannot show the head how a re-mounted camera's view relates
 # to the table; rendered camera jitter (half the `camera` preset's range) can, the true positions staying its
-# targets. Its data is shift_randomised.yaml's (built once). See _shift.yaml.
+# targets. Measured (table 1, 2026-12-23): it did not; `camera` 17/50 against 16/50 on clean demonstrations, the
+# estimate there 5.0 cm off with both keypoints right. Its data is shift_randomised.yaml's (built once).
+# See _shift.yaml.
 defaults:
   - shift_all_referral_window_top_swap
 collect:
