@@ -51,6 +51,9 @@ class EvalConfig:
     # oracle reads is moved by this many metres in a random horizontal direction, drawn once per object and episode
     # from the episode's seed (a constant error, like a perception bias under a shift). 0 = the true positions.
     oracle_offset_m: float = 0.0
+    # π exports only (issue 28: how many Euler steps does the flow head need?): integrate the action chunk in this
+    # many steps instead of the export's own `flow.num_steps`. None = the export's.
+    flow_steps: int | None = None
 
 
 def validate_eval(cfg: EvalConfig) -> None:
@@ -88,6 +91,8 @@ def validate_eval(cfg: EvalConfig) -> None:
         raise ConfigError(f"eval.oracle_offset_m={cfg.oracle_offset_m} must be >= 0 (metres)")
     if cfg.max_steps is not None and cfg.max_steps < 1:
         raise ConfigError(f"eval.max_steps={cfg.max_steps} must be None or >= 1")
+    if cfg.flow_steps is not None and (isinstance(cfg.flow_steps, bool) or cfg.flow_steps < 1):
+        raise ConfigError(f"eval.flow_steps={cfg.flow_steps} must be None (the export's own) or an integer >= 1")
     if cfg.align_window is not None and cfg.align_window < 1:
         raise ConfigError(f"eval.align_window={cfg.align_window} must be None or >= 1")
     clash = {"execution", "offset", "align_window", "switching", "device"} & set(cfg.policy_opts)

@@ -123,7 +123,7 @@ def cell_record(cfg: ResultsConfig, metrics: dict[str, Any], fit_record: dict[st
         "policy_config": metrics["policy_config"],
         "eval": {
             k: ev.get(k)
-            for k in ("task", "episodes", "execution", "offset", "align_window", "switching", "max_steps")
+            for k in ("task", "episodes", "execution", "offset", "align_window", "switching", "max_steps", "flow_steps")
         }
         # A cell of another world says which env it ran in, and under which of that env's own settings.
         | ({"env_id": ev["env_id"], "env_kwargs": ev.get("env_kwargs") or {}} if ev.get("env_id") else {}),
@@ -132,9 +132,16 @@ def cell_record(cfg: ResultsConfig, metrics: dict[str, Any], fit_record: dict[st
     }
 
 
+def _export_euler_steps(cell: dict[str, Any]) -> Any:
+    # Table 0's π cells before `euler` ran with pi.yaml's flow.num_steps, 10, unchanged since policy=pi landed.
+    return 10 if cell.get("policy") == "pi" else "none"
+
+
 # Labels added to a table after some of its cells were recorded: the value those older cells ran with, so they
 # keep their row (and a rerun of such a cell replaces it instead of sitting beside it).
 LABEL_DEFAULTS: dict[str, dict[str, Any]] = {
+    # Table 0's `euler` arrived after its cells: a π cell's Euler steps, `none` for ACT (a function of the cell).
+    "ladder": {"euler": _export_euler_steps},
     # policy.vision.feature_layer, env.n_distractors, policy.vision.norm and the image size arrived after table 0's
     # first cells; they were 4, 3, frozen BatchNorm and 96x128.
     "tuning": {"features": "layer4", "distractors": 3, "norm": "frozen_bn", "image": "96x128"},
@@ -151,7 +158,8 @@ LABEL_DEFAULTS: dict[str, dict[str, Any]] = {
 
 def cell_labels(table: str, cell: dict[str, Any]) -> dict[str, Any]:
     """The cell's labels with the table's `LABEL_DEFAULTS` filled in where the cell predates a label."""
-    return {**LABEL_DEFAULTS.get(table, {}), **cell["labels"]}
+    defaults = {k: v(cell) if callable(v) else v for k, v in LABEL_DEFAULTS.get(table, {}).items()}
+    return {**defaults, **cell["labels"]}
 
 
 def record_cell(cfg: ResultsConfig, metrics_path: Path, fit_record: dict[str, Any] | None = None) -> Path:

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from data.errors import ConfigError
 from evaluation.config import EvalConfig
 from evaluation.envs import env_budget, make_eval_env
 from evaluation.rollout import rollout
@@ -39,8 +40,9 @@ def load_policy(checkpoint: str, cfg: EvalConfig, execution: str):
     from models.inference import InferencePolicy
 
     if is_lerobot_folder(checkpoint):
+        _check_flow_steps(cfg, checkpoint, "a LeRobot policy")
         return LeRobotPolicy(checkpoint)
-    return InferencePolicy.from_pretrained(
+    wrapper = InferencePolicy.from_pretrained(
         checkpoint,
         device="cpu",
         execution=execution,
@@ -49,6 +51,19 @@ def load_policy(checkpoint: str, cfg: EvalConfig, execution: str):
         switching=cfg.switching,
         **cfg.policy_opts,
     )
+    _check_flow_steps(cfg, checkpoint, f"a {wrapper.meta.get('policy')!r} export")
+    if cfg.flow_steps is not None:
+        wrapper.policy.model.config.flow.num_steps = cfg.flow_steps  # what PiModel.sample integrates with
+    return wrapper
+
+
+def _check_flow_steps(cfg: EvalConfig, checkpoint: str, kind: str) -> None:
+    """eval.flow_steps is a π export's setting: one line naming it for any other policy."""
+    if cfg.flow_steps is not None and kind != "a 'pi' export":
+        raise ConfigError(
+            f"eval.flow_steps={cfg.flow_steps} sets a π export's Euler steps and {checkpoint} is {kind}; "
+            "allowed there: eval.flow_steps=null"
+        )
 
 
 def _worker_env(preset: str):

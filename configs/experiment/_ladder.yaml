@@ -38,3 +38,4 @@ results:
     teacher: ${policy.vision.position_teacher}  # share of training samples with true-position tokens
     lr: ${fit.lr}
     state: ${policy.vision.position_state}  # the position head reads the robot state (it places the wrist camera)
+    euler: none  # a π policy's Euler steps at evaluation (ladder_pi.yaml); ACT has none

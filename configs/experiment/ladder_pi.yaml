@@ -13,8 +13,13 @@ policy:
   localization:
     enabled: true
 workdir: runs/ladder/pi_${results.cell.rung}_d${collect.episodes}_s${fit.steps}_x${env.n_distractors}_lr${fit.lr}
+# An evaluation of the export with other Euler steps (eval.flow_steps) writes beside the export's own.
+evaluate_dir: ${workdir}/evaluate${only_if:${eval.flow_steps},null,'',_euler${eval.flow_steps}}
 results:
   cell:
     rung: pi pixels+loc
     teacher: none
     state: none
+    # The Euler steps the evaluation integrated with: eval.flow_steps where set (an evaluation of the export with
+    # other steps), else the export's flow.num_steps.
+    euler: ${only_if:${eval.flow_steps},null,${policy.flow.num_steps},${eval.flow_steps}}

@@ -126,6 +126,7 @@ def test_evaluation_seeds_are_disjoint_from_collection_and_shared_by_presets():
         ({"max_steps": 0}, "eval.max_steps=0"),
         ({"oracle_offset_m": -0.01}, "eval.oracle_offset_m=-0.01 must be >= 0"),
         ({"policy_opts": {"offset": 3}}, "eval.policy_opts sets"),
+        ({"flow_steps": 0}, "eval.flow_steps=0 must be None"),
     ],
 )
 def test_validate_eval_names_the_setting(change, message):
@@ -218,6 +219,13 @@ def test_run_evaluate_prints_the_metrics_path_last_and_matches_parallel_rollouts
     cfg.eval = dataclasses.replace(cfg.eval, workers=2)
     assert run_evaluate(cfg).reused
     assert capsys.readouterr().out.strip().splitlines()[-1] == str(out.path / METRICS)
+
+
+def test_flow_steps_on_an_act_export_is_one_line_naming_the_setting(exported):
+    from evaluation.workers import load_policy
+
+    with pytest.raises(ConfigError, match=r"eval.flow_steps=5 sets a π export's Euler steps .* is a 'act' export"):
+        load_policy(str(exported), EvalConfig(flow_steps=5), "align")
 
 
 def test_any_gymnasium_env_id(exported, tmp_path):

@@ -5,6 +5,7 @@ import json
 import shlex
 import subprocess
 import sys
+from enum import Enum
 from itertools import product
 from pathlib import Path
 
@@ -70,6 +71,8 @@ def test_the_cells_of_a_table_compose_with_distinct_labels_and_outputs(table):
                     node = node[part] if isinstance(node, dict) else getattr(node, part)  # cfg.policy is a dict
                 if isinstance(node, bool):
                     assert str(node).lower() == value, (preset, override)  # Hydra spells booleans false/true
+                elif isinstance(node, Enum):
+                    assert node.value == value, (preset, override)  # `stage=evaluate` reaches Stage.evaluate
                 elif isinstance(node, float):
                     assert node == float(value), (preset, override)  # `fit.ema_decay=0` reaches a float field as 0.0
                 else:

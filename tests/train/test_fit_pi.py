@@ -49,6 +49,7 @@ def test_cli_debug_fit_exports_and_evaluates_with_align_and_the_checker(triplets
     assert (export / "vision_tower" / "config.json").is_file() and (export / "language_model" / "vocab.txt").is_file()
     assert (tmp_path / "checkpoints" / "pi_demo" / "model.safetensors").is_file()
     assert "Euler steps" in (export / "README.md").read_text()
+    _assert_flow_steps_reach_the_integration(export, exported["config"])
 
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     proc = subprocess.run(
@@ -82,6 +83,30 @@ def test_cli_debug_fit_exports_and_evaluates_with_align_and_the_checker(triplets
     assert clean["episodes"] == 1 and clean["latency_s"]["n"] > 0
     # The completion checker moved the plan on (grasp -> place) from the pi policy's validity probabilities.
     assert clean["switches"].get("mask", 0) >= 1, clean["switches"]
+
+
+def _assert_flow_steps_reach_the_integration(export: Path, config: dict) -> None:
+    """eval.flow_steps: the export's chunk integrated in that many Euler steps (one expert call each, plus the mask
+    head's), where the export's own flow.num_steps gives its own number; an ACT export refuses it (test_evaluation)."""
+    from evaluation.config import EvalConfig
+    from evaluation.workers import load_policy
+
+    h, w = config["image_size"]
+    batch = {
+        f"observation.images.{cam}": torch.randint(0, 256, (1, 3, h, w), dtype=torch.uint8) for cam in config["cameras"]
+    }
+    batch["observation.state"] = torch.zeros(1, config["state_dim"])
+    batch["task"] = ["grasp the red cube"]
+    own = config["flow"]["num_steps"]
+    calls = {}
+    for steps in (None, own + 2):
+        wrapper = load_policy(str(export), EvalConfig(flow_steps=steps), "align")
+        seen: list[int] = []
+        wrapper.policy.model.expert.register_forward_hook(lambda *_, seen=seen: seen.append(1))
+        with torch.no_grad():
+            wrapper.policy.predict_action_chunk(batch)
+        calls[steps] = len(seen)
+    assert calls[own + 2] - calls[None] == 2 and calls[None] >= own, calls
 
 
 def _fit(run_dir: Path, dataset: Path, vision: str, steps: int) -> dict:
