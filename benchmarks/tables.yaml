@@ -11,7 +11,7 @@
 - name: ladder
   title: '0. The ladder: true object positions, then pixels with localisation supervision, then pixels alone'
   source: 'issue 17: is a failure in the pipeline or in perception?'
-  rows: [rung, backbone, localisation, views, shift, teacher, state, lr, demos, steps, distractors]
+  rows: [rung, backbone, localisation, views, shift, teacher, state, lr, demos, steps, distractors, euler]
   columns:
     - {header: success (clean), metric: success, preset: clean}
     - {header: grasp sub-task (clean), metric: subtask:0, preset: clean}
@@ -24,21 +24,23 @@
   order:
     rung: [oracle, pixels+loc, pixels, pi pixels+loc, pi late oracle, pi late pixels+loc]
   planned:
-    - [oracle, oracle, false, none, none, none, none, 0.0003, 400, 6000, 3]
-    - [pixels+loc, focus, true, full, 4, 0.0, false, 0.0003, 400, 6000, 3]
-    - [pixels+loc, focus, true, full, 0, 0.5, false, 0.0003, 400, 6000, 3]
-    - [pixels+loc, focus, true, full, 0, 0.5, false, 0.0003, 400, 3000, 3]
-    - [pixels, focus, false, full, 0, 0.0, false, 0.0003, 400, 3000, 3]
-    - [pixels+loc, focus, true, full, 0, 0.5, true, 0.0003, 400, 3000, 3]
-    - [pixels+loc, focus, true, full, 0, 0.5, true, 0.001, 400, 3000, 3]
-    - [pixels+loc, focus, true, full, 0, 0.5, true, 0.001, 400, 6000, 3]
-    - [pixels+loc, focus, true, full, 0, 0.5, true, 0.001, 600, 3000, 3]
-    - [pixels+loc, focus, true, full, 0, 0.5, true, 0.001, 1000, 6000, 3]
-    - [pixels+loc, focus, true, full, 0, 0.5, true, 0.001, 2000, 8000, 3]
-    - [pi pixels+loc, focus, true, full, 0, none, none, 0.001, 600, 3000, 3]
-    - [pi late oracle, oracle, false, none, none, none, none, 0.001, 600, 3000, 3]
-    - [pi late pixels+loc, focus, true, full, 0, none, none, 0.001, 600, 3000, 3]
-    - [pi late pixels+loc, focus, true, full, 0, 0.5, true, 0.001, 600, 3000, 3]
+    - [oracle, oracle, false, none, none, none, none, 0.0003, 400, 6000, 3, none]
+    - [pixels+loc, focus, true, full, 4, 0.0, false, 0.0003, 400, 6000, 3, none]
+    - [pixels+loc, focus, true, full, 0, 0.5, false, 0.0003, 400, 6000, 3, none]
+    - [pixels+loc, focus, true, full, 0, 0.5, false, 0.0003, 400, 3000, 3, none]
+    - [pixels, focus, false, full, 0, 0.0, false, 0.0003, 400, 3000, 3, none]
+    - [pixels+loc, focus, true, full, 0, 0.5, true, 0.0003, 400, 3000, 3, none]
+    - [pixels+loc, focus, true, full, 0, 0.5, true, 0.001, 400, 3000, 3, none]
+    - [pixels+loc, focus, true, full, 0, 0.5, true, 0.001, 400, 6000, 3, none]
+    - [pixels+loc, focus, true, full, 0, 0.5, true, 0.001, 600, 3000, 3, none]
+    - [pixels+loc, focus, true, full, 0, 0.5, true, 0.001, 1000, 6000, 3, none]
+    - [pixels+loc, focus, true, full, 0, 0.5, true, 0.001, 2000, 8000, 3, none]
+    - [pi pixels+loc, focus, true, full, 0, none, none, 0.001, 600, 3000, 3, 10]
+    - [pi late oracle, oracle, false, none, none, none, none, 0.001, 600, 3000, 3, 10]
+    - [pi late pixels+loc, focus, true, full, 0, none, none, 0.001, 600, 3000, 3, 10]
+    - [pi late pixels+loc, focus, true, full, 0, 0.5, true, 0.001, 600, 3000, 3, 10]
+    - [pi late pixels+loc, focus, true, full, 0, 0.5, true, 0.001, 600, 3000, 3, 5]
+    - [pi late pixels+loc, focus, true, full, 0, 0.5, true, 0.001, 600, 3000, 3, 20]
   reproduce:
     - .venv/bin/python -m train -m +experiment=ladder_oracle,ladder_pixels_loc collect.episodes=400 fit.steps=6000 fit.lr=0.0003 policy.vision.position_state=false
     - .venv/bin/python -m train -m +experiment=ladder_pixels_loc collect.episodes=400 fit.steps=6000 fit.data.shift_pad=4 policy.vision.position_teacher=0.0 fit.lr=0.0003 policy.vision.position_state=false
@@ -53,6 +55,7 @@
     - .venv/bin/python -m train -m +experiment=ladder_pi_late collect.episodes=600
     - .venv/bin/python -m train -m +experiment=ladder_pi_oracle collect.episodes=600
     - .venv/bin/python -m train -m +experiment=ladder_pi_late_teacher collect.episodes=600
+    - .venv/bin/python -m train -m +experiment=ladder_pi_late_teacher collect.episodes=600 stage=evaluate eval.flow_steps=5,20
   notes: >-
     The CPU ACT (configs/policy/act.yaml: dim 128, no VAE, frozen MiniLM, mask head; batch 32) on `pick_place` among
     3 distractors, 400 to 2000 demonstrations (`demos`), evaluated on 50 `clean` layouts it never saw. `oracle`: the
@@ -136,12 +139,13 @@
     - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, 0.0, 600, 3000]
     - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, 0.0, 2000, 8000]
     - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, wrist 0.3, 600, 3000]
+    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, both 0.3, 600, 3000]
     - [full, object+photo+geo, clean, true, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, wrist 0.3, 600, 3000]
     - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, wrist 0.3, 2000, 8000]
     - [full, object+photo+geo, randomised, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, wrist 0.3, 600, 3000]
     - [full, object+photo+geo, randomised, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, wrist 0.3, 2000, 8000]
   reproduce:
-    - .venv/bin/python -m train -m +experiment=shift_oracle,shift_full,shift_masked,shift_crop,shift_triplets,shift_object,shift_photo_geo,shift_all,shift_triplets_all,shift_all_robot,shift_randomised,shift_all_positions,shift_all_position_weight,shift_all_object_embedding,shift_all_dora,shift_all_image,shift_all_lookalikes,shift_all_referral,shift_all_referral_window,shift_all_referral_window_top,shift_all_referral_window_top_swap,shift_all_referral_window_top_swap_robot,shift_full_swap,shift_all_referral_window_top_swap_randomised
+    - .venv/bin/python -m train -m +experiment=shift_oracle,shift_full,shift_masked,shift_crop,shift_triplets,shift_object,shift_photo_geo,shift_all,shift_triplets_all,shift_all_robot,shift_randomised,shift_all_positions,shift_all_position_weight,shift_all_object_embedding,shift_all_dora,shift_all_image,shift_all_lookalikes,shift_all_referral,shift_all_referral_window,shift_all_referral_window_top,shift_all_referral_window_top_swap,shift_all_referral_window_top_swap_robot,shift_full_swap,shift_all_referral_window_top_swap_randomised,shift_all_referral_window_top_swap_both
     - .venv/bin/python -m train -m +experiment=shift_all_referral fit.steps=6000
     - .venv/bin/python -m train -m +experiment=shift_all_lookalikes fit.steps=6000
     - .venv/bin/python -m train -m +experiment=shift_all fit.steps=6000
