@@ -39,6 +39,8 @@
     - [pi late oracle, oracle, false, none, none, none, none, 0.001, 600, 3000, 3, 10]
     - [pi late pixels+loc, focus, true, full, 0, none, none, 0.001, 600, 3000, 3, 10]
     - [pi late pixels+loc, focus, true, full, 0, 0.5, true, 0.001, 600, 3000, 3, 10]
+    - [pi late pixels+loc, focus, true, full, 0, 0.5, true, 0.001, 600, 3000, 3, 1]
+    - [pi late pixels+loc, focus, true, full, 0, 0.5, true, 0.001, 600, 3000, 3, 2]
     - [pi late pixels+loc, focus, true, full, 0, 0.5, true, 0.001, 600, 3000, 3, 5]
     - [pi late pixels+loc, focus, true, full, 0, 0.5, true, 0.001, 600, 3000, 3, 20]
   reproduce:
@@ -55,7 +57,7 @@
     - .venv/bin/python -m train -m +experiment=ladder_pi_late collect.episodes=600
     - .venv/bin/python -m train -m +experiment=ladder_pi_oracle collect.episodes=600
     - .venv/bin/python -m train -m +experiment=ladder_pi_late_teacher collect.episodes=600
-    - .venv/bin/python -m train -m +experiment=ladder_pi_late_teacher collect.episodes=600 stage=evaluate eval.flow_steps=5,20
+    - .venv/bin/python -m train -m +experiment=ladder_pi_late_teacher collect.episodes=600 stage=evaluate eval.flow_steps=1,2,5,20
   notes: >-
     The CPU ACT (configs/policy/act.yaml: dim 128, no VAE, frozen MiniLM, mask head; batch 32) on `pick_place` among
     3 distractors, 400 to 2000 demonstrations (`demos`), evaluated on 50 `clean` layouts it never saw. `oracle`: the
@@ -93,6 +95,18 @@
     (evaluation only, the same export): 27/10/6/12/2 of 50 on distractors / table / lighting / camera / all, against
     the main job's focus ACT export's 33/17/11/27/7 (table 1, `full` `none`; `camera` -0.30 [-0.46, -0.11], the
     others -0.10 to -0.14 within the intervals): neither was trained with the object-centric levers of table 1.
+    **The number of Euler steps does not matter** (`euler`: the flow head integrated in 1 / 2 / 5 / 20 steps instead
+    of the export's 10, `eval.flow_steps`, evaluation only; 2026-12-23, one thread beside a training run on the
+    slower AMD EPYC): 36 / 41 / 39 / 37 of 50 on the same 50 layouts, where the export they evaluate gave 36/50 at its
+    own 10 steps (2 against 10: +0.10 [-0.07, +0.26]; 1 against 10: +0.00). That export is a re-run of the 10-step
+    row's command on the same 600 demonstrations (`data_workdir=runs/shift/data/pick_place_d600_x3_clean_s0`, the
+    shift table's copy of them; 1 thread beside another run: 40 samples/s, 40.0 min of training steps, rollouts 5 ->
+    8 /20 at steps 1000 / 2000): 36/50 against the row's 38/50, so run to run the row moves by a few episodes, as
+    much as the steps do. The row keeps the 2026-12-22 export (its shift presets were measured on it). The oracle
+    rung had already placed π's loss in perception, not in the flow head; a scripted expert's chunks are close to
+    one mode, and the velocity field is nearly straight: one or two steps integrate it (2.3-3.0 ms per policy call
+    against 7.1 at 10 steps, latency per executed step). The default stays at 10 (π0's) until a multi-modal dataset
+    says otherwise; 41/50 at 2 steps is the best of five evaluations, not a measured gain over 36-39.
 
 - name: shift
   title: '1. Object-centric views and augmentation under visual shift (paper 002, Table 2, on the focus ACT)'
