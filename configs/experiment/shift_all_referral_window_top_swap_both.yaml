@@ -7,7 +7,8 @@
 # `camera` at 600 demonstrations). What a re-mounted top camera does not change is the wrist camera with the robot
 # state; a head that must do without the top camera in 30 % of its samples has to learn that mapping. Both cameras at
 # the same share, so that neither becomes the one to trust by default (9 % of the samples keep neither: the head
-# then learns the state's mean answer). See _shift.yaml.
+# then learns the state's mean answer). Measured (table 1): 26/26/21/24/16/13 of 50 against the wrist swap's
+# 35/33/26/28/16/15, the grasp's 3-D estimate 3.4 cm off on `clean` (1.4) and 4.3 on `camera` (4.6). See _shift.yaml.
 defaults:
   - shift_all_referral_window_top
 workdir: runs/shift/full_object+photo+geo_referral${fit.data.referral}_window_top5_swapb0.3_d${collect.episodes}_s${fit.steps}
