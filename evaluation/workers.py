@@ -40,7 +40,7 @@ def load_policy(checkpoint: str, cfg: EvalConfig, execution: str):
     from models.inference import InferencePolicy
 
     if is_lerobot_folder(checkpoint):
-        _check_flow_steps(cfg, checkpoint, "a LeRobot policy")
+        _check_flow_steps(cfg, checkpoint, "a LeRobot policy", is_pi=False)
         return LeRobotPolicy(checkpoint)
     wrapper = InferencePolicy.from_pretrained(
         checkpoint,
@@ -51,15 +51,16 @@ def load_policy(checkpoint: str, cfg: EvalConfig, execution: str):
         switching=cfg.switching,
         **cfg.policy_opts,
     )
-    _check_flow_steps(cfg, checkpoint, f"a {wrapper.meta.get('policy')!r} export")
+    policy = wrapper.meta.get("policy")
+    _check_flow_steps(cfg, checkpoint, f"a {policy!r} export", is_pi=policy == "pi")
     if cfg.flow_steps is not None:
         wrapper.policy.model.config.flow.num_steps = cfg.flow_steps  # what PiModel.sample integrates with
     return wrapper
 
 
-def _check_flow_steps(cfg: EvalConfig, checkpoint: str, kind: str) -> None:
-    """eval.flow_steps is a π export's setting: one line naming it for any other policy."""
-    if cfg.flow_steps is not None and kind != "a 'pi' export":
+def _check_flow_steps(cfg: EvalConfig, checkpoint: str, kind: str, is_pi: bool) -> None:
+    """eval.flow_steps is a π export's setting: one line naming it and what `checkpoint` is for any other policy."""
+    if cfg.flow_steps is not None and not is_pi:
         raise ConfigError(
             f"eval.flow_steps={cfg.flow_steps} sets a π export's Euler steps and {checkpoint} is {kind}; "
             "allowed there: eval.flow_steps=null"
