@@ -104,8 +104,8 @@
     8 /20 at steps 1000 / 2000): 36/50 against the row's 38/50, so run to run the row moves by a few episodes, as
     much as the steps do. The row keeps the 2026-12-22 export (its shift presets were measured on it). The oracle
     rung had already placed π's loss in perception, not in the flow head; a scripted expert's chunks are close to
-    one mode, and the velocity field is nearly straight: one or two steps integrate it (2.3-3.0 ms per policy call
-    against 7.1 at 10 steps, latency per executed step). The default stays at 10 (π0's) until a multi-modal dataset
+    one mode, and the velocity field is nearly straight: one or two steps integrate it (a chunk prediction takes 28-33 ms
+    at 1-2 steps against 85 at 10 and 129 at 20, one thread, evaluation's forward_latency_s). The default stays at 10 (π0's) until a multi-modal dataset
     says otherwise; 41/50 at 2 steps is the best of five evaluations, not a measured gain over 36-39.
 
 - name: shift

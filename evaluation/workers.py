@@ -40,7 +40,7 @@ def load_policy(checkpoint: str, cfg: EvalConfig, execution: str):
     from models.inference import InferencePolicy
 
     if is_lerobot_folder(checkpoint):
-        _check_flow_steps(cfg, checkpoint, "a LeRobot policy", is_pi=False)
+        _check_flow_steps(cfg, checkpoint, policy=None)
         return LeRobotPolicy(checkpoint)
     wrapper = InferencePolicy.from_pretrained(
         checkpoint,
@@ -51,16 +51,17 @@ def load_policy(checkpoint: str, cfg: EvalConfig, execution: str):
         switching=cfg.switching,
         **cfg.policy_opts,
     )
-    policy = wrapper.meta.get("policy")
-    _check_flow_steps(cfg, checkpoint, f"a {policy!r} export", is_pi=policy == "pi")
+    _check_flow_steps(cfg, checkpoint, policy=wrapper.meta.get("policy"))
     if cfg.flow_steps is not None:
         wrapper.policy.model.config.flow.num_steps = cfg.flow_steps  # what PiModel.sample integrates with
     return wrapper
 
 
-def _check_flow_steps(cfg: EvalConfig, checkpoint: str, kind: str, is_pi: bool) -> None:
-    """eval.flow_steps is a π export's setting: one line naming it and what `checkpoint` is for any other policy."""
-    if cfg.flow_steps is not None and not is_pi:
+def _check_flow_steps(cfg: EvalConfig, checkpoint: str, policy: str | None) -> None:
+    """eval.flow_steps is a π export's setting: one line naming it and what `checkpoint` is for any other policy
+    (policy: the export's policy name; None = a LeRobot folder)."""
+    if cfg.flow_steps is not None and policy != "pi":
+        kind = "a LeRobot policy" if policy is None else f"a {policy!r} export"
         raise ConfigError(
             f"eval.flow_steps={cfg.flow_steps} sets a π export's Euler steps and {checkpoint} is {kind}; "
             "allowed there: eval.flow_steps=null"
