@@ -111,7 +111,7 @@
 - name: shift
   title: '1. Object-centric views and augmentation under visual shift (paper 002, Table 2, on the focus ACT)'
   source: 'issue 25: does object-centric supervision buy robustness?'
-  rows: [views, augment, collect, robot, reads, position_weight, object_embedding, text, image, referral, window, swap, demos, steps]
+  rows: [views, augment, collect, robot, reads, position_weight, object_embedding, text, image, referral, window, swap, ray, demos, steps]
   columns:
     - {header: clean, metric: success, preset: clean}
     - {header: distractors, metric: success, preset: distractors}
@@ -125,41 +125,42 @@
     augment: [none, object, photo+geo, object+photo+geo, object+lookalikes+photo+geo]
     collect: [clean, randomised]
   planned:
-    - [oracle, none, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, 600, 3000]
-    - [full, none, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, 600, 3000]
-    - [full, none, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, wrist 0.3, 600, 3000]
-    - [+masked, none, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, 600, 3000]
-    - [+crop, none, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, 600, 3000]
-    - [triplets, none, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, 600, 3000]
-    - [full, object, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, 600, 3000]
-    - [full, photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, 600, 3000]
-    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, 600, 3000]
-    - [triplets, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, 600, 3000]
-    - [full, object+photo+geo, clean, true, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, 600, 3000]
-    - [full, none, randomised, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, 600, 3000]
-    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, 600, 6000]
-    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, 2000, 14000]
-    - [full, object+photo+geo, clean, false, positions/keypoints, 1.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, 600, 3000]
-    - [full, object+photo+geo, clean, false, all/slots, 5.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, 600, 3000]
-    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.5, frozen, 96x128, 0.0, 0, 0.0, 600, 3000]
-    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, dora, 96x128, 0.0, 0, 0.0, 600, 3000]
-    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 120x160, 0.0, 0, 0.0, 600, 3000]
-    - [full, object+lookalikes+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, 600, 3000]
-    - [full, object+lookalikes+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, 600, 6000]
-    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, 0, 0.0, 600, 3000]
-    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, 0, 0.0, 600, 6000]
-    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, 5, 0.0, 600, 3000]
-    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, 5, 0.0, 2000, 8000]
-    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, 0.0, 600, 3000]
-    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, 0.0, 2000, 8000]
-    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, wrist 0.3, 600, 3000]
-    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, both 0.3, 600, 3000]
-    - [full, object+photo+geo, clean, true, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, wrist 0.3, 600, 3000]
-    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, wrist 0.3, 2000, 8000]
-    - [full, object+photo+geo, randomised, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, wrist 0.3, 600, 3000]
-    - [full, object+photo+geo, randomised, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, wrist 0.3, 2000, 8000]
+    - [oracle, none, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, none, 600, 3000]
+    - [full, none, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, none, 600, 3000]
+    - [full, none, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, wrist 0.3, none, 600, 3000]
+    - [+masked, none, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, none, 600, 3000]
+    - [+crop, none, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, none, 600, 3000]
+    - [triplets, none, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, none, 600, 3000]
+    - [full, object, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, none, 600, 3000]
+    - [full, photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, none, 600, 3000]
+    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, none, 600, 3000]
+    - [triplets, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, none, 600, 3000]
+    - [full, object+photo+geo, clean, true, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, none, 600, 3000]
+    - [full, none, randomised, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, none, 600, 3000]
+    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, none, 600, 6000]
+    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, none, 2000, 14000]
+    - [full, object+photo+geo, clean, false, positions/keypoints, 1.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, none, 600, 3000]
+    - [full, object+photo+geo, clean, false, all/slots, 5.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, none, 600, 3000]
+    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.5, frozen, 96x128, 0.0, 0, 0.0, none, 600, 3000]
+    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, dora, 96x128, 0.0, 0, 0.0, none, 600, 3000]
+    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 120x160, 0.0, 0, 0.0, none, 600, 3000]
+    - [full, object+lookalikes+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, none, 600, 3000]
+    - [full, object+lookalikes+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, none, 600, 6000]
+    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, 0, 0.0, none, 600, 3000]
+    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, 0, 0.0, none, 600, 6000]
+    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, 5, 0.0, none, 600, 3000]
+    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, 5, 0.0, none, 2000, 8000]
+    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, 0.0, none, 600, 3000]
+    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, 0.0, none, 2000, 8000]
+    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, wrist 0.3, none, 600, 3000]
+    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, both 0.3, none, 600, 3000]
+    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, wrist 0.3, wrist, 600, 3000]
+    - [full, object+photo+geo, clean, true, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, wrist 0.3, none, 600, 3000]
+    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, wrist 0.3, none, 2000, 8000]
+    - [full, object+photo+geo, randomised, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, wrist 0.3, none, 600, 3000]
+    - [full, object+photo+geo, randomised, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, wrist 0.3, none, 2000, 8000]
   reproduce:
-    - .venv/bin/python -m train -m +experiment=shift_oracle,shift_full,shift_masked,shift_crop,shift_triplets,shift_object,shift_photo_geo,shift_all,shift_triplets_all,shift_all_robot,shift_randomised,shift_all_positions,shift_all_position_weight,shift_all_object_embedding,shift_all_dora,shift_all_image,shift_all_lookalikes,shift_all_referral,shift_all_referral_window,shift_all_referral_window_top,shift_all_referral_window_top_swap,shift_all_referral_window_top_swap_robot,shift_full_swap,shift_all_referral_window_top_swap_randomised,shift_all_referral_window_top_swap_both
+    - .venv/bin/python -m train -m +experiment=shift_oracle,shift_full,shift_masked,shift_crop,shift_triplets,shift_object,shift_photo_geo,shift_all,shift_triplets_all,shift_all_robot,shift_randomised,shift_all_positions,shift_all_position_weight,shift_all_object_embedding,shift_all_dora,shift_all_image,shift_all_lookalikes,shift_all_referral,shift_all_referral_window,shift_all_referral_window_top,shift_all_referral_window_top_swap,shift_all_referral_window_top_swap_robot,shift_full_swap,shift_all_referral_window_top_swap_randomised,shift_all_referral_window_top_swap_both,shift_all_referral_window_top_swap_ray
     - .venv/bin/python -m train -m +experiment=shift_all_referral fit.steps=6000
     - .venv/bin/python -m train -m +experiment=shift_all_lookalikes fit.steps=6000
     - .venv/bin/python -m train -m +experiment=shift_all fit.steps=6000
@@ -225,7 +226,7 @@
   results: shift
   title: '1b. Why each preset fails: the oracle, the policy, and where its focus backbone looks'
   source: 'issue 25: perception or control?'
-  rows: [views, augment, collect, robot, reads, position_weight, object_embedding, text, image, referral, window, swap, demos, steps]
+  rows: [views, augment, collect, robot, reads, position_weight, object_embedding, text, image, referral, window, swap, ray, demos, steps]
   per_preset: [clean, distractors, table, lighting, camera, all]
   columns:
     - {header: success, metric: success}
@@ -239,19 +240,20 @@
     augment: [none, object, photo+geo, object+photo+geo]
     collect: [clean, randomised]
   planned:
-    - [oracle, none, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, 600, 3000]
-    - [full, none, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, 600, 3000]
-    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, 600, 6000]
-    - [full, object+photo+geo, clean, false, positions/keypoints, 1.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, 600, 3000]
-    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, 5, 0.0, 2000, 8000]
-    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, 0.0, 2000, 8000]
-    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, wrist 0.3, 2000, 8000]
-    - [full, none, randomised, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, 600, 3000]
-    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, both 0.3, 600, 3000]
-    - [full, object+photo+geo, randomised, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, wrist 0.3, 600, 3000]
-    - [full, object+photo+geo, randomised, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, wrist 0.3, 2000, 8000]
+    - [oracle, none, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, none, 600, 3000]
+    - [full, none, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, none, 600, 3000]
+    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, none, 600, 6000]
+    - [full, object+photo+geo, clean, false, positions/keypoints, 1.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, none, 600, 3000]
+    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, 5, 0.0, none, 2000, 8000]
+    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, 0.0, none, 2000, 8000]
+    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, wrist 0.3, none, 2000, 8000]
+    - [full, none, randomised, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, none, 600, 3000]
+    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, both 0.3, none, 600, 3000]
+    - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, wrist 0.3, wrist, 600, 3000]
+    - [full, object+photo+geo, randomised, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, wrist 0.3, none, 600, 3000]
+    - [full, object+photo+geo, randomised, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, wrist 0.3, none, 2000, 8000]
   reproduce:
-    - .venv/bin/python -m train -m +experiment=shift_oracle,shift_full,shift_randomised,shift_all_referral_window_top_swap_randomised,shift_all_referral_window_top_swap_both
+    - .venv/bin/python -m train -m +experiment=shift_oracle,shift_full,shift_randomised,shift_all_referral_window_top_swap_randomised,shift_all_referral_window_top_swap_both,shift_all_referral_window_top_swap_ray
     - .venv/bin/python -m train -m +experiment=shift_all fit.steps=6000
     - .venv/bin/python -m train -m +experiment=shift_all_positions
     - .venv/bin/python -m train -m +experiment=recipe_referral_window

@@ -148,10 +148,10 @@ LABEL_DEFAULTS: dict[str, dict[str, Any]] = {
     # The gripper slot (policy.vision.robot_slot), what the decoder reads (vision.tokens / position_from) and the
     # position loss weight arrived after the shift table's first cells, which ran without the slot, with every token
     # and the slot tokens, at localization.position_weight 1, without the object embedding, with frozen text features,
-    # 96x128 cameras, no referrals, the whole-map soft-argmax and no camera swap for the position head.
+    # 96x128 cameras, no referrals, the whole-map soft-argmax, no camera swap for the position head and no wrist ray.
     "shift": {
         "robot": False, "reads": "all/slots", "position_weight": 1.0, "object_embedding": 0.0, "text": "frozen",
-        "image": "96x128", "referral": 0.0, "window": 0, "swap": 0.0,
+        "image": "96x128", "referral": 0.0, "window": 0, "swap": 0.0, "ray": "none",
     },  # fmt: skip
 }
 

@@ -88,9 +88,12 @@ def check_fit_settings(cfg: Config) -> None:
     # so a per-camera setting (vision.peak_window as a list) gets as many stand-ins and is checked then.
     windows = (policy.get("vision") or {}).get("peak_window")
     cameras = [f"camera{i}" for i in range(len(windows) if isinstance(windows, list) and windows else 1)]
+    # The state's size is the dataset's too: a stand-in that holds vision.end_effector_dims, checked again then.
+    ee_dims = (policy.get("vision") or {}).get("end_effector_dims")
+    ee_dims = [d for d in ee_dims if isinstance(d, int)] if isinstance(ee_dims, list) else []
     stand_in = {
         "cameras": list(cfg.env.cameras) if not cfg.fit.dataset else cameras,
-        "state_dim": 1,
+        "state_dim": 1 + max([0, *ee_dims]),
         "action_dim": 1,
         "image_size": [96, 128],
     }

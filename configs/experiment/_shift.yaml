@@ -42,3 +42,4 @@ results:
     referral: ${fit.data.referral}  # the share of samples that also learn to find an object named instead (fit.data)
     window: ${policy.vision.peak_window}  # the keypoints' soft-argmax window around the peak (0 = the whole map)
     swap: ${policy.vision.position_swap}  # the share of a camera's position-head inputs taken from another sample
+    ray: ${only_if:${policy.vision.wrist_ray},null,none,${policy.vision.wrist_ray}}  # vision.wrist_ray's camera

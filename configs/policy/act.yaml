@@ -47,6 +47,11 @@ vision:
   # focus, training only: the share of samples whose camera input to the position head (one share, or one per camera)
   # comes from another sample, so the head learns to doubt a camera on the wrong thing (issue 25); 0 = off
   position_swap: 0.0
+  # focus: the camera on the gripper (e.g. wrist) whose keypoints give a second 3-D estimate in its geometry's form
+  # (gripper position + height x a learnt function of the keypoint), gated against the position head's (issue 25);
+  # end_effector_dims: the state's dims of the gripper's xyz. null = off
+  wrist_ray: null
+  end_effector_dims: [0, 1, 2]
   weights: null  # resnet18: a local ImageNet file (.pth/.safetensors), `imagenet` (torchvision's cache), or random
   use_tsa: true
   tsa_temperature: 1.0

@@ -87,6 +87,13 @@ class VisionConfig:
     # start with a wrist keypoint on the wrong thing; models.common.focus.swap_camera_inputs). 0 = off (checkpoints
     # before the field: off). The tokens the decoder reads are never swapped; at run time nothing is.
     position_swap: float | list[float] = 0.0
+    # Focus only: the camera (one of `cameras`) that rides on the gripper, whose keypoints give a second 3-D estimate
+    # in the form its geometry has (the gripper's position plus its height times a learnt function of the keypoint,
+    # no calibration), mixed with the position head's by a learnt gate (issue 25; models.common.focus.WristRayHead).
+    # Needs position_state and `end_effector_dims`, the state dims of the gripper's xyz. None = off (checkpoints
+    # before the field: off).
+    wrist_ray: str | None = None
+    end_effector_dims: list[int] = field(default_factory=lambda: [0, 1, 2])
 
 
 def _default_text() -> TextEncoderConfig:
@@ -210,6 +217,24 @@ class ActConfig(PolicyConfig):
             self.vision.position_swap in (0, 0.0) or self.vision.backbone == "focus",
             f"vision.position_swap is the focus backbone's position head, not '{self.vision.backbone}'",
         )
+        ray = self.vision.wrist_ray
+        if ray is not None:
+            need(
+                self.vision.backbone == "focus" and self.vision.position_state,
+                f"vision.wrist_ray is the focus backbone's position head reading the state; it needs "
+                f"vision.backbone=focus and vision.position_state=true, got backbone={self.vision.backbone!r}, "
+                f"position_state={self.vision.position_state}",
+            )
+            need(
+                not self.cameras or ray in self.cameras,
+                f"vision.wrist_ray={ray!r} must name one of the cameras {list(self.cameras)}",
+            )
+            dims = list(self.vision.end_effector_dims)
+            need(
+                len(dims) == 3 and len(set(dims)) == 3 and all(0 <= d < self.state_dim for d in dims),
+                f"vision.end_effector_dims must be 3 distinct dims of the state (state_dim {self.state_dim}), "
+                f"got {dims}",
+            )
         need(
             0.0 <= self.vision.position_teacher <= 1.0,
             f"vision.position_teacher must be in [0, 1], got {self.vision.position_teacher}",

@@ -130,6 +130,8 @@ class ActModel(nn.Module):
                 tokens=c.vision.tokens,
                 position_from=c.vision.position_from,
                 position_swap=c.vision.position_swap,
+                wrist_camera=None if c.vision.wrist_ray is None else list(c.cameras).index(c.vision.wrist_ray),
+                end_effector_dims=c.vision.end_effector_dims,
             )
         else:
             self.vision = VisionBackbone(

@@ -309,6 +309,81 @@ class ObjectEmbedding(nn.Module):
         return F.normalize(self.proj(self.net(crops).mean((2, 3))), dim=-1)
 
 
+class WristRayHead(nn.Module):
+    """The 3-D position of every object slot from a camera that rides on the gripper, in the form its geometry has,
+    mixed with the position head's estimate by a learnt gate (`vision.wrist_ray`, issue 25).
+
+    Why this form: the tabletop's gripper keeps its orientation (it moves in xyz only), and the wrist camera is
+    fixed to it. A keypoint then fixes a ray whose direction does not depend on where the gripper is, and the ray
+    meets the object's height at the gripper's position plus an offset proportional to the gripper's height above
+    the object: target ~= ee + c + h * g(keypoint), with no camera calibration (c and g are learnt, and h is the
+    end effector's z, affine in the normalised state). A ReLU head over [keypoints, state] has to approximate that
+    product; from 540 demonstrations it stopped 3-4 cm off (table 1, `swap both`). Here the head computes
+    ee_term + a(wrist geometry) + z * g(wrist geometry), where ee_term is a learnt scale per axis of the state's
+    end-effector dims (metres per normalised unit: the state's std, learnt rather than read from the stats so that
+    the head needs nothing but the state) and a, g are MLPs of the wrist camera's keypoints and visibilities. A
+    re-mounted wrist camera (the `camera` preset tilts it by up to 0.06 rad) moves this estimate by h * 0.06, which
+    shrinks as the gripper descends; a moved top camera does not move it at all.
+
+    The gate (per slot, from every camera's visibilities, the state and the two estimates' disagreement) says how
+    far to move from the position head's estimate to this one. Both estimates are also trained on their own
+    (`position_branches`; models.common.localization), so neither is left to the gate to teach; the wrist one from
+    the camera input before any swap (a swapped wrist keypoint is on another sample's object: the gate, not the
+    ray, should learn from those)."""
+
+    def __init__(
+        self,
+        dim: int,
+        n_cameras: int,
+        heat_slots: int,
+        n_slots: int,
+        state_dim: int,
+        camera: int,
+        end_effector_dims: Sequence[int],
+    ):
+        super().__init__()
+        dims = list(end_effector_dims)
+        if not 0 <= camera < n_cameras:
+            raise ValueError(f"wrist_camera={camera} is not one of the {n_cameras} cameras")
+        if len(dims) != 3 or len(set(dims)) != 3 or not all(0 <= d < state_dim for d in dims):
+            raise ValueError(
+                f"end_effector_dims={dims} must be 3 distinct dims of the state (dim {state_dim}): the wrist ray "
+                f"head reads where the gripper is (vision.position_state must be on)"
+            )
+        self.camera, self.n_slots = camera, n_slots
+        self.register_buffer("ee_dims", torch.tensor(dims), persistent=False)
+        self.ee_scale = nn.Parameter(torch.zeros(3))  # metres / POSITION_SCALE per normalised state unit
+        # a (offset) and g (slope over the gripper's height) per slot and axis, from the wrist camera's geometry.
+        self.ray = nn.Sequential(nn.Linear(heat_slots * 3, dim), nn.ReLU(), nn.Linear(dim, n_slots * 6))
+        self.gate = nn.Sequential(
+            nn.Linear(n_cameras * heat_slots + state_dim + n_slots * 3, dim), nn.ReLU(), nn.Linear(dim, n_slots)
+        )
+
+    def estimate(self, wrist_geometry: Tensor, ee: Tensor) -> Tensor:
+        """(B, heat_slots * 3) wrist keypoints + visibilities, (B, 3) normalised end effector -> (B, K, 3) m."""
+        b = ee.shape[0]
+        offset, slope = self.ray(wrist_geometry.float()).view(b, self.n_slots, 2, 3).unbind(2)
+        height = ee[:, None, 2:3]
+        return (self.ee_scale * ee[:, None, :] + offset + height * slope) * POSITION_SCALE
+
+    def forward(
+        self, head: Tensor, geometry: Tensor, seen_geometry: Tensor, visible: Tensor, state: Tensor
+    ) -> tuple[Tensor, dict[str, Tensor], Tensor]:
+        """head: (B, K, 3) m, the position head's estimate; geometry / seen_geometry: (n_cam, B, heat_slots * 3) the
+        cameras' keypoints and visibilities as the heads read them (swapped in training) and as seen; visible:
+        (n_cam, B, heat_slots); state (B, S) normalised. -> (mixed (B, K, 3) m, {"head", "wrist"} for their own
+        losses, gate (B, K))."""
+        ee = state.float().index_select(1, self.ee_dims)
+        ray = self.estimate(geometry[self.camera], ee)
+        b = ee.shape[0]
+        disagree = ((ray - head) / POSITION_SCALE).detach().abs().reshape(b, -1)
+        gate_in = torch.cat([visible.permute(1, 0, 2).reshape(b, -1), state.float(), disagree], dim=-1)
+        gate = torch.sigmoid(self.gate(gate_in))
+        mixed = head + gate[..., None] * (ray - head)
+        seen = ray if seen_geometry is geometry else self.estimate(seen_geometry[self.camera], ee)
+        return mixed, {"head": head, "wrist": seen}, gate
+
+
 class FocusEncoder(nn.Module):
     """Every camera through one shared FocusBackbone, conditioned on the instruction, to encoder tokens.
 
@@ -339,6 +414,8 @@ class FocusEncoder(nn.Module):
         tokens: str = "all",
         position_from: str = "slots",
         position_swap: float | Sequence[float] = 0.0,
+        wrist_camera: int | None = None,
+        end_effector_dims: Sequence[int] = (0, 1, 2),
     ):
         super().__init__()
         if tokens not in ENCODER_TOKENS or (tokens == "positions" and not position_tokens):
@@ -370,6 +447,11 @@ class FocusEncoder(nn.Module):
         self.position_head = nn.Sequential(
             nn.Linear(n_cameras * heat_slots * per_slot + state_dim, dim_model), nn.ReLU(), nn.Linear(dim_model, k * 3)
         )
+        self.wrist = None
+        if wrist_camera is not None:
+            self.wrist = WristRayHead(
+                dim_model, n_cameras, heat_slots, k, state_dim, wrist_camera, end_effector_dims
+            )  # fmt: skip
         self.position_tokens = PositionTokens(dim_model) if position_tokens else None
         # Training only (LocalizationConfig.object_embedding_weight): the crop encoder and the slot's projection.
         self.object_embedding = ObjectEmbedding(dim_model, channels) if object_embedding else None
@@ -407,14 +489,17 @@ class FocusEncoder(nn.Module):
         tokens = tokens.permute(1, 0, 2, 3).reshape(b, n_cam * n, -1)  # camera-major
         pos = out["pos"].repeat(1, n_cam, 1).expand(b, -1, -1)
         visible = torch.sigmoid(out["visibility_logits"].float())  # (n_cam*B, heat slots)
-        if self.position_from == "keypoints":
-            # Geometry only: where each camera's maps peak and how sure they are, never what the pixels look like.
-            per_slot = torch.cat([out["keypoints"].float(), visible[..., None]], dim=-1).to(out["slot_features"].dtype)
-        else:
-            per_slot = out["slot_features"]
+        # Geometry only: where each camera's maps peak and how sure they are, never what the pixels look like.
+        geometry = torch.cat([out["keypoints"].float(), visible[..., None]], dim=-1).to(out["slot_features"].dtype)
+        per_slot = geometry if self.position_from == "keypoints" else out["slot_features"]
         slots = per_slot.reshape(n_cam, b, -1)
-        if self.training:
-            slots = swap_camera_inputs(slots, self.swaps)
+        geometry = geometry.reshape(n_cam, b, -1)
+        n_slot_in = slots.shape[-1]
+        seen_geometry = geometry
+        if self.training and any(self.swaps):
+            # One swap for both heads: the wrist ray head's camera input is swapped where the MLP's is.
+            swapped = swap_camera_inputs(torch.cat([slots, geometry], dim=-1), self.swaps)
+            slots, geometry = swapped[..., :n_slot_in], swapped[..., n_slot_in:]
         slots = slots.permute(1, 0, 2).reshape(b, -1)
         if self.state_dim:
             if state is None or state.shape != (b, self.state_dim):
@@ -423,6 +508,11 @@ class FocusEncoder(nn.Module):
             slots = torch.cat([slots, state.to(slots.dtype)], dim=-1)
         positions = self.position_head(slots).view(b, k, 3).float() * POSITION_SCALE
         aux = {"focus": out, "positions": positions}
+        if self.wrist is not None:
+            positions, aux["position_branches"], aux["wrist_gate"] = self.wrist(
+                positions, geometry, seen_geometry, visible.view(n_cam, b, -1), state
+            )
+            aux["positions"] = positions
         if self.slot_embedding is not None:
             # The target slot of every camera, averaged: the policy's own "which object" features.
             target = out["slot_features"][:, 0].view(n_cam, b, -1).mean(0)
@@ -501,4 +591,5 @@ __all__ = [
     "soft_argmax",
     "swap_camera_inputs",
     "valid_position_swap",
+    "WristRayHead",
 ]

@@ -205,6 +205,14 @@ def localization_terms(
         pos_l1 = position_loss(aux["positions"], batch[FOCUS_POSITIONS].to(device), batch[FOCUS_PRESENT].to(device))
         loss = loss + cfg.position_weight * pos_l1
         metrics["loc_pos"] = pos_l1.item()
+        # vision.wrist_ray: the position head's and the wrist ray's own estimates learn the positions too, each on
+        # its own, so the gate that mixes them chooses between two trained estimates (models.common.focus.WristRayHead)
+        for name, branch in aux.get("position_branches", {}).items():
+            branch_l1 = position_loss(branch, batch[FOCUS_POSITIONS].to(device), batch[FOCUS_PRESENT].to(device))
+            loss = loss + cfg.position_weight * branch_l1
+            metrics[f"loc_pos_{name}"] = branch_l1.item()
+        if "wrist_gate" in aux:
+            metrics["wrist_gate"] = aux["wrist_gate"].float().mean().item()
     if cfg.object_embedding_weight > 0 and "slot_embedding" in aux and FOCUS_OBJECT_CROP in batch:
         crops = normalize_image(batch[FOCUS_OBJECT_CROP].to(device))
         emb = object_embedding_loss(

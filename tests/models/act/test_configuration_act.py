@@ -9,6 +9,8 @@ import pytest
 
 from models.act import ActConfig, MaskHeadConfig
 
+RAY = {"backbone": "focus", "position_state": True}  # what vision.wrist_ray needs besides a camera
+
 
 def test_defaults_are_the_paper_setting_and_round_trip_through_json():
     config = ActConfig()
@@ -54,6 +56,15 @@ def test_defaults_are_the_paper_setting_and_round_trip_through_json():
         (
             {"vision": {"position_swap": 0.3}},
             "vision.position_swap is the focus backbone's position head, not 'resnet18'",
+        ),
+        ({"vision": {"wrist_ray": "wrist"}}, "vision.wrist_ray is the focus backbone's position head reading the"),
+        (
+            {"cameras": ["top", "wrist"], "vision": {**RAY, "wrist_ray": "w"}},
+            "vision.wrist_ray='w' must name one of the cameras ['top', 'wrist']",
+        ),
+        (
+            {"state_dim": 4, "vision": {**RAY, "wrist_ray": "top", "end_effector_dims": [0, 1, 4]}},
+            "vision.end_effector_dims must be 3 distinct dims of the state (state_dim 4), got [0, 1, 4]",
         ),
     ],
 )

@@ -240,3 +240,83 @@ def test_position_swap_takes_one_camera_s_head_input_from_another_sample_in_trai
     for bad in (1.5, [0.3], [-0.1, 0.2], True):
         with pytest.raises(ValueError, match="position_swap"):
             FocusEncoder(**kw, position_swap=bad)
+
+
+def test_the_wrist_ray_estimate_has_the_geometry_s_form():
+    from models.common.focus import POSITION_SCALE, WristRayHead
+
+    torch.manual_seed(0)
+    head = WristRayHead(32, n_cameras=2, heat_slots=K, n_slots=K, state_dim=4, camera=1, end_effector_dims=[0, 1, 2])
+    with torch.no_grad():
+        head.ee_scale.copy_(torch.tensor([0.5, -0.3, 0.2]))
+    geometry = torch.randn(1, K * 3).expand(3, -1)  # one keypoint, three gripper heights
+    ee = torch.tensor([[0.2, 0.1, 0.0], [0.2, 0.1, 1.0], [0.2, 0.1, 2.0]])
+    at = head.estimate(geometry, ee)
+    # For a fixed keypoint the estimate is affine in the gripper's height (the ray) ...
+    torch.testing.assert_close(at[2] - at[1], at[1] - at[0])
+    # ... and moves with the gripper's xy by the learnt scale, whatever the keypoint.
+    moved = head.estimate(geometry[:1], ee[:1] + torch.tensor([[1.0, 0.0, 0.0]]))
+    torch.testing.assert_close((moved - at[:1])[..., 0], torch.full((1, K), 0.5 * POSITION_SCALE))
+    for bad in (dict(camera=2), dict(end_effector_dims=[0, 1, 4]), dict(end_effector_dims=[0, 0, 1])):
+        kw = dict(n_cameras=2, heat_slots=K, n_slots=K, state_dim=4, camera=1, end_effector_dims=[0, 1, 2])
+        with pytest.raises(ValueError):
+            WristRayHead(32, **{**kw, **bad})
+
+
+def test_the_wrist_ray_form_learns_a_wrist_camera_s_ray_that_a_plain_head_only_approximates():
+    """A camera fixed to a gripper that keeps its orientation: the object is at the gripper's xy plus its height
+    times a function of the keypoint. The ray head fits that from 512 samples far better than an MLP of the same
+    width over [keypoint, state] in the same steps."""
+    from models.common.focus import POSITION_SCALE, WristRayHead
+
+    torch.manual_seed(0)
+    n = 512
+    kp = torch.rand(n, 2) * 2 - 1
+    ee = torch.cat([torch.rand(n, 2) * 2 - 1, torch.rand(n, 1) * 2], dim=1)  # normalised xy, height 0..2
+    direction = torch.stack([0.6 * kp[:, 0], 0.4 * kp[:, 1] + 0.3], dim=1)  # the ray's xy per unit of height
+    target_xy = 0.15 * ee[:, :2] + ee[:, 2:3] * direction * 0.1  # m
+    target = torch.cat([target_xy, torch.full((n, 1), 0.02)], dim=1)[:, None].expand(n, K, 3)
+    geometry = torch.cat([kp, torch.ones(n, 1)], dim=1).repeat(1, K)
+    ray = WristRayHead(32, n_cameras=1, heat_slots=K, n_slots=K, state_dim=3, camera=0, end_effector_dims=[0, 1, 2])
+    plain = torch.nn.Sequential(torch.nn.Linear(K * 3 + 3, 32), torch.nn.ReLU(), torch.nn.Linear(32, K * 3))
+    errors = {}
+    for name, net, predict in (
+        ("ray", ray, lambda: ray.estimate(geometry, ee)),
+        ("plain", plain, lambda: plain(torch.cat([geometry, ee], 1)).view(n, K, 3) * POSITION_SCALE),
+    ):
+        opt = torch.optim.Adam(net.parameters(), lr=3e-3)
+        for _ in range(600):
+            loss = (predict() - target).abs().mean()
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+        errors[name] = (predict() - target).norm(dim=-1).mean().item()
+    assert errors["ray"] < 0.6 * errors["plain"], errors
+    assert errors["ray"] < 0.004, errors  # m
+
+
+def test_a_wrist_ray_encoder_mixes_two_estimates_each_trained_on_its_own():
+    from models.common.localization import LocalizationConfig, localization_terms
+
+    torch.manual_seed(0)
+    images, cond = [torch.randn(4, 3, 48, 64) for _ in range(2)], torch.randn(4, 16)
+    state = torch.randn(4, 4)
+    kw = dict(dim_model=32, cond_dim=16, n_cameras=2, channels=16, map_pool=4, state_dim=4, wrist_camera=1)
+    plain, swapping = FocusEncoder(**kw).eval(), FocusEncoder(**kw, position_swap=[0.0, 1.0]).eval()
+    swapping.load_state_dict(plain.state_dict())
+    aux = plain(images, cond, state=state)[2]
+    head, wrist, gate = aux["position_branches"]["head"], aux["position_branches"]["wrist"], aux["wrist_gate"]
+    assert gate.shape == (4, K) and ((gate > 0) & (gate < 1)).all()
+    torch.testing.assert_close(aux["positions"], head + gate[..., None] * (wrist - head))
+    # Training with the wrist input swapped: the mix reads the swapped input, the ray's own estimate the one seen.
+    plain.train(), swapping.train()
+    a, b = plain(images, cond, state=state)[2], swapping(images, cond, state=state)[2]
+    torch.testing.assert_close(a["position_branches"]["wrist"], b["position_branches"]["wrist"])
+    assert not torch.allclose(a["positions"], b["positions"])
+    batch = {"focus.positions": torch.rand(4, K, 3) * 0.1, "focus.present": torch.ones(4, K)}
+    loss, metrics = localization_terms(LocalizationConfig(weight=0.0), batch, b, ["top", "wrist"], "cpu")
+    assert {"loc_pos", "loc_pos_head", "loc_pos_wrist", "wrist_gate"} <= set(metrics)
+    expected = metrics["loc_pos"] + metrics["loc_pos_head"] + metrics["loc_pos_wrist"]
+    assert loss.item() == pytest.approx(expected, rel=1e-5)
+    with pytest.raises(ValueError, match="end_effector_dims"):
+        FocusEncoder(**{**kw, "state_dim": 0})
