@@ -58,6 +58,11 @@ class FocusProbe:
             "heat_hw": tuple(focus["heat_logits"].shape[-2:]),
             "positions": aux["positions"].detach().float().cpu().numpy()[0],  # (K, 3) m
         }
+        if "position_branches" in aux:  # vision.wrist_ray: the two estimates it mixes, and its gate
+            self.latest["branches"] = {
+                name: value.detach().float().cpu().numpy()[0] for name, value in aux["position_branches"].items()
+            }
+            self.latest["gate"] = aux["wrist_gate"].detach().float().cpu().numpy()[0]  # (K,)
 
     def take(self) -> dict[str, np.ndarray] | None:
         out, self.latest = self.latest, None
@@ -86,7 +91,9 @@ def localisation_record(
 ) -> dict[str, Any]:
     """One policy call: {"px": {camera: [error or None per slot]}, "cm": [error or None per slot], "kind": the
     sub-task's kind (grasp, place, ...) or None, "other_cm": [per slot, the estimate's distance to the nearest
-    *other* object, or None], "ee_cm": [per slot, the end effector's distance to that object, or None]}.
+    *other* object, or None], "ee_cm": [per slot, the end effector's distance to that object, or None]}; with
+    `vision.wrist_ray` also "branch_cm": {"head", "wrist": [per slot, that estimate's error]} and "gate": [per slot,
+    the weight the mix gives the wrist ray's estimate].
 
     An estimate nearer another object than its own (other_cm < cm) has picked the wrong object; one that is far
     from every object is imprecise. ee_cm says how close the gripper was: the calls of the approach (far, the object
@@ -123,7 +130,16 @@ def localisation_record(
         else None
         for oid in ids
     ]
-    return {"px": px, "cm": cm, "kind": kind, "other_cm": other_cm, "ee_cm": ee_cm}
+    record = {"px": px, "cm": cm, "kind": kind, "other_cm": other_cm, "ee_cm": ee_cm}
+    if "branches" in focus:
+        # vision.wrist_ray: each estimate's own error (cm per slot) and the gate's weight on the wrist ray's.
+        record["branch_cm"] = {
+            name: [float(np.linalg.norm(est[k] - positions[oid - 1]) * 100) if oid > 0 else None
+                   for k, oid in enumerate(ids)]
+            for name, est in focus["branches"].items()
+        }  # fmt: skip
+        record["gate"] = [float(g) for g in focus["gate"]]
+    return record
 
 
 def _pool(values: list[float], lost: float) -> dict[str, Any]:

@@ -53,6 +53,16 @@ def test_a_record_measures_pixels_against_the_mask_centroid_and_cm_against_the_p
     assert set(by_kind) == {"grasp", "place"}  # the record without a kind is in neither
     assert by_kind["grasp"]["target"]["median"] == pytest.approx(3.0, abs=1e-4)
     assert by_kind["place"]["target"]["median"] == 1.0 and by_kind["place"]["related"]["n"] == 0
+    assert "branch_cm" not in record and "gate" not in record
+    # vision.wrist_ray: the two estimates it mixes, each against the truth, and the gate's weight on the ray.
+    head = np.array([[0.1, 0.0, 0.02], [0.0, 0.0, 0.0]], np.float32)  # 3 cm off
+    wrist = np.array([[0.1, 0.02, 0.02], [0.0, 0.0, 0.0]], np.float32)  # 1 cm off
+    mixed = {**focus, "branches": {"head": head, "wrist": wrist}, "gate": np.array([0.25, 0.5], np.float32)}
+    branched = localisation_record(mixed, masks, positions, (3, 0), ["top", "wrist"])
+    assert branched["branch_cm"]["head"][0] == pytest.approx(3.0, abs=1e-4)
+    assert branched["branch_cm"]["wrist"][0] == pytest.approx(1.0, abs=1e-4)
+    assert branched["branch_cm"]["wrist"][1] is None
+    assert branched["gate"] == [0.25, 0.5] and branched["cm"] == record["cm"]
 
 
 def test_the_tail_says_whether_a_miss_picked_another_object_and_how_close_the_gripper_was():
@@ -135,6 +145,25 @@ def test_an_evaluation_with_localisation_checks_every_policy_call(focus_export, 
     a = np.load(tmp_path / "e" / "rollouts" / "clean.npz")["ep000/actions"]
     b = np.load(tmp_path / "p" / "rollouts" / "clean.npz")["ep000/actions"]
     np.testing.assert_allclose(a, b, atol=1e-6)
+
+
+def test_the_probe_keeps_a_wrist_ray_encoder_s_two_estimates_and_gate():
+    from types import SimpleNamespace
+
+    import torch
+
+    from models.common.focus import FocusEncoder
+
+    torch.manual_seed(0)
+    encoder = FocusEncoder(32, cond_dim=16, n_cameras=2, channels=8, map_pool=4, state_dim=4, wrist_camera=1).eval()
+    probe = FocusProbe(SimpleNamespace(policy=encoder, cameras=["top", "wrist"], meta={"config": {}}))
+    with torch.no_grad():
+        aux = encoder([torch.randn(1, 3, 48, 64) for _ in range(2)], torch.randn(1, 16), state=torch.randn(1, 4))[2]
+    kept = probe.take()
+    probe.close()
+    np.testing.assert_allclose(kept["branches"]["wrist"], aux["position_branches"]["wrist"][0].numpy())
+    np.testing.assert_allclose(kept["gate"], aux["wrist_gate"][0].numpy())
+    assert kept["positions"].shape == (2, 3)
 
 
 def test_the_probe_refuses_a_policy_without_a_focus_backbone(tmp_path):
