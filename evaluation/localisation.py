@@ -112,10 +112,13 @@ def localisation_record(
             centre = mask_centroid(masks[cam] == oid) if oid > 0 else None
             row.append(None if centre is None else float(np.linalg.norm(points[k] - centre)))
         px[cam] = row
-    cm = [
-        float(np.linalg.norm(focus["positions"][k] - positions[oid - 1]) * 100) if oid > 0 else None
-        for k, oid in enumerate(ids)
-    ]
+    def slot_cm(estimate: np.ndarray) -> list[float | None]:
+        return [
+            float(np.linalg.norm(estimate[k] - positions[oid - 1]) * 100) if oid > 0 else None
+            for k, oid in enumerate(ids)
+        ]
+
+    cm = slot_cm(focus["positions"])
     positions = np.asarray(positions, dtype=np.float64)
     other_cm: list[float | None] = []
     for k, oid in enumerate(ids):
@@ -133,11 +136,7 @@ def localisation_record(
     record = {"px": px, "cm": cm, "kind": kind, "other_cm": other_cm, "ee_cm": ee_cm}
     if "branches" in focus:
         # vision.wrist_ray: each estimate's own error (cm per slot) and the gate's weight on the wrist ray's.
-        record["branch_cm"] = {
-            name: [float(np.linalg.norm(est[k] - positions[oid - 1]) * 100) if oid > 0 else None
-                   for k, oid in enumerate(ids)]
-            for name, est in focus["branches"].items()
-        }  # fmt: skip
+        record["branch_cm"] = {name: slot_cm(estimate) for name, estimate in focus["branches"].items()}
         record["gate"] = [float(g) for g in focus["gate"]]
     return record
 

@@ -11,7 +11,13 @@ from dataclasses import dataclass, field
 from typing import ClassVar
 
 from models.base import PolicyConfig
-from models.common.focus import ENCODER_TOKENS, POSITION_INPUTS, valid_peak_window, valid_position_swap
+from models.common.focus import (
+    ENCODER_TOKENS,
+    POSITION_INPUTS,
+    valid_end_effector_dims,
+    valid_peak_window,
+    valid_position_swap,
+)
 from models.common.localization import LocalizationConfig
 from models.common.mask_head import MaskHeadConfig
 from models.common.text import TEXT_MODES, TextEncoderConfig
@@ -229,11 +235,10 @@ class ActConfig(PolicyConfig):
                 not self.cameras or ray in self.cameras,
                 f"vision.wrist_ray={ray!r} must name one of the cameras {list(self.cameras)}",
             )
-            dims = list(self.vision.end_effector_dims)
             need(
-                len(dims) == 3 and len(set(dims)) == 3 and all(0 <= d < self.state_dim for d in dims),
+                valid_end_effector_dims(self.vision.end_effector_dims, self.state_dim),
                 f"vision.end_effector_dims must be 3 distinct dims of the state (state_dim {self.state_dim}), "
-                f"got {dims}",
+                f"got {list(self.vision.end_effector_dims)}",
             )
         need(
             0.0 <= self.vision.position_teacher <= 1.0,

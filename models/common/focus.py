@@ -99,6 +99,12 @@ def valid_position_swap(position_swap, n_cameras: int | None) -> bool:
     return _valid_per_camera(position_swap, n_cameras, is_share)
 
 
+def valid_end_effector_dims(dims, state_dim: int) -> bool:
+    """`vision.end_effector_dims`: 3 distinct dims of a state of `state_dim` numbers (the gripper's xyz)."""
+    dims = list(dims)
+    return len(dims) == 3 and len(set(dims)) == 3 and all(isinstance(d, int) and 0 <= d < state_dim for d in dims)
+
+
 def camera_swaps(position_swap: float | Sequence[float], n_cameras: int) -> list[float]:
     """`vision.position_swap` as one share per camera (a number for every camera, or a list in `cameras` order)."""
     if not valid_position_swap(position_swap, n_cameras):
@@ -345,7 +351,7 @@ class WristRayHead(nn.Module):
         dims = list(end_effector_dims)
         if not 0 <= camera < n_cameras:
             raise ValueError(f"wrist_camera={camera} is not one of the {n_cameras} cameras")
-        if len(dims) != 3 or len(set(dims)) != 3 or not all(0 <= d < state_dim for d in dims):
+        if not valid_end_effector_dims(dims, state_dim):
             raise ValueError(
                 f"end_effector_dims={dims} must be 3 distinct dims of the state (dim {state_dim}): the wrist ray "
                 f"head reads where the gripper is (vision.position_state must be on)"
@@ -590,6 +596,7 @@ __all__ = [
     "true_slots",
     "soft_argmax",
     "swap_camera_inputs",
+    "valid_end_effector_dims",
     "valid_position_swap",
     "WristRayHead",
 ]
