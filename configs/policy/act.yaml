@@ -52,6 +52,9 @@ vision:
   # end_effector_dims: the state's dims of the gripper's xyz. null = off
   wrist_ray: null
   end_effector_dims: [0, 1, 2]
+  # how the ray and the head's estimate mix: gate (learnt through the mix's loss) | precision (each estimate's
+  # predicted error scale, learnt from its own error)
+  wrist_mix: gate
   weights: null  # resnet18: a local ImageNet file (.pth/.safetensors), `imagenet` (torchvision's cache), or random
   use_tsa: true
   tsa_temperature: 1.0

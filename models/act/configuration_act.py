@@ -14,6 +14,7 @@ from models.base import PolicyConfig
 from models.common.focus import (
     ENCODER_TOKENS,
     POSITION_INPUTS,
+    WRIST_MIXES,
     valid_end_effector_dims,
     valid_peak_window,
     valid_position_swap,
@@ -100,6 +101,10 @@ class VisionConfig:
     # before the field: off).
     wrist_ray: str | None = None
     end_effector_dims: list[int] = field(default_factory=lambda: [0, 1, 2])
+    # How the wrist ray and the position head's estimate mix: "gate" (a learnt gate, trained through the mixed
+    # estimate's loss) or "precision" (each estimate's predicted error scale, trained on its own error; the ray's
+    # weight is its share of the precisions). Checkpoints before the field: "gate".
+    wrist_mix: str = "gate"
 
 
 def _default_text() -> TextEncoderConfig:
@@ -240,6 +245,10 @@ class ActConfig(PolicyConfig):
                 f"vision.end_effector_dims must be 3 distinct dims of the state (state_dim {self.state_dim}), "
                 f"got {list(self.vision.end_effector_dims)}",
             )
+        need(
+            self.vision.wrist_mix in WRIST_MIXES,
+            f"vision.wrist_mix must be one of {list(WRIST_MIXES)}, got {self.vision.wrist_mix!r}",
+        )
         need(
             0.0 <= self.vision.position_teacher <= 1.0,
             f"vision.position_teacher must be in [0, 1], got {self.vision.position_teacher}",

@@ -132,6 +132,7 @@ class ActModel(nn.Module):
                 position_swap=c.vision.position_swap,
                 wrist_camera=None if c.vision.wrist_ray is None else list(c.cameras).index(c.vision.wrist_ray),
                 end_effector_dims=c.vision.end_effector_dims,
+                wrist_mix=c.vision.wrist_mix,
             )
         else:
             self.vision = VisionBackbone(

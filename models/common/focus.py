@@ -278,6 +278,8 @@ class FocusBackbone(nn.Module):
 
 # Object positions enter and leave the networks in units of this many metres (a tabletop spans a few of them).
 POSITION_SCALE = 0.1
+# vision.wrist_mix: how WristRayHead mixes its ray with the position head's estimate (see its docstring).
+WRIST_MIXES = ("gate", "precision")
 
 
 class PositionTokens(nn.Module):
@@ -335,7 +337,15 @@ class WristRayHead(nn.Module):
     far to move from the position head's estimate to this one. Both estimates are also trained on their own
     (`position_branches`; models.common.localization), so neither is left to the gate to teach; the wrist one from
     the camera input before any swap (a swapped wrist keypoint is on another sample's object: the gate, not the
-    ray, should learn from those)."""
+    ray, should learn from those).
+
+    mix="precision" (issue 25's next lever): the gate learnt through the mixed estimate's loss gave the ray a quarter
+    where it was twice as precise (5-15 cm from the target), likely because in training the mix reads the swapped
+    wrist input, so the ray it mixes is wrong on the swapped share and the gate learns to doubt it everywhere. Here the
+    same MLP instead predicts each estimate's Laplace scale per slot (log b, trained by the negative log-likelihood of
+    that estimate's own detached error: the head's as read, the ray's as seen), and the mix weights the ray by its
+    share of the precisions, b_head^2 / (b_head^2 + b_ray^2), detached, so that no loss but each estimate's own
+    error moves it. The weight is returned where the gate is (what eval.localisation records)."""
 
     def __init__(
         self,
@@ -346,9 +356,12 @@ class WristRayHead(nn.Module):
         state_dim: int,
         camera: int,
         end_effector_dims: Sequence[int],
+        mix: str = "gate",
     ):
         super().__init__()
         dims = list(end_effector_dims)
+        if mix not in WRIST_MIXES:
+            raise ValueError(f"mix={mix!r} must be one of {list(WRIST_MIXES)}")
         if not 0 <= camera < n_cameras:
             raise ValueError(f"wrist_camera={camera} is not one of the {n_cameras} cameras")
         if not valid_end_effector_dims(dims, state_dim):
@@ -356,14 +369,16 @@ class WristRayHead(nn.Module):
                 f"end_effector_dims={dims} must be 3 distinct dims of the state (dim {state_dim}): the wrist ray "
                 f"head reads where the gripper is (vision.position_state must be on)"
             )
-        self.camera, self.n_slots = camera, n_slots
+        self.camera, self.n_slots, self.mix = camera, n_slots, mix
+        precision = mix == "precision"
         self.register_buffer("ee_dims", torch.tensor(dims), persistent=False)
         self.ee_scale = nn.Parameter(torch.zeros(3))  # metres / POSITION_SCALE per normalised state unit
         # a (offset) and g (slope over the gripper's height) per slot and axis, from the wrist camera's geometry.
         self.ray = nn.Sequential(nn.Linear(heat_slots * 3, dim), nn.ReLU(), nn.Linear(dim, n_slots * 6))
-        self.gate = nn.Sequential(
-            nn.Linear(n_cameras * heat_slots + state_dim + n_slots * 3, dim), nn.ReLU(), nn.Linear(dim, n_slots)
-        )
+        # mix="precision" also reads the wrist camera's geometry as seen (where in the view the keypoint is) and
+        # gives two log-scales per slot (the head's, the ray's) instead of one gate.
+        gate_in = n_cameras * heat_slots + state_dim + n_slots * 3 + (heat_slots * 3 if precision else 0)
+        self.gate = nn.Sequential(nn.Linear(gate_in, dim), nn.ReLU(), nn.Linear(dim, n_slots * (2 if precision else 1)))
 
     def estimate(self, wrist_geometry: Tensor, ee: Tensor) -> Tensor:
         """(B, heat_slots * 3) wrist keypoints + visibilities, (B, 3) normalised end effector -> (B, K, 3) m."""
@@ -374,7 +389,7 @@ class WristRayHead(nn.Module):
 
     def forward(
         self, head: Tensor, geometry: Tensor, seen_geometry: Tensor, visible: Tensor, state: Tensor
-    ) -> tuple[Tensor, dict[str, Tensor], Tensor]:
+    ) -> dict[str, Any]:
         """head: (B, K, 3) m, the position head's estimate; geometry / seen_geometry: (n_cam, B, heat_slots * 3) the
         cameras' keypoints and visibilities as the heads read them (swapped in training) and as seen; visible:
         (n_cam, B, heat_slots); state (B, S) normalised. -> (mixed (B, K, 3) m, {"head", "wrist"} for their own
@@ -382,12 +397,23 @@ class WristRayHead(nn.Module):
         ee = state.float().index_select(1, self.ee_dims)
         ray = self.estimate(geometry[self.camera], ee)
         b = ee.shape[0]
+        seen = ray if seen_geometry is geometry else self.estimate(seen_geometry[self.camera], ee)
+        branches = {"head": head, "wrist": seen}
+        if self.mix == "precision":
+            # What the weight reads is what eval will see: the unswapped wrist input and its estimate.
+            disagree = ((seen - head) / POSITION_SCALE).detach().abs().reshape(b, -1)
+            wrist_seen = seen_geometry[self.camera].float()
+            scale_in = torch.cat([visible.permute(1, 0, 2).reshape(b, -1), state.float(), disagree, wrist_seen], -1)
+            log_scales = self.gate(scale_in).view(b, self.n_slots, 2)  # (head, ray) log Laplace scales
+            weight = torch.sigmoid(2 * (log_scales[..., 0] - log_scales[..., 1])).detach()
+            return {
+                "positions": head + weight[..., None] * (ray - head), "position_branches": branches,
+                "wrist_gate": weight, "position_log_scales": log_scales,
+            }  # fmt: skip
         disagree = ((ray - head) / POSITION_SCALE).detach().abs().reshape(b, -1)
         gate_in = torch.cat([visible.permute(1, 0, 2).reshape(b, -1), state.float(), disagree], dim=-1)
         gate = torch.sigmoid(self.gate(gate_in))
-        mixed = head + gate[..., None] * (ray - head)
-        seen = ray if seen_geometry is geometry else self.estimate(seen_geometry[self.camera], ee)
-        return mixed, {"head": head, "wrist": seen}, gate
+        return {"positions": head + gate[..., None] * (ray - head), "position_branches": branches, "wrist_gate": gate}
 
 
 class FocusEncoder(nn.Module):
@@ -422,6 +448,7 @@ class FocusEncoder(nn.Module):
         position_swap: float | Sequence[float] = 0.0,
         wrist_camera: int | None = None,
         end_effector_dims: Sequence[int] = (0, 1, 2),
+        wrist_mix: str = "gate",
     ):
         super().__init__()
         if tokens not in ENCODER_TOKENS or (tokens == "positions" and not position_tokens):
@@ -456,7 +483,7 @@ class FocusEncoder(nn.Module):
         self.wrist = None
         if wrist_camera is not None:
             self.wrist = WristRayHead(
-                dim_model, n_cameras, heat_slots, k, state_dim, wrist_camera, end_effector_dims
+                dim_model, n_cameras, heat_slots, k, state_dim, wrist_camera, end_effector_dims, wrist_mix
             )  # fmt: skip
         self.position_tokens = PositionTokens(dim_model) if position_tokens else None
         # Training only (LocalizationConfig.object_embedding_weight): the crop encoder and the slot's projection.
@@ -515,10 +542,8 @@ class FocusEncoder(nn.Module):
         positions = self.position_head(slots).view(b, k, 3).float() * POSITION_SCALE
         aux = {"focus": out, "positions": positions}
         if self.wrist is not None:
-            positions, aux["position_branches"], aux["wrist_gate"] = self.wrist(
-                positions, geometry, seen_geometry, visible.view(n_cam, b, -1), state
-            )
-            aux["positions"] = positions
+            aux.update(self.wrist(positions, geometry, seen_geometry, visible.view(n_cam, b, -1), state))
+            positions = aux["positions"]
         if self.slot_embedding is not None:
             # The target slot of every camera, averaged: the policy's own "which object" features.
             target = out["slot_features"][:, 0].view(n_cam, b, -1).mean(0)
@@ -598,5 +623,6 @@ __all__ = [
     "swap_camera_inputs",
     "valid_end_effector_dims",
     "valid_position_swap",
+    "WRIST_MIXES",
     "WristRayHead",
 ]

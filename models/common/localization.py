@@ -90,6 +90,23 @@ def position_loss(predicted: Tensor, target: Tensor, present: Tensor) -> Tensor:
     return (err * weight).sum() / weight.sum().clamp_min(1.0)
 
 
+# A predicted log-scale outside this range is clamped in the likelihood: below e^-5 (0.7 mm) no error is that
+# small, above e^2 (0.7 m) no estimate is that far; the clamp keeps one wild sample from blowing up the loss.
+LOG_SCALE_RANGE = (-5.0, 2.0)
+
+
+def position_scale_loss(log_scales: Tensor, estimates: Tensor, target: Tensor, present: Tensor) -> Tensor:
+    """The Laplace negative log-likelihood of each estimate's own error under its predicted scale, mean over present
+    slots and estimates: |e| / b + log b with |e| the mean absolute error over xyz in POSITION_SCALE units, detached
+    (the scales learn how far off each estimate is; they never move the estimates). log_scales (B, K, E), estimates
+    (B, K, E, 3) m, target (B, K, 3) m, present (B, K). Minimised at b = |e|: the scales are the expected errors."""
+    err = (estimates.detach().float() - target.float()[:, :, None]).abs().mean(-1) / POSITION_SCALE  # (B, K, E)
+    log_b = log_scales.float().clamp(*LOG_SCALE_RANGE)
+    nll = err * torch.exp(-log_b) + log_b
+    weight = present.float()[..., None].expand_as(nll)
+    return (nll * weight).sum() / weight.sum().clamp_min(1.0)
+
+
 def mask_targets(masks: Tensor, cells: tuple[int, int]) -> tuple[Tensor, Tensor, Tensor]:
     """Relevant-object masks (N, K, H, W) {0, 1} -> per slot the target distribution over the (h, w) heat-map cells
     (the fraction of each cell the object covers, normalised), its centroid (N, K, 2) in [-1, 1] keypoint coordinates
@@ -211,6 +228,14 @@ def localization_terms(
             branch_l1 = position_loss(branch, batch[FOCUS_POSITIONS].to(device), batch[FOCUS_PRESENT].to(device))
             loss = loss + cfg.position_weight * branch_l1
             metrics[f"loc_pos_{name}"] = branch_l1.item()
+        if "position_log_scales" in aux:  # vision.wrist_mix=precision: each estimate's predicted error scale
+            names = ("head", "wrist")
+            branches = torch.stack([aux["position_branches"][name] for name in names], dim=2)  # (B, K, 2, 3)
+            nll = position_scale_loss(
+                aux["position_log_scales"], branches, batch[FOCUS_POSITIONS].to(device), batch[FOCUS_PRESENT].to(device)
+            )
+            loss = loss + cfg.position_weight * nll
+            metrics["loc_pos_nll"] = nll.item()
         if "wrist_gate" in aux:
             metrics["wrist_gate"] = aux["wrist_gate"].float().mean().item()
     if cfg.object_embedding_weight > 0 and "slot_embedding" in aux and FOCUS_OBJECT_CROP in batch:
