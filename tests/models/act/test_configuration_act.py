@@ -66,6 +66,10 @@ def test_defaults_are_the_paper_setting_and_round_trip_through_json():
             {"state_dim": 4, "vision": {**RAY, "wrist_ray": "top", "end_effector_dims": [0, 1, 4]}},
             "vision.end_effector_dims must be 3 distinct dims of the state (state_dim 4), got [0, 1, 4]",
         ),
+        (
+            {"cameras": ["top", "wrist"], "vision": {**RAY, "wrist_ray": "wrist", "wrist_mix": "average"}},
+            "vision.wrist_mix must be one of ['gate', 'precision'], got 'average'",
+        ),
     ],
 )
 def test_invalid_values_raise_naming_them(overrides, message):

@@ -179,15 +179,18 @@ def test_focus_act_trains_its_localisation_and_the_position_teacher_needs_positi
     assert out["action"].shape == (4, 8, 3)
 
 
-def test_a_wrist_ray_focus_act_trains_both_estimates_and_predicts_from_pixels(make_config, make_episodes):
+@pytest.mark.parametrize("mix", ["gate", "precision"])
+def test_a_wrist_ray_focus_act_trains_both_estimates_and_predicts_from_pixels(make_config, make_episodes, mix):
     episodes = make_episodes(cameras=("top", "wrist"))
     focus = {"backbone": "focus", "channels": 16, "map_pool": 4, "position_state": True, "wrist_ray": "wrist"}
     policy = _policy(
-        make_config, episodes, cameras=["top", "wrist"], vision=focus, localization={"enabled": True}
-    ).train()
-    assert policy.model.vision.wrist.camera == 1
+        make_config, episodes, cameras=["top", "wrist"], vision={**focus, "wrist_mix": mix},
+        localization={"enabled": True},
+    ).train()  # fmt: skip
+    assert policy.model.vision.wrist.camera == 1 and policy.model.vision.wrist.mix == mix
     loss, metrics = policy(episodes.focus_batch(FRAMES, seed=0), step=0)
     assert {"loc_pos", "loc_pos_head", "loc_pos_wrist", "wrist_gate"} <= set(metrics)
+    assert ("loc_pos_nll" in metrics) == (mix == "precision")
     loss.backward()
     wrist = policy.model.vision.wrist
     assert wrist.ray[0].weight.grad.abs().sum() > 0 and wrist.gate[0].weight.grad.abs().sum() > 0

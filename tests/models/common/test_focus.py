@@ -320,3 +320,66 @@ def test_a_wrist_ray_encoder_mixes_two_estimates_each_trained_on_its_own():
     assert loss.item() == pytest.approx(expected, rel=1e-5)
     with pytest.raises(ValueError, match="end_effector_dims"):
         FocusEncoder(**{**kw, "state_dim": 0})
+
+
+def test_a_precision_mixed_wrist_ray_weighs_each_estimate_by_its_predicted_scale_and_reads_the_unswapped_input():
+    from models.common.localization import LocalizationConfig, localization_terms
+
+    torch.manual_seed(0)
+    images, cond = [torch.randn(4, 3, 48, 64) for _ in range(2)], torch.randn(4, 16)
+    state = torch.randn(4, 4)
+    kw = dict(dim_model=32, cond_dim=16, n_cameras=2, channels=16, map_pool=4, state_dim=4, wrist_camera=1)
+    plain = FocusEncoder(**kw, wrist_mix="precision").train()
+    swapping = FocusEncoder(**kw, wrist_mix="precision", position_swap=[0.0, 1.0]).train()
+    swapping.load_state_dict(plain.state_dict())
+    a, b = plain(images, cond, state=state)[2], swapping(images, cond, state=state)[2]
+    log_b = b["position_log_scales"]
+    assert log_b.shape == (4, K, 2)
+    # The ray's weight is its share of the two precisions, b_head^2 / (b_head^2 + b_ray^2) ...
+    share = log_b[..., 0].exp() ** 2 / (log_b[..., 0].exp() ** 2 + log_b[..., 1].exp() ** 2)
+    torch.testing.assert_close(b["wrist_gate"], share.detach())
+    # ... and the ray it trusts is the one from the wrist input as seen; a swapped wrist input moves the mix.
+    torch.testing.assert_close(a["position_branches"]["wrist"], b["position_branches"]["wrist"])
+    assert not torch.allclose(a["positions"], b["positions"])
+    # The mixed estimate's loss never reaches the scales (the weight is detached): only their likelihood does.
+    head, wrist = b["position_branches"]["head"], b["position_branches"]["wrist"]
+    b["positions"].sum().backward(retain_graph=True)
+    assert swapping.wrist.gate[0].weight.grad is None or swapping.wrist.gate[0].weight.grad.abs().sum() == 0
+    assert head.requires_grad and wrist.requires_grad
+    batch = {"focus.positions": torch.rand(4, K, 3) * 0.1, "focus.present": torch.ones(4, K)}
+    loss, metrics = localization_terms(LocalizationConfig(weight=0.0), batch, b, ["top", "wrist"], "cpu")
+    assert {"loc_pos", "loc_pos_head", "loc_pos_wrist", "loc_pos_nll", "wrist_gate"} <= set(metrics)
+    expected = sum(metrics[k] for k in ("loc_pos", "loc_pos_head", "loc_pos_wrist", "loc_pos_nll"))
+    assert loss.item() == pytest.approx(expected, rel=1e-5)
+    swapping.zero_grad()
+    loss.backward()
+    assert swapping.wrist.gate[0].weight.grad.abs().sum() > 0
+    with pytest.raises(ValueError, match="mix="):
+        FocusEncoder(**kw, wrist_mix="average")
+
+
+def test_the_scale_likelihood_learns_each_estimate_s_own_error_and_never_moves_the_estimates():
+    from models.common.focus import POSITION_SCALE
+    from models.common.localization import position_scale_loss
+
+    torch.manual_seed(0)
+    n = 256
+    target = torch.rand(n, K, 3) * 0.1
+    # Two estimates: one 0.5 cm off on every axis, one 3 cm off; the scales should learn those errors.
+    estimates = torch.stack([target + 0.005, target - 0.03], dim=2).requires_grad_(True)
+    present = torch.ones(n, K)
+    present[:, -1] = 0  # an absent slot contributes nothing
+    log_scales = torch.zeros(1, K, 2, requires_grad=True)
+    opt = torch.optim.Adam([log_scales], lr=0.05)
+    for _ in range(400):
+        loss = position_scale_loss(log_scales.expand(n, -1, -1), estimates, target, present)
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    learnt = log_scales.detach().exp()[0, :-1] * POSITION_SCALE  # m
+    torch.testing.assert_close(learnt[:, 0], torch.full((K - 1,), 0.005), rtol=0.05, atol=0)
+    torch.testing.assert_close(learnt[:, 1], torch.full((K - 1,), 0.03), rtol=0.05, atol=0)
+    assert estimates.grad is None
+    # The precision share then gives the precise estimate the weight: 0.03^2 / (0.005^2 + 0.03^2) ~ 0.97.
+    share = learnt[:, 1] ** 2 / (learnt[:, 0] ** 2 + learnt[:, 1] ** 2)
+    assert (share > 0.95).all()
