@@ -392,28 +392,30 @@ class WristRayHead(nn.Module):
     ) -> dict[str, Any]:
         """head: (B, K, 3) m, the position head's estimate; geometry / seen_geometry: (n_cam, B, heat_slots * 3) the
         cameras' keypoints and visibilities as the heads read them (swapped in training) and as seen; visible:
-        (n_cam, B, heat_slots); state (B, S) normalised. -> (mixed (B, K, 3) m, {"head", "wrist"} for their own
-        losses, gate (B, K))."""
+        (n_cam, B, heat_slots); state (B, S) normalised. -> the encoder's aux entries: "positions" (B, K, 3) m mixed,
+        "position_branches" {"head", "wrist"} for their own losses, "wrist_gate" (B, K) the ray's weight, and with
+        mix="precision" "position_log_scales" (B, K, 2) (head, ray) for their likelihood."""
         ee = state.float().index_select(1, self.ee_dims)
         ray = self.estimate(geometry[self.camera], ee)
         b = ee.shape[0]
         seen = ray if seen_geometry is geometry else self.estimate(seen_geometry[self.camera], ee)
-        branches = {"head": head, "wrist": seen}
-        if self.mix == "precision":
-            # What the weight reads is what eval will see: the unswapped wrist input and its estimate.
-            disagree = ((seen - head) / POSITION_SCALE).detach().abs().reshape(b, -1)
-            wrist_seen = seen_geometry[self.camera].float()
-            scale_in = torch.cat([visible.permute(1, 0, 2).reshape(b, -1), state.float(), disagree, wrist_seen], -1)
-            log_scales = self.gate(scale_in).view(b, self.n_slots, 2)  # (head, ray) log Laplace scales
+        precision = self.mix == "precision"
+        # The precision weights read what evaluation will see: the unswapped wrist input and its estimate.
+        disagree = (((seen if precision else ray) - head) / POSITION_SCALE).detach().abs().reshape(b, -1)
+        parts = [visible.permute(1, 0, 2).reshape(b, -1), state.float(), disagree]
+        if precision:
+            parts.append(seen_geometry[self.camera].float())
+        out = self.gate(torch.cat(parts, dim=-1))
+        if precision:
+            log_scales = out.view(b, self.n_slots, 2)  # (head, ray) log Laplace scales
             weight = torch.sigmoid(2 * (log_scales[..., 0] - log_scales[..., 1])).detach()
-            return {
-                "positions": head + weight[..., None] * (ray - head), "position_branches": branches,
-                "wrist_gate": weight, "position_log_scales": log_scales,
-            }  # fmt: skip
-        disagree = ((ray - head) / POSITION_SCALE).detach().abs().reshape(b, -1)
-        gate_in = torch.cat([visible.permute(1, 0, 2).reshape(b, -1), state.float(), disagree], dim=-1)
-        gate = torch.sigmoid(self.gate(gate_in))
-        return {"positions": head + gate[..., None] * (ray - head), "position_branches": branches, "wrist_gate": gate}
+        else:
+            weight = torch.sigmoid(out)
+        aux = {"positions": head + weight[..., None] * (ray - head), "position_branches": {"head": head, "wrist": seen}}
+        aux["wrist_gate"] = weight
+        if precision:
+            aux["position_log_scales"] = log_scales
+        return aux
 
 
 class FocusEncoder(nn.Module):

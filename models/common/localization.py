@@ -219,21 +219,19 @@ def localization_terms(
         loc, metrics = _slot_loss(aux["focus"], batch, mask_keys, cameras, device)
         loss = loss + cfg.weight * loc
     if cfg.position_weight > 0 and FOCUS_POSITIONS in batch and FOCUS_PRESENT in batch:
-        pos_l1 = position_loss(aux["positions"], batch[FOCUS_POSITIONS].to(device), batch[FOCUS_PRESENT].to(device))
+        target, present = batch[FOCUS_POSITIONS].to(device), batch[FOCUS_PRESENT].to(device)
+        pos_l1 = position_loss(aux["positions"], target, present)
         loss = loss + cfg.position_weight * pos_l1
         metrics["loc_pos"] = pos_l1.item()
         # vision.wrist_ray: the position head's and the wrist ray's own estimates learn the positions too, each on
         # its own, so the gate that mixes them chooses between two trained estimates (models.common.focus.WristRayHead)
         for name, branch in aux.get("position_branches", {}).items():
-            branch_l1 = position_loss(branch, batch[FOCUS_POSITIONS].to(device), batch[FOCUS_PRESENT].to(device))
+            branch_l1 = position_loss(branch, target, present)
             loss = loss + cfg.position_weight * branch_l1
             metrics[f"loc_pos_{name}"] = branch_l1.item()
         if "position_log_scales" in aux:  # vision.wrist_mix=precision: each estimate's predicted error scale
-            names = ("head", "wrist")
-            branches = torch.stack([aux["position_branches"][name] for name in names], dim=2)  # (B, K, 2, 3)
-            nll = position_scale_loss(
-                aux["position_log_scales"], branches, batch[FOCUS_POSITIONS].to(device), batch[FOCUS_PRESENT].to(device)
-            )
+            branches = torch.stack([aux["position_branches"][name] for name in ("head", "wrist")], dim=2)  # (B,K,2,3)
+            nll = position_scale_loss(aux["position_log_scales"], branches, target, present)
             loss = loss + cfg.position_weight * nll
             metrics["loc_pos_nll"] = nll.item()
         if "wrist_gate" in aux:
