@@ -63,6 +63,8 @@ class FocusProbe:
                 name: value.detach().float().cpu().numpy()[0] for name, value in aux["position_branches"].items()
             }
             self.latest["gate"] = aux["wrist_gate"].detach().float().cpu().numpy()[0]  # (K,)
+            if "lift_gate" in aux:  # vision.table_lift: the third estimate's weight
+                self.latest["lift_gate"] = aux["lift_gate"].detach().float().cpu().numpy()[0]
 
     def take(self) -> dict[str, np.ndarray] | None:
         out, self.latest = self.latest, None
@@ -138,6 +140,8 @@ def localisation_record(
         # vision.wrist_ray: each estimate's own error (cm per slot) and the gate's weight on the wrist ray's.
         record["branch_cm"] = {name: slot_cm(estimate) for name, estimate in focus["branches"].items()}
         record["gate"] = [float(g) for g in focus["gate"]]
+        if "lift_gate" in focus:
+            record["lift_gate"] = [float(g) for g in focus["lift_gate"]]
     return record
 
 

@@ -55,6 +55,9 @@ vision:
   # how the ray and the head's estimate mix: gate (learnt through the mix's loss) | precision (each estimate's
   # predicted error scale, learnt from its own error)
   wrist_mix: gate
+  # with wrist_ray and the gate: a fixed camera (e.g. top) whose keypoint of each slot alone gives a third estimate,
+  # as a point on the table seen from a fixed camera (a learnt homography, no calibration). null = off
+  table_lift: null
   weights: null  # resnet18: a local ImageNet file (.pth/.safetensors), `imagenet` (torchvision's cache), or random
   use_tsa: true
   tsa_temperature: 1.0

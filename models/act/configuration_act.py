@@ -105,6 +105,11 @@ class VisionConfig:
     # estimate's loss) or "precision" (each estimate's predicted error scale, trained on its own error; the ray's
     # weight is its share of the precisions). Checkpoints before the field: "gate".
     wrist_mix: str = "gate"
+    # Focus only, with wrist_ray and wrist_mix=gate: a camera that stays fixed (one of `cameras`, not the wrist ray's)
+    # whose keypoint of each slot alone gives a third 3-D estimate, as a point on the table seen by a fixed camera
+    # has, mixed in by the same gate (issue 25; models.common.focus.TableLift). None = off (checkpoints before the
+    # field: off).
+    table_lift: str | None = None
 
 
 def _default_text() -> TextEncoderConfig:
@@ -244,6 +249,18 @@ class ActConfig(PolicyConfig):
                 valid_end_effector_dims(self.vision.end_effector_dims, self.state_dim),
                 f"vision.end_effector_dims must be 3 distinct dims of the state (state_dim {self.state_dim}), "
                 f"got {list(self.vision.end_effector_dims)}",
+            )
+        lift = self.vision.table_lift
+        if lift is not None:
+            need(
+                ray is not None and self.vision.wrist_mix == "gate" and lift != ray,
+                f"vision.table_lift is a third estimate of the wrist ray's gate: it needs vision.wrist_ray set to "
+                f"another camera and vision.wrist_mix=gate, got table_lift={lift!r}, wrist_ray={ray!r}, "
+                f"wrist_mix={self.vision.wrist_mix!r}",
+            )
+            need(
+                not self.cameras or lift in self.cameras,
+                f"vision.table_lift={lift!r} must name one of the cameras {list(self.cameras)}",
             )
         need(
             self.vision.wrist_mix in WRIST_MIXES,

@@ -133,6 +133,7 @@ class ActModel(nn.Module):
                 wrist_camera=None if c.vision.wrist_ray is None else list(c.cameras).index(c.vision.wrist_ray),
                 end_effector_dims=c.vision.end_effector_dims,
                 wrist_mix=c.vision.wrist_mix,
+                lift_camera=None if c.vision.table_lift is None else list(c.cameras).index(c.vision.table_lift),
             )
         else:
             self.vision = VisionBackbone(

@@ -317,6 +317,35 @@ class ObjectEmbedding(nn.Module):
         return F.normalize(self.proj(self.net(crops).mean((2, 3))), dim=-1)
 
 
+class TableLift(nn.Module):
+    """Each object slot's 3-D position from one fixed camera's keypoint of that slot alone (`vision.table_lift`,
+    issue 25).
+
+    Why: the grasp calls of the wrist-ray cells had the top camera's target keypoint 0.5-0.8 px from the mask
+    centroid and the position head's estimate 3-12 cm off. A fixed camera maps a point resting on the table to the
+    table by a homography (about 0.5 cm per top-camera pixel here), a function of the one keypoint: an MLP of the slot's
+    (x, y, visibility) plus which slot it is cannot read the layout, the state or the pixels' appearance, so its error
+    on a new layout is its error on a training one (the position head reads every slot token and overfits the
+    layouts: its held-out loss was twice its training one). It is wrong where the object is off the table (carried:
+    the keypoint's ray meets it above the table) and when the camera is moved (the `camera` preset); the gate that
+    mixes it reads the state, the visibilities and its disagreement with the other estimates, to learn where."""
+
+    def __init__(self, dim: int, heat_slots: int, n_slots: int, camera: int):
+        super().__init__()
+        self.camera, self.heat_slots, self.n_slots = camera, heat_slots, n_slots
+        self.register_buffer("slot_ids", torch.eye(n_slots), persistent=False)
+        self.mlp = nn.Sequential(
+            nn.Linear(3 + n_slots, dim), nn.ReLU(), nn.Linear(dim, dim), nn.ReLU(), nn.Linear(dim, 3)
+        )  # fmt: skip
+
+    def forward(self, geometry: Tensor) -> Tensor:
+        """geometry: (B, heat_slots * 3) the camera's keypoints + visibilities -> (B, K, 3) m."""
+        b = geometry.shape[0]
+        own = geometry.float().view(b, self.heat_slots, 3)[:, : self.n_slots]
+        ids = self.slot_ids.to(own.dtype).expand(b, -1, -1)
+        return self.mlp(torch.cat([own, ids], dim=-1)) * POSITION_SCALE
+
+
 class WristRayHead(nn.Module):
     """The 3-D position of every object slot from a camera that rides on the gripper, in the form its geometry has,
     mixed with the position head's estimate by a learnt gate (`vision.wrist_ray`, issue 25).
@@ -345,7 +374,11 @@ class WristRayHead(nn.Module):
     same MLP instead predicts each estimate's Laplace scale per slot (log b, trained by the negative log-likelihood of
     that estimate's own detached error: the head's as read, the ray's as seen), and the mix weights the ray by its
     share of the precisions, b_head^2 / (b_head^2 + b_ray^2), detached, so that no loss but each estimate's own
-    error moves it. The weight is returned where the gate is (what eval.localisation records)."""
+    error moves it. The weight is returned where the gate is (what eval.localisation records).
+
+    lift_camera (`vision.table_lift`, gate mix only): a third estimate, TableLift's, from that fixed camera. The gate
+    then gives per slot logits for the ray and the lift against a fixed 0 for the head, mixed by their softmax (with
+    the ray alone that softmax is the sigmoid above: the same parameters, the same estimate)."""
 
     def __init__(
         self,
@@ -357,11 +390,17 @@ class WristRayHead(nn.Module):
         camera: int,
         end_effector_dims: Sequence[int],
         mix: str = "gate",
+        lift_camera: int | None = None,
     ):
         super().__init__()
         dims = list(end_effector_dims)
         if mix not in WRIST_MIXES:
             raise ValueError(f"mix={mix!r} must be one of {list(WRIST_MIXES)}")
+        if lift_camera is not None and (mix != "gate" or not 0 <= lift_camera < n_cameras or lift_camera == camera):
+            raise ValueError(
+                f"table_lift camera {lift_camera} must be one of the {n_cameras} cameras other than the wrist "
+                f"camera {camera}, with mix='gate' (got {mix!r})"
+            )
         if not 0 <= camera < n_cameras:
             raise ValueError(f"wrist_camera={camera} is not one of the {n_cameras} cameras")
         if not valid_end_effector_dims(dims, state_dim):
@@ -377,8 +416,11 @@ class WristRayHead(nn.Module):
         self.ray = nn.Sequential(nn.Linear(heat_slots * 3, dim), nn.ReLU(), nn.Linear(dim, n_slots * 6))
         # mix="precision" also reads the wrist camera's geometry as seen (where in the view the keypoint is) and
         # gives two log-scales per slot (the head's, the ray's) instead of one gate.
-        gate_in = n_cameras * heat_slots + state_dim + n_slots * 3 + (heat_slots * 3 if precision else 0)
-        self.gate = nn.Sequential(nn.Linear(gate_in, dim), nn.ReLU(), nn.Linear(dim, n_slots * (2 if precision else 1)))
+        self.lift = None if lift_camera is None else TableLift(dim, heat_slots, n_slots, lift_camera)
+        lifted = self.lift is not None
+        gate_in = n_cameras * heat_slots + state_dim + n_slots * 3 * (1 + lifted) + (heat_slots * 3 if precision else 0)
+        gate_out = n_slots * (2 if precision or lifted else 1)
+        self.gate = nn.Sequential(nn.Linear(gate_in, dim), nn.ReLU(), nn.Linear(dim, gate_out))
 
     def estimate(self, wrist_geometry: Tensor, ee: Tensor) -> Tensor:
         """(B, heat_slots * 3) wrist keypoints + visibilities, (B, 3) normalised end effector -> (B, K, 3) m."""
@@ -394,7 +436,8 @@ class WristRayHead(nn.Module):
         cameras' keypoints and visibilities as the heads read them (swapped in training) and as seen; visible:
         (n_cam, B, heat_slots); state (B, S) normalised. -> the encoder's aux entries: "positions" (B, K, 3) m mixed,
         "position_branches" {"head", "wrist"} for their own losses, "wrist_gate" (B, K) the ray's weight, and with
-        mix="precision" "position_log_scales" (B, K, 2) (head, ray) for their likelihood."""
+        mix="precision" "position_log_scales" (B, K, 2) (head, ray) for their likelihood; with lift_camera also the
+        branch "lift" and "lift_gate" (B, K) the lift's weight."""
         ee = state.float().index_select(1, self.ee_dims)
         ray = self.estimate(geometry[self.camera], ee)
         b = ee.shape[0]
@@ -403,15 +446,29 @@ class WristRayHead(nn.Module):
         # The precision weights read what evaluation will see: the unswapped wrist input and its estimate.
         disagree = (((seen if precision else ray) - head) / POSITION_SCALE).detach().abs().reshape(b, -1)
         parts = [visible.permute(1, 0, 2).reshape(b, -1), state.float(), disagree]
+        branches = {"head": head, "wrist": seen}
+        if self.lift is not None:
+            lift = self.lift(geometry[self.lift.camera])
+            parts.append(((lift - head) / POSITION_SCALE).detach().abs().reshape(b, -1))
+            lifted = lift if seen_geometry is geometry else self.lift(seen_geometry[self.lift.camera])
+            branches["lift"] = lifted
         if precision:
             parts.append(seen_geometry[self.camera].float())
         out = self.gate(torch.cat(parts, dim=-1))
-        if precision:
+        aux: dict[str, Any] = {"position_branches": branches}
+        if self.lift is not None:
+            # Softmax over (head, ray, lift) with the head's logit fixed at 0.
+            logits = torch.cat([out.new_zeros(b, self.n_slots, 1), out.view(b, self.n_slots, 2)], dim=-1)
+            weights = torch.softmax(logits.float(), dim=-1)
+            weight, aux["lift_gate"] = weights[..., 1], weights[..., 2]
+            aux["positions"] = head + weight[..., None] * (ray - head) + weights[..., 2:] * (lift - head)
+        elif precision:
             log_scales = out.view(b, self.n_slots, 2)  # (head, ray) log Laplace scales
             weight = torch.sigmoid(2 * (log_scales[..., 0] - log_scales[..., 1])).detach()
         else:
             weight = torch.sigmoid(out)
-        aux = {"positions": head + weight[..., None] * (ray - head), "position_branches": {"head": head, "wrist": seen}}
+        if "positions" not in aux:
+            aux["positions"] = head + weight[..., None] * (ray - head)
         aux["wrist_gate"] = weight
         if precision:
             aux["position_log_scales"] = log_scales
@@ -451,6 +508,7 @@ class FocusEncoder(nn.Module):
         wrist_camera: int | None = None,
         end_effector_dims: Sequence[int] = (0, 1, 2),
         wrist_mix: str = "gate",
+        lift_camera: int | None = None,
     ):
         super().__init__()
         if tokens not in ENCODER_TOKENS or (tokens == "positions" and not position_tokens):
@@ -485,8 +543,10 @@ class FocusEncoder(nn.Module):
         self.wrist = None
         if wrist_camera is not None:
             self.wrist = WristRayHead(
-                dim_model, n_cameras, heat_slots, k, state_dim, wrist_camera, end_effector_dims, wrist_mix
+                dim_model, n_cameras, heat_slots, k, state_dim, wrist_camera, end_effector_dims, wrist_mix, lift_camera
             )  # fmt: skip
+        elif lift_camera is not None:
+            raise ValueError("table_lift is a third estimate of the wrist ray's gate: it needs wrist_camera")
         self.position_tokens = PositionTokens(dim_model) if position_tokens else None
         # Training only (LocalizationConfig.object_embedding_weight): the crop encoder and the slot's projection.
         self.object_embedding = ObjectEmbedding(dim_model, channels) if object_embedding else None
