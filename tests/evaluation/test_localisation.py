@@ -63,6 +63,15 @@ def test_a_record_measures_pixels_against_the_mask_centroid_and_cm_against_the_p
     assert branched["branch_cm"]["wrist"][0] == pytest.approx(1.0, abs=1e-4)
     assert branched["branch_cm"]["wrist"][1] is None
     assert branched["gate"] == [0.25, 0.5] and branched["cm"] == record["cm"]
+    assert "lift_gate" not in branched
+    # vision.table_lift: a third estimate and its weight.
+    lift = {"head": head, "wrist": wrist, "lift": head + np.float32([0.0, 0.0, 0.02])}
+    lifted = localisation_record(
+        {**mixed, "branches": lift, "lift_gate": np.array([0.5, 0.1], np.float32)}, masks, positions, (3, 0),
+        ["top", "wrist"],
+    )  # fmt: skip
+    assert lifted["branch_cm"]["lift"][0] == pytest.approx(np.hypot(3.0, 2.0), abs=1e-4)
+    assert lifted["lift_gate"] == pytest.approx([0.5, 0.1])
 
 
 def test_the_tail_says_whether_a_miss_picked_another_object_and_how_close_the_gripper_was():

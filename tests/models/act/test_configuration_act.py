@@ -70,6 +70,24 @@ def test_defaults_are_the_paper_setting_and_round_trip_through_json():
             {"cameras": ["top", "wrist"], "vision": {**RAY, "wrist_ray": "wrist", "wrist_mix": "average"}},
             "vision.wrist_mix must be one of ['gate', 'precision'], got 'average'",
         ),
+        (
+            {"cameras": ["top", "wrist"], "vision": {**RAY, "table_lift": "top"}},
+            "vision.table_lift is a third estimate of the wrist ray's gate: it needs vision.wrist_ray set to another "
+            "camera and vision.wrist_mix=gate, got table_lift='top', wrist_ray=None, wrist_mix='gate'",
+        ),
+        (
+            {"cameras": ["top", "wrist"], "vision": {**RAY, "wrist_ray": "wrist", "table_lift": "wrist"}},
+            "it needs vision.wrist_ray set to another camera",
+        ),
+        (
+            {"cameras": ["top", "wrist"], "vision": {**RAY, "wrist_ray": "wrist", "wrist_mix": "precision",
+                                                     "table_lift": "top"}},
+            "and vision.wrist_mix=gate, got table_lift='top', wrist_ray='wrist', wrist_mix='precision'",
+        ),
+        (
+            {"cameras": ["top", "wrist"], "vision": {**RAY, "wrist_ray": "wrist", "table_lift": "side"}},
+            "vision.table_lift='side' must name one of the cameras ['top', 'wrist']",
+        ),
     ],
 )
 def test_invalid_values_raise_naming_them(overrides, message):

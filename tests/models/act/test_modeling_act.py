@@ -179,22 +179,25 @@ def test_focus_act_trains_its_localisation_and_the_position_teacher_needs_positi
     assert out["action"].shape == (4, 8, 3)
 
 
-@pytest.mark.parametrize("mix", ["gate", "precision"])
-def test_a_wrist_ray_focus_act_trains_both_estimates_and_predicts_from_pixels(make_config, make_episodes, mix):
+@pytest.mark.parametrize(("mix", "lift"), [("gate", None), ("precision", None), ("gate", "top")])
+def test_a_wrist_ray_focus_act_trains_both_estimates_and_predicts_from_pixels(make_config, make_episodes, mix, lift):
     episodes = make_episodes(cameras=("top", "wrist"))
     focus = {"backbone": "focus", "channels": 16, "map_pool": 4, "position_state": True, "wrist_ray": "wrist"}
     policy = _policy(
-        make_config, episodes, cameras=["top", "wrist"], vision={**focus, "wrist_mix": mix},
+        make_config, episodes, cameras=["top", "wrist"], vision={**focus, "wrist_mix": mix, "table_lift": lift},
         localization={"enabled": True},
     ).train()  # fmt: skip
     assert policy.model.vision.wrist.camera == 1 and policy.model.vision.wrist.mix == mix
     loss, metrics = policy(episodes.focus_batch(FRAMES, seed=0), step=0)
     assert {"loc_pos", "loc_pos_head", "loc_pos_wrist", "wrist_gate"} <= set(metrics)
     assert ("loc_pos_nll" in metrics) == (mix == "precision")
+    assert ("loc_pos_lift" in metrics) == ("lift_gate" in metrics) == (lift is not None)
     loss.backward()
     wrist = policy.model.vision.wrist
     assert wrist.ray[0].weight.grad.abs().sum() > 0 and wrist.gate[0].weight.grad.abs().sum() > 0
     assert wrist.ee_scale.grad.abs().sum() > 0
+    if lift is not None:  # the top camera (cameras[0]) feeds the lift
+        assert wrist.lift.camera == 0 and wrist.lift.mlp[0].weight.grad.abs().sum() > 0
     policy.eval()
     out = policy.predict_action_chunk(episodes.batch(FRAMES, seed=0))
     assert out["action"].shape == (4, 8, 3)

@@ -322,6 +322,95 @@ def test_a_wrist_ray_encoder_mixes_two_estimates_each_trained_on_its_own():
         FocusEncoder(**{**kw, "state_dim": 0})
 
 
+def test_the_table_lift_reads_each_slot_s_own_keypoint_alone_and_learns_a_fixed_camera_s_homography():
+    """vision.table_lift: a pinhole camera looking down at the table at an angle maps a resting object's position to
+    its keypoint; the lift inverts that (to < 5 mm on held-out points) from the one keypoint of the slot, and no other
+    slot's keypoint (nor the gripper slot's) moves its estimate."""
+    from models.common.focus import TableLift
+
+    torch.manual_seed(0)
+    lift = TableLift(64, heat_slots=K + 1, n_slots=K, camera=0)
+    geometry = torch.rand(5, (K + 1) * 3)
+    moved = geometry.clone()
+    moved[:, 3:] = torch.rand(5, K * 3)  # every slot but the first, the gripper slot included
+    torch.testing.assert_close(lift(geometry)[:, 0], lift(moved)[:, 0])
+    assert not torch.allclose(lift(geometry)[:, 1], lift(moved)[:, 1])
+
+    # The tabletop's top camera: 0.5 m up and 0.3 m back, looking at the table's centre, 45 degrees fovy, 4:3.
+    eye, centre = torch.tensor([0.0, -0.3, 0.5]), torch.tensor([0.0, 0.015, 0.0])
+    forward = (centre - eye) / (centre - eye).norm()
+    right = torch.linalg.cross(forward, torch.tensor([0.0, 0.0, 1.0]))
+    right = right / right.norm()
+    down = torch.linalg.cross(forward, right)
+    half_y = torch.tan(torch.tensor(45.0 / 2).deg2rad())
+
+    def keypoints(xy: torch.Tensor) -> torch.Tensor:  # (n, 2) on the table -> (n, 2) in [-1, 1]
+        ray = torch.cat([xy, torch.zeros(len(xy), 1)], 1) - eye
+        depth = ray @ forward
+        return torch.stack([(ray @ right) / depth / (half_y * 4 / 3), (ray @ down) / depth / half_y], 1)
+
+    def sample(n: int) -> tuple[torch.Tensor, torch.Tensor]:
+        xy = torch.rand(n, K, 2) * torch.tensor([0.5, 0.4]) - torch.tensor([0.25, 0.2])
+        kp = keypoints(xy.reshape(-1, 2)).view(n, K, 2)
+        geom = torch.cat([kp, torch.ones(n, K, 1)], -1)
+        geom = torch.cat([geom, torch.rand(n, 1, 3)], 1).reshape(n, -1)  # the gripper slot: noise
+        heights = torch.tensor([0.02, 0.035])  # each slot's own resting height
+        return geom, torch.cat([xy, heights.expand(n, K)[..., None]], -1)
+
+    assert keypoints(torch.tensor([[0.25, 0.2], [-0.25, -0.2]])).abs().max() <= 1.0  # the table's corners in view
+    train, truth = sample(2048)
+    opt = torch.optim.Adam(lift.parameters(), lr=3e-3)
+    for _ in range(800):
+        loss = (lift(train) - truth).abs().mean()
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    held, held_truth = sample(256)
+    error = (lift(held) - held_truth).norm(dim=-1)
+    assert error.median().item() < 0.005, error.median().item()  # m
+
+
+def test_a_wrist_ray_encoder_with_the_table_lift_mixes_three_estimates_by_one_softmax():
+    from models.common.localization import LocalizationConfig, localization_terms
+
+    torch.manual_seed(0)
+    images, cond = [torch.randn(4, 3, 48, 64) for _ in range(2)], torch.randn(4, 16)
+    state = torch.randn(4, 4)
+    kw = dict(dim_model=32, cond_dim=16, n_cameras=2, channels=16, map_pool=4, state_dim=4, wrist_camera=1)
+    enc = FocusEncoder(**kw, lift_camera=0, position_swap=[0.0, 1.0]).train()
+    aux = enc(images, cond, state=state)[2]
+    branches = aux["position_branches"]
+    assert set(branches) == {"head", "wrist", "lift"}
+    ray_w, lift_w = aux["wrist_gate"], aux["lift_gate"]
+    assert ((ray_w > 0) & (lift_w > 0) & (ray_w + lift_w < 1)).all()
+    # In training the mix reads the swapped wrist input, not the ray as seen (the branch its own loss trains).
+    head, wrist, lift = (branches[n] for n in ("head", "wrist", "lift"))
+    as_seen = head + ray_w[..., None] * (wrist - head) + lift_w[..., None] * (lift - head)
+    assert not torch.allclose(aux["positions"], as_seen, atol=1e-4)
+    enc.eval()
+    aux = enc(images, cond, state=state)[2]
+    head, wrist, lift = (aux["position_branches"][n] for n in ("head", "wrist", "lift"))
+    ray_w, lift_w = aux["wrist_gate"][..., None], aux["lift_gate"][..., None]
+    torch.testing.assert_close(aux["positions"], head + ray_w * (wrist - head) + lift_w * (lift - head))
+    enc.train()
+    b = enc(images, cond, state=state)[2]
+    batch = {"focus.positions": torch.rand(4, K, 3) * 0.1, "focus.present": torch.ones(4, K)}
+    loss, metrics = localization_terms(LocalizationConfig(weight=0.0), batch, b, ["top", "wrist"], "cpu")
+    assert {"loc_pos_head", "loc_pos_wrist", "loc_pos_lift", "wrist_gate", "lift_gate"} <= set(metrics)
+    expected = sum(metrics[k] for k in ("loc_pos", "loc_pos_head", "loc_pos_wrist", "loc_pos_lift"))
+    assert loss.item() == pytest.approx(expected, rel=1e-5)
+    loss.backward()
+    assert enc.wrist.lift.mlp[0].weight.grad.abs().sum() > 0
+    # Without the lift the gate's softmax over (head, ray) is the sigmoid: the same parameters as before the field.
+    plain = FocusEncoder(**kw).eval()
+    assert plain.wrist.gate[-1].out_features == K and plain.wrist.lift is None
+    for bad in (dict(lift_camera=1), dict(lift_camera=2), dict(lift_camera=0, wrist_mix="precision")):
+        with pytest.raises(ValueError, match="table_lift camera"):
+            FocusEncoder(**kw, **bad)
+    with pytest.raises(ValueError, match="needs wrist_camera"):
+        FocusEncoder(**{**kw, "wrist_camera": None}, lift_camera=0)
+
+
 def test_a_precision_mixed_wrist_ray_weighs_each_estimate_by_its_predicted_scale_and_reads_the_unswapped_input():
     from models.common.localization import LocalizationConfig, localization_terms
 
