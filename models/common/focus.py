@@ -324,11 +324,12 @@ class TableLift(nn.Module):
     Why: the grasp calls of the wrist-ray cells had the top camera's target keypoint 0.5-0.8 px from the mask
     centroid and the position head's estimate 3-12 cm off. A fixed camera maps a point resting on the table to the
     table by a homography (about 0.5 cm per top-camera pixel here), a function of the one keypoint: an MLP of the slot's
-    (x, y, visibility) plus which slot it is cannot read the layout, the state or the pixels' appearance, so its error
-    on a new layout is its error on a training one (the position head reads every slot token and overfits the
-    layouts: its held-out loss was twice its training one). It is wrong where the object is off the table (carried:
-    the keypoint's ray meets it above the table) and when the camera is moved (the `camera` preset); the gate that
-    mixes it reads the state, the visibilities and its disagreement with the other estimates, to learn where."""
+    (x, y, visibility) plus which slot it is has that form and reads nothing else (not the layout, the state or the
+    pixels' appearance). Measured (table 1, `wrist + top lift`): with the gripper over 15 cm from the target it is
+    1.3 cm off at the median on `clean` where the position head is 3.9. It is wrong where the object is off the table
+    or under the gripper (carried, or within 5 cm: 2.5 cm off) and when the camera is moved (the `camera` preset: 4 cm);
+    the gate that mixes it reads the state, the visibilities and its disagreement with the other estimates, and
+    learnt where (weight 0.7 beyond 15 cm, 0.01 within 5 cm)."""
 
     def __init__(self, dim: int, heat_slots: int, n_slots: int, camera: int):
         super().__init__()
