@@ -448,31 +448,26 @@ class WristRayHead(nn.Module):
         disagree = (((seen if precision else ray) - head) / POSITION_SCALE).detach().abs().reshape(b, -1)
         parts = [visible.permute(1, 0, 2).reshape(b, -1), state.float(), disagree]
         branches = {"head": head, "wrist": seen}
+        mixed = [ray]  # the estimates mixed into the head's, as the heads read their inputs
         if self.lift is not None:
             lift = self.lift(geometry[self.lift.camera])
             parts.append(((lift - head) / POSITION_SCALE).detach().abs().reshape(b, -1))
-            lifted = lift if seen_geometry is geometry else self.lift(seen_geometry[self.lift.camera])
-            branches["lift"] = lifted
+            branches["lift"] = lift if seen_geometry is geometry else self.lift(seen_geometry[self.lift.camera])
+            mixed.append(lift)
         if precision:
             parts.append(seen_geometry[self.camera].float())
-        out = self.gate(torch.cat(parts, dim=-1))
+        out = self.gate(torch.cat(parts, dim=-1)).view(b, self.n_slots, -1)
         aux: dict[str, Any] = {"position_branches": branches}
-        if self.lift is not None:
-            # Softmax over (head, ray, lift) with the head's logit fixed at 0.
-            logits = torch.cat([out.new_zeros(b, self.n_slots, 1), out.view(b, self.n_slots, 2)], dim=-1)
-            weights = torch.softmax(logits.float(), dim=-1)
-            weight, aux["lift_gate"] = weights[..., 1], weights[..., 2]
-            aux["positions"] = head + weight[..., None] * (ray - head) + weights[..., 2:] * (lift - head)
-        elif precision:
-            log_scales = out.view(b, self.n_slots, 2)  # (head, ray) log Laplace scales
-            weight = torch.sigmoid(2 * (log_scales[..., 0] - log_scales[..., 1])).detach()
-        else:
-            weight = torch.sigmoid(out)
-        if "positions" not in aux:
-            aux["positions"] = head + weight[..., None] * (ray - head)
-        aux["wrist_gate"] = weight
         if precision:
-            aux["position_log_scales"] = log_scales
+            aux["position_log_scales"] = out  # (head, ray) log Laplace scales
+            weights = torch.sigmoid(2 * (out[..., :1] - out[..., 1:])).detach()
+        else:
+            # Softmax over (head, ray[, lift]) with the head's logit fixed at 0: the sigmoid when the ray is alone.
+            weights = torch.softmax(torch.cat([torch.zeros_like(out[..., :1]), out], -1).float(), -1)[..., 1:]
+        aux["positions"] = head + sum(weights[..., i, None] * (estimate - head) for i, estimate in enumerate(mixed))
+        aux["wrist_gate"] = weights[..., 0]
+        if self.lift is not None:
+            aux["lift_gate"] = weights[..., 1]
         return aux
 
 

@@ -242,6 +242,18 @@ def test_position_swap_takes_one_camera_s_head_input_from_another_sample_in_trai
             FocusEncoder(**kw, position_swap=bad)
 
 
+def _position_losses_add_up(aux: dict, terms: tuple[str, ...], gates: tuple[str, ...]) -> torch.Tensor:
+    """localization_terms on random true positions: the mixed estimate's loss plus every named term is the loss, and
+    the gates' weights are logged. -> the loss."""
+    from models.common.localization import LocalizationConfig, localization_terms
+
+    batch = {"focus.positions": torch.rand(4, K, 3) * 0.1, "focus.present": torch.ones(4, K)}
+    loss, metrics = localization_terms(LocalizationConfig(weight=0.0), batch, aux, ["top", "wrist"], "cpu")
+    assert {"loc_pos", *terms, *gates} <= set(metrics)
+    assert loss.item() == pytest.approx(sum(metrics[k] for k in ("loc_pos", *terms)), rel=1e-5)
+    return loss
+
+
 def test_the_wrist_ray_estimate_has_the_geometry_s_form():
     from models.common.focus import POSITION_SCALE, WristRayHead
 
@@ -296,8 +308,6 @@ def test_the_wrist_ray_form_learns_a_wrist_camera_s_ray_that_a_plain_head_only_a
 
 
 def test_a_wrist_ray_encoder_mixes_two_estimates_each_trained_on_its_own():
-    from models.common.localization import LocalizationConfig, localization_terms
-
     torch.manual_seed(0)
     images, cond = [torch.randn(4, 3, 48, 64) for _ in range(2)], torch.randn(4, 16)
     state = torch.randn(4, 4)
@@ -313,11 +323,7 @@ def test_a_wrist_ray_encoder_mixes_two_estimates_each_trained_on_its_own():
     a, b = plain(images, cond, state=state)[2], swapping(images, cond, state=state)[2]
     torch.testing.assert_close(a["position_branches"]["wrist"], b["position_branches"]["wrist"])
     assert not torch.allclose(a["positions"], b["positions"])
-    batch = {"focus.positions": torch.rand(4, K, 3) * 0.1, "focus.present": torch.ones(4, K)}
-    loss, metrics = localization_terms(LocalizationConfig(weight=0.0), batch, b, ["top", "wrist"], "cpu")
-    assert {"loc_pos", "loc_pos_head", "loc_pos_wrist", "wrist_gate"} <= set(metrics)
-    expected = metrics["loc_pos"] + metrics["loc_pos_head"] + metrics["loc_pos_wrist"]
-    assert loss.item() == pytest.approx(expected, rel=1e-5)
+    _position_losses_add_up(b, ("loc_pos_head", "loc_pos_wrist"), ("wrist_gate",))
     with pytest.raises(ValueError, match="end_effector_dims"):
         FocusEncoder(**{**kw, "state_dim": 0})
 
@@ -371,8 +377,6 @@ def test_the_table_lift_reads_each_slot_s_own_keypoint_alone_and_learns_a_fixed_
 
 
 def test_a_wrist_ray_encoder_with_the_table_lift_mixes_three_estimates_by_one_softmax():
-    from models.common.localization import LocalizationConfig, localization_terms
-
     torch.manual_seed(0)
     images, cond = [torch.randn(4, 3, 48, 64) for _ in range(2)], torch.randn(4, 16)
     state = torch.randn(4, 4)
@@ -394,11 +398,7 @@ def test_a_wrist_ray_encoder_with_the_table_lift_mixes_three_estimates_by_one_so
     torch.testing.assert_close(aux["positions"], head + ray_w * (wrist - head) + lift_w * (lift - head))
     enc.train()
     b = enc(images, cond, state=state)[2]
-    batch = {"focus.positions": torch.rand(4, K, 3) * 0.1, "focus.present": torch.ones(4, K)}
-    loss, metrics = localization_terms(LocalizationConfig(weight=0.0), batch, b, ["top", "wrist"], "cpu")
-    assert {"loc_pos_head", "loc_pos_wrist", "loc_pos_lift", "wrist_gate", "lift_gate"} <= set(metrics)
-    expected = sum(metrics[k] for k in ("loc_pos", "loc_pos_head", "loc_pos_wrist", "loc_pos_lift"))
-    assert loss.item() == pytest.approx(expected, rel=1e-5)
+    loss = _position_losses_add_up(b, ("loc_pos_head", "loc_pos_wrist", "loc_pos_lift"), ("wrist_gate", "lift_gate"))
     loss.backward()
     assert enc.wrist.lift.mlp[0].weight.grad.abs().sum() > 0
     # Without the lift the gate's softmax over (head, ray) is the sigmoid: the same parameters as before the field.
@@ -412,8 +412,6 @@ def test_a_wrist_ray_encoder_with_the_table_lift_mixes_three_estimates_by_one_so
 
 
 def test_a_precision_mixed_wrist_ray_weighs_each_estimate_by_its_predicted_scale_and_reads_the_unswapped_input():
-    from models.common.localization import LocalizationConfig, localization_terms
-
     torch.manual_seed(0)
     images, cond = [torch.randn(4, 3, 48, 64) for _ in range(2)], torch.randn(4, 16)
     state = torch.randn(4, 4)
@@ -435,11 +433,7 @@ def test_a_precision_mixed_wrist_ray_weighs_each_estimate_by_its_predicted_scale
     b["positions"].sum().backward(retain_graph=True)
     assert swapping.wrist.gate[0].weight.grad is None or swapping.wrist.gate[0].weight.grad.abs().sum() == 0
     assert head.requires_grad and wrist.requires_grad
-    batch = {"focus.positions": torch.rand(4, K, 3) * 0.1, "focus.present": torch.ones(4, K)}
-    loss, metrics = localization_terms(LocalizationConfig(weight=0.0), batch, b, ["top", "wrist"], "cpu")
-    assert {"loc_pos", "loc_pos_head", "loc_pos_wrist", "loc_pos_nll", "wrist_gate"} <= set(metrics)
-    expected = sum(metrics[k] for k in ("loc_pos", "loc_pos_head", "loc_pos_wrist", "loc_pos_nll"))
-    assert loss.item() == pytest.approx(expected, rel=1e-5)
+    loss = _position_losses_add_up(b, ("loc_pos_head", "loc_pos_wrist", "loc_pos_nll"), ("wrist_gate",))
     swapping.zero_grad()
     loss.backward()
     assert swapping.wrist.gate[0].weight.grad.abs().sum() > 0
