@@ -58,6 +58,9 @@ vision:
   # with wrist_ray and the gate: a fixed camera (e.g. top) whose keypoint of each slot alone gives a third estimate,
   # as a point on the table seen from a fixed camera (a learnt homography, no calibration). null = off
   table_lift: null
+  # with table_lift and robot_slot: the lift reads each slot's keypoint minus the gripper's and adds the gripper's
+  # position from the state, so a moved camera cancels to first order
+  table_lift_relative: false
   weights: null  # resnet18: a local ImageNet file (.pth/.safetensors), `imagenet` (torchvision's cache), or random
   use_tsa: true
   tsa_temperature: 1.0

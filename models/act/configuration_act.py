@@ -110,6 +110,10 @@ class VisionConfig:
     # has, mixed in by the same gate (issue 25; models.common.focus.TableLift). None = off (checkpoints before the
     # field: off).
     table_lift: str | None = None
+    # With table_lift: the lift reads each slot's keypoint minus the gripper's (needs robot_slot) and adds the
+    # gripper's position from the state, so that a moved camera, which moves both keypoints alike, cancels to first
+    # order (issue 25; TableLift's docstring). False for checkpoints before the field.
+    table_lift_relative: bool = False
 
 
 def _default_text() -> TextEncoderConfig:
@@ -262,6 +266,12 @@ class ActConfig(PolicyConfig):
                 not self.cameras or lift in self.cameras,
                 f"vision.table_lift={lift!r} must name one of the cameras {list(self.cameras)}",
             )
+        need(
+            not self.vision.table_lift_relative or (lift is not None and self.vision.robot_slot),
+            f"vision.table_lift_relative=true reads the gripper's keypoint in the lift's camera: it needs "
+            f"vision.table_lift set and vision.robot_slot=true, got table_lift={lift!r}, "
+            f"robot_slot={self.vision.robot_slot}",
+        )
         need(
             self.vision.wrist_mix in WRIST_MIXES,
             f"vision.wrist_mix must be one of {list(WRIST_MIXES)}, got {self.vision.wrist_mix!r}",

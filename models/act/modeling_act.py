@@ -134,6 +134,7 @@ class ActModel(nn.Module):
                 end_effector_dims=c.vision.end_effector_dims,
                 wrist_mix=c.vision.wrist_mix,
                 lift_camera=None if c.vision.table_lift is None else list(c.cameras).index(c.vision.table_lift),
+                lift_relative=c.vision.table_lift_relative,
             )
         else:
             self.vision = VisionBackbone(

@@ -329,22 +329,64 @@ class TableLift(nn.Module):
     1.3 cm off at the median on `clean` where the position head is 3.9. It is wrong where the object is off the table
     or under the gripper (carried, or within 5 cm: 2.5 cm off) and when the camera is moved (the `camera` preset: 4 cm);
     the gate that mixes it reads the state, the visibilities and its disagreement with the other estimates, and
-    learnt where (weight 0.7 beyond 15 cm, 0.01 within 5 cm)."""
+    learnt where (weight 0.7 beyond 15 cm, 0.01 within 5 cm).
 
-    def __init__(self, dim: int, heat_slots: int, n_slots: int, camera: int):
+    relative (`vision.table_lift_relative`, issue 25's next lever): the `camera` preset moves the top camera by up to
+    3 cm and 0.06 rad, which moves every keypoint in its view by about the same amount, so a homography of the slot's
+    own keypoint maps the target to the wrong place (4.1 cm off beyond 15 cm, table 1). Here the lift reads the slot's
+    keypoint minus the gripper's (the focus backbone's robot slot, `vision.robot_slot`), both visibilities and the
+    normalised state, and adds the gripper's position from the state (a learnt scale per axis of its end-effector
+    dims, as WristRayHead's ee term): the camera's shift cancels in the difference to first order, and what the
+    state says is proprioception, not a privileged signal. It never reads the absolute keypoint, so no warp of the
+    image (the `geometric` augmentation, a re-mounted camera) moves it but through the difference's rotation and scale.
+    """
+
+    def __init__(
+        self,
+        dim: int,
+        heat_slots: int,
+        n_slots: int,
+        camera: int,
+        *,
+        relative: bool = False,
+        state_dim: int = 0,
+        end_effector_dims: Sequence[int] = (0, 1, 2),
+    ):
         super().__init__()
-        self.camera, self.heat_slots, self.n_slots = camera, heat_slots, n_slots
+        self.camera, self.heat_slots, self.n_slots, self.relative = camera, heat_slots, n_slots, relative
+        if relative and (heat_slots != n_slots + 1 or not valid_end_effector_dims(list(end_effector_dims), state_dim)):
+            raise ValueError(
+                f"a relative table lift reads the gripper's slot and the state's end effector: it needs the robot slot "
+                f"(heat_slots {heat_slots} = n_slots {n_slots} + 1) and 3 end-effector dims of the state (dim "
+                f"{state_dim}), got {list(end_effector_dims)}"
+            )
         self.register_buffer("slot_ids", torch.eye(n_slots), persistent=False)
+        # relative: (dx, dy) to the gripper's keypoint, both visibilities, the state; else the slot's (x, y, vis)
+        width = (4 + state_dim if relative else 3) + n_slots
+        if relative:
+            self.register_buffer("ee_dims", torch.tensor(list(end_effector_dims)), persistent=False)
+            self.ee_scale = nn.Parameter(torch.zeros(3))  # metres / POSITION_SCALE per normalised state unit
         self.mlp = nn.Sequential(
-            nn.Linear(3 + n_slots, dim), nn.ReLU(), nn.Linear(dim, dim), nn.ReLU(), nn.Linear(dim, 3)
+            nn.Linear(width, dim), nn.ReLU(), nn.Linear(dim, dim), nn.ReLU(), nn.Linear(dim, 3)
         )  # fmt: skip
 
-    def forward(self, geometry: Tensor) -> Tensor:
-        """geometry: (B, heat_slots * 3) the camera's keypoints + visibilities -> (B, K, 3) m."""
+    def forward(self, geometry: Tensor, state: Tensor | None = None) -> Tensor:
+        """geometry: (B, heat_slots * 3) the camera's keypoints + visibilities, state (B, S) normalised (relative
+        only) -> (B, K, 3) m."""
         b = geometry.shape[0]
-        own = geometry.float().view(b, self.heat_slots, 3)[:, : self.n_slots]
+        slots = geometry.float().view(b, self.heat_slots, 3)
+        own = slots[:, : self.n_slots]
         ids = self.slot_ids.to(own.dtype).expand(b, -1, -1)
-        return self.mlp(torch.cat([own, ids], dim=-1)) * POSITION_SCALE
+        if not self.relative:
+            return self.mlp(torch.cat([own, ids], dim=-1)) * POSITION_SCALE
+        if state is None:
+            raise ValueError("a relative table lift needs the state (where the gripper is)")
+        gripper = slots[:, self.n_slots :].expand(-1, self.n_slots, -1)  # the robot slot, after the objects'
+        state = state.float()
+        parts = [own[..., :2] - gripper[..., :2], own[..., 2:], gripper[..., 2:]]
+        parts += [state[:, None].expand(-1, self.n_slots, -1), ids]
+        ee = state.index_select(1, self.ee_dims)[:, None, :]
+        return (self.ee_scale * ee + self.mlp(torch.cat(parts, dim=-1))) * POSITION_SCALE
 
 
 class WristRayHead(nn.Module):
@@ -392,6 +434,7 @@ class WristRayHead(nn.Module):
         end_effector_dims: Sequence[int],
         mix: str = "gate",
         lift_camera: int | None = None,
+        lift_relative: bool = False,
     ):
         super().__init__()
         dims = list(end_effector_dims)
@@ -417,7 +460,12 @@ class WristRayHead(nn.Module):
         self.ray = nn.Sequential(nn.Linear(heat_slots * 3, dim), nn.ReLU(), nn.Linear(dim, n_slots * 6))
         # mix="precision" also reads the wrist camera's geometry as seen (where in the view the keypoint is) and
         # gives two log-scales per slot (the head's, the ray's) instead of one gate.
-        self.lift = None if lift_camera is None else TableLift(dim, heat_slots, n_slots, lift_camera)
+        self.lift = None
+        if lift_camera is not None:
+            self.lift = TableLift(
+                dim, heat_slots, n_slots, lift_camera, relative=lift_relative, state_dim=state_dim,
+                end_effector_dims=dims,
+            )  # fmt: skip
         lifted = self.lift is not None
         gate_in = n_cameras * heat_slots + state_dim + n_slots * 3 * (1 + lifted) + (heat_slots * 3 if precision else 0)
         gate_out = n_slots * (2 if precision or lifted else 1)
@@ -450,9 +498,9 @@ class WristRayHead(nn.Module):
         branches = {"head": head, "wrist": seen}
         mixed = [ray]  # the estimates mixed into the head's, as the heads read their inputs
         if self.lift is not None:
-            lift = self.lift(geometry[self.lift.camera])
+            lift = self.lift(geometry[self.lift.camera], state)
             parts.append(((lift - head) / POSITION_SCALE).detach().abs().reshape(b, -1))
-            branches["lift"] = lift if seen_geometry is geometry else self.lift(seen_geometry[self.lift.camera])
+            branches["lift"] = lift if seen_geometry is geometry else self.lift(seen_geometry[self.lift.camera], state)
             mixed.append(lift)
         if precision:
             parts.append(seen_geometry[self.camera].float())
@@ -505,6 +553,7 @@ class FocusEncoder(nn.Module):
         end_effector_dims: Sequence[int] = (0, 1, 2),
         wrist_mix: str = "gate",
         lift_camera: int | None = None,
+        lift_relative: bool = False,
     ):
         super().__init__()
         if tokens not in ENCODER_TOKENS or (tokens == "positions" and not position_tokens):
@@ -539,7 +588,8 @@ class FocusEncoder(nn.Module):
         self.wrist = None
         if wrist_camera is not None:
             self.wrist = WristRayHead(
-                dim_model, n_cameras, heat_slots, k, state_dim, wrist_camera, end_effector_dims, wrist_mix, lift_camera
+                dim_model, n_cameras, heat_slots, k, state_dim, wrist_camera, end_effector_dims, wrist_mix, lift_camera,
+                lift_relative,
             )  # fmt: skip
         elif lift_camera is not None:
             raise ValueError("table_lift is a third estimate of the wrist ray's gate: it needs wrist_camera")
