@@ -88,6 +88,12 @@ def test_defaults_are_the_paper_setting_and_round_trip_through_json():
             {"cameras": ["top", "wrist"], "vision": {**RAY, "wrist_ray": "wrist", "table_lift": "side"}},
             "vision.table_lift='side' must name one of the cameras ['top', 'wrist']",
         ),
+        (
+            {"cameras": ["top", "wrist"], "vision": {**RAY, "wrist_ray": "wrist", "table_lift": "top",
+                                                     "table_lift_relative": True}},
+            "vision.table_lift_relative=true reads the gripper's keypoint in the lift's camera: it needs "
+            "vision.table_lift set and vision.robot_slot=true, got table_lift='top', robot_slot=False",
+        ),
     ],
 )
 def test_invalid_values_raise_naming_them(overrides, message):

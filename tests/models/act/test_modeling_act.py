@@ -179,13 +179,17 @@ def test_focus_act_trains_its_localisation_and_the_position_teacher_needs_positi
     assert out["action"].shape == (4, 8, 3)
 
 
-@pytest.mark.parametrize(("mix", "lift"), [("gate", None), ("precision", None), ("gate", "top")])
+@pytest.mark.parametrize(
+    ("mix", "lift"), [("gate", None), ("precision", None), ("gate", "top"), ("gate", "top relative")]
+)
 def test_a_wrist_ray_focus_act_trains_both_estimates_and_predicts_from_pixels(make_config, make_episodes, mix, lift):
     episodes = make_episodes(cameras=("top", "wrist"))
     focus = {"backbone": "focus", "channels": 16, "map_pool": 4, "position_state": True, "wrist_ray": "wrist"}
+    relative = lift is not None and lift.endswith(" relative")  # the lift read against the gripper's slot
+    lifted = {"table_lift": None if lift is None else lift.split()[0], "table_lift_relative": relative}
     policy = _policy(
-        make_config, episodes, cameras=["top", "wrist"], vision={**focus, "wrist_mix": mix, "table_lift": lift},
-        localization={"enabled": True},
+        make_config, episodes, cameras=["top", "wrist"], localization={"enabled": True},
+        vision={**focus, "wrist_mix": mix, **lifted, "robot_slot": relative},
     ).train()  # fmt: skip
     assert policy.model.vision.wrist.camera == 1 and policy.model.vision.wrist.mix == mix
     loss, metrics = policy(episodes.focus_batch(FRAMES, seed=0), step=0)
@@ -198,6 +202,7 @@ def test_a_wrist_ray_focus_act_trains_both_estimates_and_predicts_from_pixels(ma
     assert wrist.ee_scale.grad.abs().sum() > 0
     if lift is not None:  # the top camera (cameras[0]) feeds the lift
         assert wrist.lift.camera == 0 and wrist.lift.mlp[0].weight.grad.abs().sum() > 0
+        assert wrist.lift.relative == relative and (not relative or wrist.lift.ee_scale.grad.abs().sum() > 0)
     policy.eval()
     out = policy.predict_action_chunk(episodes.batch(FRAMES, seed=0))
     assert out["action"].shape == (4, 8, 3)

@@ -376,6 +376,76 @@ def test_the_table_lift_reads_each_slot_s_own_keypoint_alone_and_learns_a_fixed_
     assert error.median().item() < 0.005, error.median().item()  # m
 
 
+def _pinhole(eye: torch.Tensor, centre: torch.Tensor, fovy_deg: float = 45.0, aspect: float = 4 / 3):
+    """(n, 3) world points -> (n, 2) keypoints in [-1, 1] of a pinhole camera at `eye` looking at `centre`."""
+    forward = (centre - eye) / (centre - eye).norm()
+    right = torch.linalg.cross(forward, torch.tensor([0.0, 0.0, 1.0]))
+    right = right / right.norm()
+    down = torch.linalg.cross(forward, right)
+    half_y = torch.tan(torch.tensor(fovy_deg / 2).deg2rad())
+
+    def project(points: torch.Tensor) -> torch.Tensor:
+        ray = points - eye
+        depth = ray @ forward
+        return torch.stack([(ray @ right) / depth / (half_y * aspect), (ray @ down) / depth / half_y], 1)
+
+    return project
+
+
+def test_the_relative_table_lift_cancels_a_moved_camera_that_the_plain_lift_maps_to_the_old_place():
+    """vision.table_lift_relative: the lift reads each slot's keypoint minus the gripper's, plus the state, so a shift
+    of the whole view leaves it exactly where it was; trained on a fixed camera whose images were shifted (the
+    `geometric` augmentation), it places table points seen by a re-mounted camera (2 cm and 0.05 rad, as the `camera`
+    preset) far better than the plain lift trained on the same samples."""
+    from models.common.focus import TableLift
+
+    torch.manual_seed(0)
+    lift = TableLift(64, heat_slots=K + 1, n_slots=K, camera=0, relative=True, state_dim=4)
+    geometry, state = torch.rand(5, (K + 1) * 3), torch.randn(5, 4)
+    shifted = geometry.view(5, K + 1, 3).clone()
+    shifted[..., :2] += torch.tensor([0.1, -0.07])  # every keypoint alike, the gripper's included
+    torch.testing.assert_close(lift(geometry, state), lift(shifted.view(5, -1), state))
+    moved_state = state.clone()
+    moved_state[:, 0] += 1.0  # the gripper elsewhere: the same keypoint offsets mean another place
+    assert not torch.allclose(lift(geometry, moved_state), lift(geometry, state))
+    for bad in (dict(heat_slots=K), dict(state_dim=2)):
+        with pytest.raises(ValueError, match="relative table lift"):
+            TableLift(64, **{"heat_slots": K + 1, "n_slots": K, "camera": 0, "relative": True, "state_dim": 4, **bad})
+    with pytest.raises(ValueError, match="needs the state"):
+        lift(geometry)
+
+    nominal = _pinhole(torch.tensor([0.0, -0.3, 0.5]), torch.tensor([0.0, 0.015, 0.0]))
+    remounted = _pinhole(torch.tensor([0.02, -0.32, 0.51]), torch.tensor([0.03, 0.04, 0.0]))  # ~0.05 rad, 2 cm
+    ee_mean, ee_std = torch.tensor([0.0, 0.0, 0.15]), torch.tensor([0.15, 0.12, 0.06])
+
+    def sample(n: int, project, shift: float) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        xy = torch.rand(n, K, 2) * torch.tensor([0.5, 0.4]) - torch.tensor([0.25, 0.2])
+        heights = torch.tensor([0.02, 0.035]).expand(n, K)[..., None]  # each slot's own resting height
+        truth = torch.cat([xy, heights], -1)
+        ee = ee_mean + (torch.rand(n, 3) * 2 - 1) * ee_std * 1.5
+        kp = project(torch.cat([truth.reshape(-1, 3), ee])).view(-1, 2)
+        kp = torch.cat([kp[: n * K].view(n, K, 2), kp[n * K :].view(n, 1, 2)], 1)
+        kp = kp + (torch.rand(n, 1, 2) * 2 - 1) * shift  # the whole image shifted alike
+        geom = torch.cat([kp, torch.ones(n, K + 1, 1)], -1).reshape(n, -1)
+        state = torch.cat([(ee - ee_mean) / ee_std, torch.rand(n, 1)], 1)  # + the gripper's opening
+        return geom, state, truth
+
+    plain = TableLift(64, heat_slots=K + 1, n_slots=K, camera=0)
+    train_geom, train_state, truth = sample(2048, nominal, shift=0.12)  # up to 6 % of the side, as `geometric`
+    errors = {}
+    for name, model in (("plain", plain), ("relative", lift)):
+        opt = torch.optim.Adam(model.parameters(), lr=3e-3)
+        for _ in range(800):
+            loss = (model(train_geom, train_state) - truth).abs().mean()
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+        held_geom, held_state, held_truth = sample(256, remounted, shift=0.0)
+        errors[name] = (model(held_geom, held_state) - held_truth).norm(dim=-1).median().item()
+    # Measured: relative 1.2 cm, plain 3.7 cm (what is left is the move's rotation and the gripper off the table).
+    assert errors["relative"] < 0.02 and errors["relative"] < errors["plain"] / 2, errors  # m
+
+
 def test_a_wrist_ray_encoder_with_the_table_lift_mixes_three_estimates_by_one_softmax():
     torch.manual_seed(0)
     images, cond = [torch.randn(4, 3, 48, 64) for _ in range(2)], torch.randn(4, 16)
