@@ -14,8 +14,7 @@ from models.base import PolicyConfig
 from models.common.focus import (
     ENCODER_TOKENS,
     POSITION_INPUTS,
-    WRIST_MIXES,
-    valid_end_effector_dims,
+    check_position_estimates,
     valid_peak_window,
     valid_position_swap,
 )
@@ -237,45 +236,7 @@ class ActConfig(PolicyConfig):
             self.vision.position_swap in (0, 0.0) or self.vision.backbone == "focus",
             f"vision.position_swap is the focus backbone's position head, not '{self.vision.backbone}'",
         )
-        ray = self.vision.wrist_ray
-        if ray is not None:
-            need(
-                self.vision.backbone == "focus" and self.vision.position_state,
-                f"vision.wrist_ray is the focus backbone's position head reading the state; it needs "
-                f"vision.backbone=focus and vision.position_state=true, got backbone={self.vision.backbone!r}, "
-                f"position_state={self.vision.position_state}",
-            )
-            need(
-                not self.cameras or ray in self.cameras,
-                f"vision.wrist_ray={ray!r} must name one of the cameras {list(self.cameras)}",
-            )
-            need(
-                valid_end_effector_dims(self.vision.end_effector_dims, self.state_dim),
-                f"vision.end_effector_dims must be 3 distinct dims of the state (state_dim {self.state_dim}), "
-                f"got {list(self.vision.end_effector_dims)}",
-            )
-        lift = self.vision.table_lift
-        if lift is not None:
-            need(
-                ray is not None and self.vision.wrist_mix == "gate" and lift != ray,
-                f"vision.table_lift is a third estimate of the wrist ray's gate: it needs vision.wrist_ray set to "
-                f"another camera and vision.wrist_mix=gate, got table_lift={lift!r}, wrist_ray={ray!r}, "
-                f"wrist_mix={self.vision.wrist_mix!r}",
-            )
-            need(
-                not self.cameras or lift in self.cameras,
-                f"vision.table_lift={lift!r} must name one of the cameras {list(self.cameras)}",
-            )
-        need(
-            not self.vision.table_lift_relative or (lift is not None and self.vision.robot_slot),
-            f"vision.table_lift_relative=true reads the gripper's keypoint in the lift's camera: it needs "
-            f"vision.table_lift set and vision.robot_slot=true, got table_lift={lift!r}, "
-            f"robot_slot={self.vision.robot_slot}",
-        )
-        need(
-            self.vision.wrist_mix in WRIST_MIXES,
-            f"vision.wrist_mix must be one of {list(WRIST_MIXES)}, got {self.vision.wrist_mix!r}",
-        )
+        check_position_estimates(self.vision, self.cameras, self.state_dim, need)
         need(
             0.0 <= self.vision.position_teacher <= 1.0,
             f"vision.position_teacher must be in [0, 1], got {self.vision.position_teacher}",

@@ -105,6 +105,40 @@ def valid_end_effector_dims(dims, state_dim: int) -> bool:
     return len(dims) == 3 and len(set(dims)) == 3 and all(isinstance(d, int) and 0 <= d < state_dim for d in dims)
 
 
+def check_position_estimates(vision, cameras: Sequence[str], state_dim: int, need) -> None:
+    """The wrist ray / table lift settings of a policy's `vision` config (ACT's and π's alike: the same field
+    names): `need(ok, message)` for each rule, the caller's way of refusing."""
+    ray, lift = vision.wrist_ray, vision.table_lift
+    if ray is not None:
+        need(
+            vision.backbone == "focus" and vision.position_state,
+            f"vision.wrist_ray is the focus backbone's position head reading the state; it needs "
+            f"vision.backbone=focus and vision.position_state=true, got backbone={vision.backbone!r}, "
+            f"position_state={vision.position_state}",
+        )
+        need(not cameras or ray in cameras, f"vision.wrist_ray={ray!r} must name one of the cameras {list(cameras)}")
+        need(
+            valid_end_effector_dims(vision.end_effector_dims, state_dim),
+            f"vision.end_effector_dims must be 3 distinct dims of the state (state_dim {state_dim}), "
+            f"got {list(vision.end_effector_dims)}",
+        )
+    if lift is not None:
+        need(
+            ray is not None and vision.wrist_mix == "gate" and lift != ray,
+            f"vision.table_lift is a third estimate of the wrist ray's gate: it needs vision.wrist_ray set to "
+            f"another camera and vision.wrist_mix=gate, got table_lift={lift!r}, wrist_ray={ray!r}, "
+            f"wrist_mix={vision.wrist_mix!r}",
+        )
+        need(not cameras or lift in cameras, f"vision.table_lift={lift!r} must name one of the cameras {list(cameras)}")
+    need(
+        not vision.table_lift_relative or (lift is not None and vision.robot_slot),
+        f"vision.table_lift_relative=true reads the gripper's keypoint in the lift's camera: it needs "
+        f"vision.table_lift set and vision.robot_slot=true, got table_lift={lift!r}, robot_slot={vision.robot_slot}",
+    )
+    mix = vision.wrist_mix
+    need(mix in WRIST_MIXES, f"vision.wrist_mix must be one of {list(WRIST_MIXES)}, got {mix!r}")
+
+
 def camera_swaps(position_swap: float | Sequence[float], n_cameras: int) -> list[float]:
     """`vision.position_swap` as one share per camera (a number for every camera, or a list in `cameras` order)."""
     if not valid_position_swap(position_swap, n_cameras):

@@ -17,7 +17,7 @@ from typing import ClassVar
 
 from models.base import PolicyConfig
 from models.common.adapters import ADAPTER_MODES
-from models.common.focus import valid_peak_window, valid_position_swap
+from models.common.focus import check_position_estimates, valid_peak_window, valid_position_swap
 from models.common.localization import LocalizationConfig
 from models.common.mask_head import MaskHeadConfig
 
@@ -75,6 +75,14 @@ class VisionTowerConfig(PretrainedPartConfig):
     position_state: bool = False
     # As ActConfig.vision.position_swap (focus only, training only); off for checkpoints before the field.
     position_swap: float | list[float] = 0.0
+    # As ActConfig.vision's (focus only, issue 25's 3-D estimates, ported for issue 28's shift rows): the wrist
+    # camera's ray, how it mixes with the position head's estimate, the fixed camera's table lift and whether it reads
+    # against the gripper's slot. Off for checkpoints before the fields.
+    wrist_ray: str | None = None
+    end_effector_dims: list[int] = field(default_factory=lambda: [0, 1, 2])
+    wrist_mix: str = "gate"
+    table_lift: str | None = None
+    table_lift_relative: bool = False
 
 
 @dataclass
@@ -219,6 +227,7 @@ class PiConfig(PolicyConfig):
             f"({n_cameras or 'any number'}), got {v.position_swap!r}",
         )
         need(0.0 <= v.position_teacher <= 1.0, f"vision.position_teacher must be in [0, 1], got {v.position_teacher}")
+        check_position_estimates(v, self.cameras, self.state_dim, need)
         for field_name in ("position_teacher", "position_state", "position_swap"):
             need(
                 not getattr(v, field_name) or v.backbone == "focus",

@@ -63,6 +63,17 @@ def test_defaults_need_both_backbones_named():
             {"vision": {"backbone": "focus", "position_teacher": 0.5, "position_tokens": False}},
             "vision.position_teacher makes position tokens; it needs vision.position_tokens=true",
         ),
+        (
+            {"vision": {"backbone": "focus", "wrist_ray": "wrist"}, "cameras": ["top", "wrist"]},
+            "vision.wrist_ray is the focus backbone's position head reading the state; it needs "
+            "vision.backbone=focus and vision.position_state=true, got backbone='focus', position_state=False",
+        ),
+        (
+            {"vision": {"backbone": "focus", "position_state": True, "wrist_ray": "wrist", "table_lift": "top",
+                        "table_lift_relative": True}, "cameras": ["top", "wrist"]},
+            "vision.table_lift_relative=true reads the gripper's keypoint in the lift's camera: it needs "
+            "vision.table_lift set and vision.robot_slot=true, got table_lift='top', robot_slot=False",
+        ),
         ({"expert": 3}, "PiConfig.expert must be a ExpertConfig or a mapping, got int"),
     ],
 )

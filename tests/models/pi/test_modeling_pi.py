@@ -412,6 +412,31 @@ def test_focus_pi_takes_act_s_position_teacher_and_state_and_reads_nothing_privi
     assert out["action"].shape == (4, 8, 3) and torch.isfinite(out["action"]).all()
 
 
+def test_focus_pi_takes_act_s_wrist_ray_and_relative_table_lift_and_trains_each_estimate(make_config, make_episodes):
+    """vision.wrist_ray / table_lift / table_lift_relative as ACT's (issue 25's 3-D estimates, for π's shift rows):
+    the prefix's focus encoder mixes the three estimates, each trains on its own loss, and at run time the chunk
+    comes from pixels, state and text alone."""
+    from models.pi import PiPolicy
+
+    episodes = make_episodes(cameras=("top", "wrist"))
+    vision = {
+        "backbone": "focus", "channels": 16, "map_pool": 4, "position_state": True, "robot_slot": True,
+        "wrist_ray": "wrist", "table_lift": "top", "table_lift_relative": True,
+    }  # fmt: skip
+    config = make_config(cameras=["top", "wrist"], vision=vision, localization={"enabled": True})
+    torch.manual_seed(0)
+    policy = PiPolicy(config, episodes.stats()).train()
+    wrist = policy.model.prefix.vision.wrist
+    assert wrist.camera == 1 and wrist.lift.camera == 0 and wrist.lift.relative
+    loss, metrics = policy(episodes.focus_batch(FRAMES, seed=0), step=0)
+    assert {"loc_pos_head", "loc_pos_wrist", "loc_pos_lift", "wrist_gate", "lift_gate"} <= set(metrics)
+    loss.backward()
+    assert wrist.lift.mlp[0].weight.grad.abs().sum() > 0 and wrist.lift.ee_scale.grad.abs().sum() > 0
+    policy.eval()
+    out = policy.predict_action_chunk(episodes.batch(FRAMES, seed=0), noise=_noise())
+    assert out["action"].shape == (4, 8, 3) and torch.isfinite(out["action"]).all()
+
+
 @pytest.mark.parametrize("fusion", ["joint", "late"])
 def test_oracle_pi_reads_the_true_positions_and_no_pixels(make_config, make_policy_for, episodes, fusion):
     """The ladder's first rung for π (issue 28): one prefix token per object slot from its true position, as ACT's
