@@ -373,6 +373,9 @@ class TableLift(nn.Module):
     dims, as WristRayHead's ee term): the camera's shift cancels in the difference to first order, and what the
     state says is proprioception, not a privileged signal. It never reads the absolute keypoint, so no warp of the
     image (the `geometric` augmentation, a re-mounted camera) moves it but through the difference's rotation and scale.
+    Measured (table 1, `wrist + top lift from the gripper`, 600 demonstrations): `camera` 28/50 against the plain
+    lift's 21, but `table` 21 against 38 and `all` 13 against 23: it now also carries the gripper keypoint's error,
+    which a new table's texture moves (7.8 cm off beyond 15 cm on `table`, target keypoints right).
     """
 
     def __init__(
