@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from data.keys import ROBOT_INSTANCE
 from models.common.focus import FOCUS_SLOTS, FocusEncoder, pixel_coordinates
 
 # An object this many pixels or more away from its keypoint (2 heat-map cells at stride 4) counts as lost; an object
@@ -95,7 +96,8 @@ def localisation_record(
     sub-task's kind (grasp, place, ...) or None, "other_cm": [per slot, the estimate's distance to the nearest
     *other* object, or None], "ee_cm": [per slot, the end effector's distance to that object, or None]}; with
     `vision.wrist_ray` also "branch_cm": {"head", "wrist": [per slot, that estimate's error]} and "gate": [per slot,
-    the weight the mix gives the wrist ray's estimate].
+    the weight the mix gives the wrist ray's estimate]; with `vision.robot_slot` also "robot_px": {camera: the
+    gripper slot's keypoint against the gripper's mask centroid, or None} (the relative table lift reads it).
 
     An estimate nearer another object than its own (other_cm < cm) has picked the wrong object; one that is far
     from every object is imprecise. ee_cm says how close the gripper was: the calls of the approach (far, the object
@@ -106,6 +108,7 @@ def localisation_record(
     import torch
 
     px: dict[str, list[float | None]] = {}
+    robot_px: dict[str, float | None] = {}
     for c, cam in enumerate(cameras):
         h, w = masks[cam].shape
         points = pixel_coordinates(torch.from_numpy(focus["keypoints"][c]), h, w).numpy()
@@ -114,6 +117,10 @@ def localisation_record(
             centre = mask_centroid(masks[cam] == oid) if oid > 0 else None
             row.append(None if centre is None else float(np.linalg.norm(points[k] - centre)))
         px[cam] = row
+        if len(points) > len(ids):  # vision.robot_slot: the gripper's keypoint, after the objects' slots
+            centre = mask_centroid(masks[cam] == ROBOT_INSTANCE)
+            robot_px[cam] = None if centre is None else float(np.linalg.norm(points[len(ids)] - centre))
+
     def slot_cm(estimate: np.ndarray) -> list[float | None]:
         return [
             float(np.linalg.norm(estimate[k] - positions[oid - 1]) * 100) if oid > 0 else None
@@ -136,6 +143,8 @@ def localisation_record(
         for oid in ids
     ]
     record = {"px": px, "cm": cm, "kind": kind, "other_cm": other_cm, "ee_cm": ee_cm}
+    if robot_px:
+        record["robot_px"] = robot_px
     if "branches" in focus:
         # vision.wrist_ray: each estimate's own error (cm per slot) and the gate's weight on the wrist ray's.
         record["branch_cm"] = {name: slot_cm(estimate) for name, estimate in focus["branches"].items()}
@@ -178,10 +187,16 @@ def localisation_summary(records: list[dict[str, Any]]) -> dict[str, Any]:
         for kind in kinds
     }
     tail_by_kind = {kind: _tail([r for r in records if r.get("kind") == kind], cameras) for kind in kinds}
-    return {
+    out = {
         "px": px, "cm": cm, "cm_by_kind": cm_by_kind, "tail_by_kind": tail_by_kind, "lost_px": LOST_PX,
         "lost_cm": LOST_CM, "calls": len(records),
     }  # fmt: skip
+    if any("robot_px" in r for r in records):  # vision.robot_slot: the gripper's keypoint per camera
+        out["robot_px"] = {
+            cam: _pool([r["robot_px"][cam] for r in records if r.get("robot_px", {}).get(cam) is not None], LOST_PX)
+            for cam in cameras
+        }
+    return out
 
 
 def _wrong_object(record: dict[str, Any]) -> bool:

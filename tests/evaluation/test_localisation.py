@@ -72,6 +72,30 @@ def test_a_record_measures_pixels_against_the_mask_centroid_and_cm_against_the_p
     )  # fmt: skip
     assert lifted["branch_cm"]["lift"][0] == pytest.approx(np.hypot(3.0, 2.0), abs=1e-4)
     assert lifted["lift_gate"] == pytest.approx([0.5, 0.1])
+    assert "robot_px" not in lifted
+
+
+def test_with_the_gripper_slot_a_record_measures_its_keypoint_against_the_gripper_s_mask():
+    """vision.robot_slot: the keypoint after the objects' slots is the gripper's, measured against the centroid of
+    the ROBOT_INSTANCE pixels where the gripper is in view, and pooled per camera (what the relative lift reads)."""
+    from data.keys import ROBOT_INSTANCE
+
+    masks = {"top": np.zeros((48, 64), np.uint8), "wrist": np.zeros((48, 64), np.uint8)}
+    masks["top"][10:20, 30:40] = 3  # the target: centroid (34.5, 14.5)
+    masks["top"][30:40, 0:10] = ROBOT_INSTANCE  # the gripper: centroid (4.5, 34.5)
+    to_unit = lambda x, y: [(x + 0.5) / 64 * 2 - 1, (y + 0.5) / 48 * 2 - 1]  # noqa: E731
+    keypoints = np.zeros((2, 3, 2), np.float32)
+    keypoints[0, 0], keypoints[0, 2] = to_unit(34.5, 14.5), to_unit(7.5, 38.5)  # the gripper's 5 px off
+    focus = {"keypoints": keypoints, "positions": np.zeros((2, 3), np.float32)}
+    positions = np.zeros((16, 3), np.float32)
+    record = localisation_record(focus, masks, positions, (3, 0), ["top", "wrist"])
+    assert record["px"]["top"][0] == pytest.approx(0.0, abs=1e-3)
+    assert record["robot_px"]["top"] == pytest.approx(5.0, abs=1e-3)
+    assert record["robot_px"]["wrist"] is None  # no gripper pixels in that view
+    pooled = localisation_summary([record, {**record, "robot_px": {"top": 9.0, "wrist": None}}])
+    assert pooled["robot_px"]["top"]["median"] == pytest.approx(7.0, abs=1e-3)
+    assert pooled["robot_px"]["top"]["lost"] == 0.5 and pooled["robot_px"]["wrist"]["n"] == 0
+    assert "robot_px" not in localisation_summary([{k: v for k, v in record.items() if k != "robot_px"}])
 
 
 def test_the_tail_says_whether_a_miss_picked_another_object_and_how_close_the_gripper_was():
