@@ -22,7 +22,14 @@ from torch import Tensor, nn
 
 from models.act.configuration_act import ActConfig
 from models.base import Policy
-from models.common.focus import FocusEncoder, PositionTokens, masked_mean, oracle_slots, position_teacher_slots
+from models.common.focus import (
+    FocusEncoder,
+    PositionTokens,
+    masked_mean,
+    oracle_slots,
+    position_estimate_kwargs,
+    position_teacher_slots,
+)
 from models.common.fusion import BidirectionalCrossAttention
 from models.common.text import TextEncoder
 from models.common.vision import VisionBackbone
@@ -130,11 +137,7 @@ class ActModel(nn.Module):
                 tokens=c.vision.tokens,
                 position_from=c.vision.position_from,
                 position_swap=c.vision.position_swap,
-                wrist_camera=None if c.vision.wrist_ray is None else list(c.cameras).index(c.vision.wrist_ray),
-                end_effector_dims=c.vision.end_effector_dims,
-                wrist_mix=c.vision.wrist_mix,
-                lift_camera=None if c.vision.table_lift is None else list(c.cameras).index(c.vision.table_lift),
-                lift_relative=c.vision.table_lift_relative,
+                **position_estimate_kwargs(c.vision, c.cameras),
             )
         else:
             self.vision = VisionBackbone(

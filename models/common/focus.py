@@ -139,6 +139,19 @@ def check_position_estimates(vision, cameras: Sequence[str], state_dim: int, nee
     need(mix in WRIST_MIXES, f"vision.wrist_mix must be one of {list(WRIST_MIXES)}, got {mix!r}")
 
 
+def position_estimate_kwargs(vision, cameras: Sequence[str]) -> dict[str, Any]:
+    """FocusEncoder's wrist ray / table lift arguments from a policy's `vision` config (ACT's and π's alike)."""
+
+    def index(camera: str | None) -> int | None:
+        return None if camera is None else list(cameras).index(camera)
+
+    return {
+        "wrist_camera": index(vision.wrist_ray), "end_effector_dims": vision.end_effector_dims,
+        "wrist_mix": vision.wrist_mix, "lift_camera": index(vision.table_lift),
+        "lift_relative": vision.table_lift_relative,
+    }  # fmt: skip
+
+
 def camera_swaps(position_swap: float | Sequence[float], n_cameras: int) -> list[float]:
     """`vision.position_swap` as one share per camera (a number for every camera, or a list in `cameras` order)."""
     if not valid_position_swap(position_swap, n_cameras):

@@ -28,7 +28,7 @@ import transformers
 from torch import Tensor, nn
 
 from models.common.adapters import adapt, base_model
-from models.common.focus import FOCUS_SLOTS, FocusEncoder, PositionTokens, masked_mean
+from models.common.focus import FOCUS_SLOTS, FocusEncoder, PositionTokens, masked_mean, position_estimate_kwargs
 from models.common.text import load_tokenizer, remembered_states
 from models.pi.configuration_pi import PiConfig
 
@@ -141,10 +141,7 @@ class PrefixEncoder(nn.Module):
                 v.tsa_kernel_size, v.position_tokens, v.peak_window, c.localization.object_embedding_weight > 0,
                 robot_slot=v.robot_slot, state_dim=c.state_dim if v.position_state else 0,
                 position_swap=v.position_swap,
-                wrist_camera=None if v.wrist_ray is None else list(c.cameras).index(v.wrist_ray),
-                end_effector_dims=v.end_effector_dims, wrist_mix=v.wrist_mix,
-                lift_camera=None if v.table_lift is None else list(c.cameras).index(v.table_lift),
-                lift_relative=v.table_lift_relative,
+                **position_estimate_kwargs(v, c.cameras),
             )  # fmt: skip
             with torch.no_grad():  # the token count at the camera resolution
                 zeros = [torch.zeros(1, 3, *c.image_size)] * len(c.cameras)

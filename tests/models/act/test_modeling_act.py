@@ -180,16 +180,19 @@ def test_focus_act_trains_its_localisation_and_the_position_teacher_needs_positi
 
 
 @pytest.mark.parametrize(
-    ("mix", "lift"), [("gate", None), ("precision", None), ("gate", "top"), ("gate", "top relative")]
+    ("mix", "lift", "relative"),
+    [("gate", None, False), ("precision", None, False), ("gate", "top", False), ("gate", "top", True)],
 )
-def test_a_wrist_ray_focus_act_trains_both_estimates_and_predicts_from_pixels(make_config, make_episodes, mix, lift):
+def test_a_wrist_ray_focus_act_trains_both_estimates_and_predicts_from_pixels(
+    make_config, make_episodes, mix, lift, relative
+):
     episodes = make_episodes(cameras=("top", "wrist"))
     focus = {"backbone": "focus", "channels": 16, "map_pool": 4, "position_state": True, "wrist_ray": "wrist"}
-    relative = lift is not None and lift.endswith(" relative")  # the lift read against the gripper's slot
-    lifted = {"table_lift": None if lift is None else lift.split()[0], "table_lift_relative": relative}
+    # relative: the lift read against the gripper's slot, which robot_slot adds
+    lifted = {"table_lift": lift, "table_lift_relative": relative, "robot_slot": relative}
     policy = _policy(
         make_config, episodes, cameras=["top", "wrist"], localization={"enabled": True},
-        vision={**focus, "wrist_mix": mix, **lifted, "robot_slot": relative},
+        vision={**focus, "wrist_mix": mix, **lifted},
     ).train()  # fmt: skip
     assert policy.model.vision.wrist.camera == 1 and policy.model.vision.wrist.mix == mix
     loss, metrics = policy(episodes.focus_batch(FRAMES, seed=0), step=0)

@@ -328,6 +328,22 @@ def test_a_wrist_ray_encoder_mixes_two_estimates_each_trained_on_its_own():
         FocusEncoder(**{**kw, "state_dim": 0})
 
 
+def _pinhole(eye: torch.Tensor, centre: torch.Tensor, fovy_deg: float = 45.0, aspect: float = 4 / 3):
+    """(n, 3) world points -> (n, 2) keypoints in [-1, 1] of a pinhole camera at `eye` looking at `centre`."""
+    forward = (centre - eye) / (centre - eye).norm()
+    right = torch.linalg.cross(forward, torch.tensor([0.0, 0.0, 1.0]))
+    right = right / right.norm()
+    down = torch.linalg.cross(forward, right)
+    half_y = torch.tan(torch.tensor(fovy_deg / 2).deg2rad())
+
+    def project(points: torch.Tensor) -> torch.Tensor:
+        ray = points - eye
+        depth = ray @ forward
+        return torch.stack([(ray @ right) / depth / (half_y * aspect), (ray @ down) / depth / half_y], 1)
+
+    return project
+
+
 def test_the_table_lift_reads_each_slot_s_own_keypoint_alone_and_learns_a_fixed_camera_s_homography():
     """vision.table_lift: a pinhole camera looking down at the table at an angle maps a resting object's position to
     its keypoint; the lift inverts that (to < 5 mm on held-out points) from the one keypoint of the slot, and no other
@@ -343,17 +359,10 @@ def test_the_table_lift_reads_each_slot_s_own_keypoint_alone_and_learns_a_fixed_
     assert not torch.allclose(lift(geometry)[:, 1], lift(moved)[:, 1])
 
     # The tabletop's top camera: 0.5 m up and 0.3 m back, looking at the table's centre, 45 degrees fovy, 4:3.
-    eye, centre = torch.tensor([0.0, -0.3, 0.5]), torch.tensor([0.0, 0.015, 0.0])
-    forward = (centre - eye) / (centre - eye).norm()
-    right = torch.linalg.cross(forward, torch.tensor([0.0, 0.0, 1.0]))
-    right = right / right.norm()
-    down = torch.linalg.cross(forward, right)
-    half_y = torch.tan(torch.tensor(45.0 / 2).deg2rad())
+    project = _pinhole(torch.tensor([0.0, -0.3, 0.5]), torch.tensor([0.0, 0.015, 0.0]))
 
     def keypoints(xy: torch.Tensor) -> torch.Tensor:  # (n, 2) on the table -> (n, 2) in [-1, 1]
-        ray = torch.cat([xy, torch.zeros(len(xy), 1)], 1) - eye
-        depth = ray @ forward
-        return torch.stack([(ray @ right) / depth / (half_y * 4 / 3), (ray @ down) / depth / half_y], 1)
+        return project(torch.cat([xy, torch.zeros(len(xy), 1)], 1))
 
     def sample(n: int) -> tuple[torch.Tensor, torch.Tensor]:
         xy = torch.rand(n, K, 2) * torch.tensor([0.5, 0.4]) - torch.tensor([0.25, 0.2])
@@ -374,22 +383,6 @@ def test_the_table_lift_reads_each_slot_s_own_keypoint_alone_and_learns_a_fixed_
     held, held_truth = sample(256)
     error = (lift(held) - held_truth).norm(dim=-1)
     assert error.median().item() < 0.005, error.median().item()  # m
-
-
-def _pinhole(eye: torch.Tensor, centre: torch.Tensor, fovy_deg: float = 45.0, aspect: float = 4 / 3):
-    """(n, 3) world points -> (n, 2) keypoints in [-1, 1] of a pinhole camera at `eye` looking at `centre`."""
-    forward = (centre - eye) / (centre - eye).norm()
-    right = torch.linalg.cross(forward, torch.tensor([0.0, 0.0, 1.0]))
-    right = right / right.norm()
-    down = torch.linalg.cross(forward, right)
-    half_y = torch.tan(torch.tensor(fovy_deg / 2).deg2rad())
-
-    def project(points: torch.Tensor) -> torch.Tensor:
-        ray = points - eye
-        depth = ray @ forward
-        return torch.stack([(ray @ right) / depth / (half_y * aspect), (ray @ down) / depth / half_y], 1)
-
-    return project
 
 
 def test_the_relative_table_lift_cancels_a_moved_camera_that_the_plain_lift_maps_to_the_old_place():
