@@ -64,8 +64,9 @@ class FocusProbe:
                 name: value.detach().float().cpu().numpy()[0] for name, value in aux["position_branches"].items()
             }
             self.latest["gate"] = aux["wrist_gate"].detach().float().cpu().numpy()[0]  # (K,)
-            if "lift_gate" in aux:  # vision.table_lift: the third estimate's weight
-                self.latest["lift_gate"] = aux["lift_gate"].detach().float().cpu().numpy()[0]
+            for gate in ("lift_gate", "lift_plain_gate"):  # vision.table_lift (and table_lift_both): their weights
+                if gate in aux:
+                    self.latest[gate] = aux[gate].detach().float().cpu().numpy()[0]
 
     def take(self) -> dict[str, np.ndarray] | None:
         out, self.latest = self.latest, None
@@ -149,8 +150,9 @@ def localisation_record(
         # vision.wrist_ray: each estimate's own error (cm per slot) and the gate's weight on the wrist ray's.
         record["branch_cm"] = {name: slot_cm(estimate) for name, estimate in focus["branches"].items()}
         record["gate"] = [float(g) for g in focus["gate"]]
-        if "lift_gate" in focus:
-            record["lift_gate"] = [float(g) for g in focus["lift_gate"]]
+        for gate in ("lift_gate", "lift_plain_gate"):
+            if gate in focus:
+                record[gate] = [float(g) for g in focus[gate]]
     return record
 
 

@@ -61,6 +61,8 @@ vision:
   # with table_lift and robot_slot: the lift reads each slot's keypoint minus the gripper's and adds the gripper's
   # position from the state, so a moved camera cancels to first order
   table_lift_relative: false
+  # with table_lift_relative: the plain lift kept beside it, both in the gate with their disagreement as its input
+  table_lift_both: false
   weights: null  # resnet18: a local ImageNet file (.pth/.safetensors), `imagenet` (torchvision's cache), or random
   use_tsa: true
   tsa_temperature: 1.0

@@ -113,6 +113,9 @@ class VisionConfig:
     # gripper's position from the state, so that a moved camera, which moves both keypoints alike, cancels to first
     # order (issue 25; TableLift's docstring). False for checkpoints before the field.
     table_lift_relative: bool = False
+    # With table_lift_relative: keep the plain lift beside the relative one, both in the gate with their disagreement
+    # as a gate input (issue 25; WristRayHead's docstring). False for checkpoints before the field.
+    table_lift_both: bool = False
 
 
 def _default_text() -> TextEncoderConfig:

@@ -135,6 +135,11 @@ def check_position_estimates(vision, cameras: Sequence[str], state_dim: int, nee
         f"vision.table_lift_relative=true reads the gripper's keypoint in the lift's camera: it needs "
         f"vision.table_lift set and vision.robot_slot=true, got table_lift={lift!r}, robot_slot={vision.robot_slot}",
     )
+    need(
+        not vision.table_lift_both or vision.table_lift_relative,
+        f"vision.table_lift_both=true keeps the plain lift beside the relative one: it needs "
+        f"vision.table_lift_relative=true, got table_lift_relative={vision.table_lift_relative}",
+    )
     mix = vision.wrist_mix
     need(mix in WRIST_MIXES, f"vision.wrist_mix must be one of {list(WRIST_MIXES)}, got {mix!r}")
 
@@ -148,7 +153,7 @@ def position_estimate_kwargs(vision, cameras: Sequence[str]) -> dict[str, Any]:
     return {
         "wrist_camera": index(vision.wrist_ray), "end_effector_dims": vision.end_effector_dims,
         "wrist_mix": vision.wrist_mix, "lift_camera": index(vision.table_lift),
-        "lift_relative": vision.table_lift_relative,
+        "lift_relative": vision.table_lift_relative, "lift_both": vision.table_lift_both,
     }  # fmt: skip
 
 
@@ -471,7 +476,15 @@ class WristRayHead(nn.Module):
 
     lift_camera (`vision.table_lift`, gate mix only): a third estimate, TableLift's, from that fixed camera. The gate
     then gives per slot logits for the ray and the lift against a fixed 0 for the head, mixed by their softmax (with
-    the ray alone that softmax is the sigmoid above: the same parameters, the same estimate)."""
+    the ray alone that softmax is the sigmoid above: the same parameters, the same estimate).
+
+    lift_both (`vision.table_lift_both`, with lift_relative; issue 25's next lever): the plain lift is right far from
+    the target under a fixed camera (1.3 cm beyond 15 cm on `clean`, table 1) and the relative one near the target and
+    under a moved camera (0.9 cm within 5 cm, 3.6 cm beyond 15 cm on `camera` against 4.1), each wrong where the other
+    is right. Both then enter the gate as separate estimates (a fourth logit; branch "lift_plain", weight
+    "lift_plain_gate"), and the gate also reads their disagreement, the one input that says the camera moved (the
+    plain lift moves with the keypoint, the relative one does not) or that the gripper's keypoint is off (the reverse).
+    In training the `geometric` augmentation's warp is what makes them disagree."""
 
     def __init__(
         self,
@@ -485,9 +498,14 @@ class WristRayHead(nn.Module):
         mix: str = "gate",
         lift_camera: int | None = None,
         lift_relative: bool = False,
+        lift_both: bool = False,
     ):
         super().__init__()
         dims = list(end_effector_dims)
+        if lift_both and (lift_camera is None or not lift_relative):
+            raise ValueError(
+                "lift_both keeps the plain lift beside the relative one: it needs lift_camera and lift_relative"
+            )
         if mix not in WRIST_MIXES:
             raise ValueError(f"mix={mix!r} must be one of {list(WRIST_MIXES)}")
         if lift_camera is not None and (mix != "gate" or not 0 <= lift_camera < n_cameras or lift_camera == camera):
@@ -510,15 +528,20 @@ class WristRayHead(nn.Module):
         self.ray = nn.Sequential(nn.Linear(heat_slots * 3, dim), nn.ReLU(), nn.Linear(dim, n_slots * 6))
         # mix="precision" also reads the wrist camera's geometry as seen (where in the view the keypoint is) and
         # gives two log-scales per slot (the head's, the ray's) instead of one gate.
-        self.lift = None
+        self.lift = self.plain_lift = None
         if lift_camera is not None:
             self.lift = TableLift(
                 dim, heat_slots, n_slots, lift_camera, relative=lift_relative, state_dim=state_dim,
                 end_effector_dims=dims,
             )  # fmt: skip
-        lifted = self.lift is not None
-        gate_in = n_cameras * heat_slots + state_dim + n_slots * 3 * (1 + lifted) + (heat_slots * 3 if precision else 0)
-        gate_out = n_slots * (2 if precision or lifted else 1)
+        if lift_both:
+            self.plain_lift = TableLift(dim, heat_slots, n_slots, lift_camera)
+        # the estimates mixed into the head's: the ray, the lift, the plain lift beside a relative one
+        mixed = 1 + (self.lift is not None) + lift_both
+        # each mixed estimate's disagreement with the head's, and with lift_both the two lifts' with each other
+        gate_in = n_cameras * heat_slots + state_dim + n_slots * 3 * (mixed + lift_both)
+        gate_in += heat_slots * 3 if precision else 0
+        gate_out = n_slots * (2 if precision else mixed)
         self.gate = nn.Sequential(nn.Linear(gate_in, dim), nn.ReLU(), nn.Linear(dim, gate_out))
 
     def estimate(self, wrist_geometry: Tensor, ee: Tensor) -> Tensor:
@@ -536,7 +559,8 @@ class WristRayHead(nn.Module):
         (n_cam, B, heat_slots); state (B, S) normalised. -> the encoder's aux entries: "positions" (B, K, 3) m mixed,
         "position_branches" {"head", "wrist"} for their own losses, "wrist_gate" (B, K) the ray's weight, and with
         mix="precision" "position_log_scales" (B, K, 2) (head, ray) for their likelihood; with lift_camera also the
-        branch "lift" and "lift_gate" (B, K) the lift's weight."""
+        branch "lift" and "lift_gate" (B, K) the lift's weight; with lift_both also "lift_plain" and
+        "lift_plain_gate"."""
         ee = state.float().index_select(1, self.ee_dims)
         ray = self.estimate(geometry[self.camera], ee)
         b = ee.shape[0]
@@ -547,11 +571,14 @@ class WristRayHead(nn.Module):
         parts = [visible.permute(1, 0, 2).reshape(b, -1), state.float(), disagree]
         branches = {"head": head, "wrist": seen}
         mixed = [ray]  # the estimates mixed into the head's, as the heads read their inputs
-        if self.lift is not None:
-            lift = self.lift(geometry[self.lift.camera], state)
+        lifts = {"lift": self.lift, "lift_plain": self.plain_lift}
+        for name, lifter in ((n, m) for n, m in lifts.items() if m is not None):
+            lift = lifter(geometry[lifter.camera], state)
             parts.append(((lift - head) / POSITION_SCALE).detach().abs().reshape(b, -1))
-            branches["lift"] = lift if seen_geometry is geometry else self.lift(seen_geometry[self.lift.camera], state)
+            branches[name] = lift if seen_geometry is geometry else lifter(seen_geometry[lifter.camera], state)
             mixed.append(lift)
+        if self.plain_lift is not None:  # the lifts' disagreement: the camera moved, or the gripper's keypoint is off
+            parts.append(((mixed[1] - mixed[2]) / POSITION_SCALE).detach().abs().reshape(b, -1))
         if precision:
             parts.append(seen_geometry[self.camera].float())
         out = self.gate(torch.cat(parts, dim=-1)).view(b, self.n_slots, -1)
@@ -566,6 +593,8 @@ class WristRayHead(nn.Module):
         aux["wrist_gate"] = weights[..., 0]
         if self.lift is not None:
             aux["lift_gate"] = weights[..., 1]
+        if self.plain_lift is not None:
+            aux["lift_plain_gate"] = weights[..., 2]
         return aux
 
 
@@ -604,6 +633,7 @@ class FocusEncoder(nn.Module):
         wrist_mix: str = "gate",
         lift_camera: int | None = None,
         lift_relative: bool = False,
+        lift_both: bool = False,
     ):
         super().__init__()
         if tokens not in ENCODER_TOKENS or (tokens == "positions" and not position_tokens):
@@ -639,7 +669,7 @@ class FocusEncoder(nn.Module):
         if wrist_camera is not None:
             self.wrist = WristRayHead(
                 dim_model, n_cameras, heat_slots, k, state_dim, wrist_camera, end_effector_dims, wrist_mix, lift_camera,
-                lift_relative,
+                lift_relative, lift_both,
             )  # fmt: skip
         elif lift_camera is not None:
             raise ValueError("table_lift is a third estimate of the wrist ray's gate: it needs wrist_camera")

@@ -83,6 +83,7 @@ class VisionTowerConfig(PretrainedPartConfig):
     wrist_mix: str = "gate"
     table_lift: str | None = None
     table_lift_relative: bool = False
+    table_lift_both: bool = False
 
 
 @dataclass
