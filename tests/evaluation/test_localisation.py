@@ -72,6 +72,14 @@ def test_a_record_measures_pixels_against_the_mask_centroid_and_cm_against_the_p
     )  # fmt: skip
     assert lifted["branch_cm"]["lift"][0] == pytest.approx(np.hypot(3.0, 2.0), abs=1e-4)
     assert lifted["lift_gate"] == pytest.approx([0.5, 0.1])
+    assert "lift_plain_gate" not in lifted
+    # vision.table_lift_both: the plain lift beside the relative one, and its own weight.
+    both = localisation_record(
+        {**mixed, "branches": {**lift, "lift_plain": head}, "lift_gate": np.array([0.5, 0.1], np.float32),
+         "lift_plain_gate": np.array([0.2, 0.3], np.float32)}, masks, positions, (3, 0), ["top", "wrist"],
+    )  # fmt: skip
+    assert both["branch_cm"]["lift_plain"][0] == pytest.approx(3.0, abs=1e-4)
+    assert both["lift_plain_gate"] == pytest.approx([0.2, 0.3])
     assert "robot_px" not in lifted
 
 

@@ -94,6 +94,12 @@ def test_defaults_are_the_paper_setting_and_round_trip_through_json():
             "vision.table_lift_relative=true reads the gripper's keypoint in the lift's camera: it needs "
             "vision.table_lift set and vision.robot_slot=true, got table_lift='top', robot_slot=False",
         ),
+        (
+            {"cameras": ["top", "wrist"], "vision": {**RAY, "wrist_ray": "wrist", "table_lift": "top",
+                                                     "table_lift_both": True}},
+            "vision.table_lift_both=true keeps the plain lift beside the relative one: it needs "
+            "vision.table_lift_relative=true, got table_lift_relative=False",
+        ),
     ],
 )
 def test_invalid_values_raise_naming_them(overrides, message):

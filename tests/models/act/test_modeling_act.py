@@ -180,16 +180,19 @@ def test_focus_act_trains_its_localisation_and_the_position_teacher_needs_positi
 
 
 @pytest.mark.parametrize(
-    ("mix", "lift", "relative"),
-    [("gate", None, False), ("precision", None, False), ("gate", "top", False), ("gate", "top", True)],
-)
+    ("mix", "lift", "relative", "both"),
+    [
+        ("gate", None, False, False), ("precision", None, False, False), ("gate", "top", False, False),
+        ("gate", "top", True, False), ("gate", "top", True, True),
+    ],
+)  # fmt: skip
 def test_a_wrist_ray_focus_act_trains_both_estimates_and_predicts_from_pixels(
-    make_config, make_episodes, mix, lift, relative
+    make_config, make_episodes, mix, lift, relative, both
 ):
     episodes = make_episodes(cameras=("top", "wrist"))
     focus = {"backbone": "focus", "channels": 16, "map_pool": 4, "position_state": True, "wrist_ray": "wrist"}
-    # relative: the lift read against the gripper's slot, which robot_slot adds
-    lifted = {"table_lift": lift, "table_lift_relative": relative, "robot_slot": relative}
+    # relative: the lift read against the gripper's slot, which robot_slot adds; both: the plain lift beside it
+    lifted = {"table_lift": lift, "table_lift_relative": relative, "robot_slot": relative, "table_lift_both": both}
     policy = _policy(
         make_config, episodes, cameras=["top", "wrist"], localization={"enabled": True},
         vision={**focus, "wrist_mix": mix, **lifted},
@@ -206,6 +209,9 @@ def test_a_wrist_ray_focus_act_trains_both_estimates_and_predicts_from_pixels(
     if lift is not None:  # the top camera (cameras[0]) feeds the lift
         assert wrist.lift.camera == 0 and wrist.lift.mlp[0].weight.grad.abs().sum() > 0
         assert wrist.lift.relative == relative and (not relative or wrist.lift.ee_scale.grad.abs().sum() > 0)
+    assert ("loc_pos_lift_plain" in metrics) == ("lift_plain_gate" in metrics) == (wrist.plain_lift is not None) == both
+    if both:
+        assert wrist.plain_lift.mlp[0].weight.grad.abs().sum() > 0
     policy.eval()
     out = policy.predict_action_chunk(episodes.batch(FRAMES, seed=0))
     assert out["action"].shape == (4, 8, 3)

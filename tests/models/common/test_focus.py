@@ -474,6 +474,56 @@ def test_a_wrist_ray_encoder_with_the_table_lift_mixes_three_estimates_by_one_so
         FocusEncoder(**{**kw, "wrist_camera": None}, lift_camera=0)
 
 
+def test_both_table_lifts_enter_the_gate_as_separate_estimates_and_the_gate_reads_their_disagreement():
+    """vision.table_lift_both: the plain lift (the slot's own keypoint) and the relative one (against the gripper's)
+    are two estimates in one softmax with the head's and the ray's, each trained on its own, and the gate's last
+    input block is |relative - plain|: what says the camera moved (the plain one follows the keypoint) or the
+    gripper's keypoint is off."""
+    from models.common.focus import WristRayHead
+
+    torch.manual_seed(0)
+    images, cond = [torch.randn(4, 3, 48, 64) for _ in range(2)], torch.randn(4, 16)
+    state = torch.randn(4, 4)
+    kw = dict(dim_model=32, cond_dim=16, n_cameras=2, channels=16, map_pool=4, state_dim=4, wrist_camera=1,
+              robot_slot=True, lift_camera=0, lift_relative=True)  # fmt: skip
+    enc = FocusEncoder(**kw, lift_both=True).eval()
+    assert enc.wrist.lift.relative and not enc.wrist.plain_lift.relative
+    aux = enc(images, cond, state=state)[2]
+    branches = aux["position_branches"]
+    assert set(branches) == {"head", "wrist", "lift", "lift_plain"}
+    weights = [aux[g] for g in ("wrist_gate", "lift_gate", "lift_plain_gate")]
+    assert all((w > 0).all() for w in weights) and (sum(weights) < 1).all()
+    head = branches["head"]
+    names = ("wrist", "lift", "lift_plain")
+    mixed = head + sum(w[..., None] * (branches[n] - head) for w, n in zip(weights, names, strict=True))
+    torch.testing.assert_close(aux["positions"], mixed)
+    assert not torch.allclose(branches["lift"], branches["lift_plain"])
+    enc.train()
+    loss = _position_losses_add_up(
+        enc(images, cond, state=state)[2], ("loc_pos_head", "loc_pos_wrist", "loc_pos_lift", "loc_pos_lift_plain"),
+        ("wrist_gate", "lift_gate", "lift_plain_gate"),
+    )  # fmt: skip
+    loss.backward()
+    assert enc.wrist.plain_lift.mlp[0].weight.grad.abs().sum() > 0 and enc.wrist.lift.ee_scale.grad.abs().sum() > 0
+
+    # The gate reading the lifts' disagreement alone: moving the head's estimate leaves it, moving one lift does not.
+    heat, n = K + 1, K
+    ray = WristRayHead(32, 2, heat, n, 4, 1, [0, 1, 2], lift_camera=0, lift_relative=True, lift_both=True)
+    last = n * 3
+    with torch.no_grad():
+        ray.gate[0].weight[:, :-last] = 0
+    geometry, visible = torch.rand(2, 4, heat * 3), torch.rand(2, 4, heat)
+    base = ray(torch.zeros(4, n, 3), geometry, geometry, visible, state)
+    moved_head = ray(torch.full((4, n, 3), 0.3), geometry, geometry, visible, state)
+    torch.testing.assert_close(base["lift_gate"], moved_head["lift_gate"])
+    with torch.no_grad():
+        ray.plain_lift.mlp[-1].bias += 1.0
+    moved_lift = ray(torch.zeros(4, n, 3), geometry, geometry, visible, state)
+    assert not torch.allclose(base["lift_gate"], moved_lift["lift_gate"])
+    with pytest.raises(ValueError, match="lift_both keeps the plain lift"):
+        FocusEncoder(**{**kw, "lift_relative": False}, lift_both=True)
+
+
 def test_a_precision_mixed_wrist_ray_weighs_each_estimate_by_its_predicted_scale_and_reads_the_unswapped_input():
     torch.manual_seed(0)
     images, cond = [torch.randn(4, 3, 48, 64) for _ in range(2)], torch.randn(4, 16)

@@ -74,6 +74,12 @@ def test_defaults_need_both_backbones_named():
             "vision.table_lift_relative=true reads the gripper's keypoint in the lift's camera: it needs "
             "vision.table_lift set and vision.robot_slot=true, got table_lift='top', robot_slot=False",
         ),
+        (
+            {"vision": {"backbone": "focus", "position_state": True, "wrist_ray": "wrist", "table_lift": "top",
+                        "table_lift_both": True}, "cameras": ["top", "wrist"]},
+            "vision.table_lift_both=true keeps the plain lift beside the relative one: it needs "
+            "vision.table_lift_relative=true, got table_lift_relative=False",
+        ),
         ({"expert": 3}, "PiConfig.expert must be a ExpertConfig or a mapping, got int"),
     ],
 )
