@@ -484,7 +484,11 @@ class WristRayHead(nn.Module):
     is right. Both then enter the gate as separate estimates (a fourth logit; branch "lift_plain", weight
     "lift_plain_gate"), and the gate also reads their disagreement, the one input that says the camera moved (the
     plain lift moves with the keypoint, the relative one does not) or that the gripper's keypoint is off (the reverse).
-    In training the `geometric` augmentation's warp is what makes them disagree."""
+    In training the `geometric` augmentation's warp is what makes them disagree. Measured (table 1, `plain and from
+    the gripper`, 600 demonstrations): 34/50 `clean`, 27 `table`, 19 `camera`, 17 `all`, below the plain lift alone
+    (41/38/21/23): the gate learnt a switch by distance to the target (the relative lift 0.82 within 5 cm, the plain
+    one 0.57 beyond 15 cm) and kept it under a new table, where the relative lift is 9 cm off beyond 15 cm: in
+    training the two disagree where they always do, not because a table or a camera changed."""
 
     def __init__(
         self,
