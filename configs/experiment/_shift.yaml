@@ -43,5 +43,5 @@ results:
     window: ${policy.vision.peak_window}  # the keypoints' soft-argmax window around the peak (0 = the whole map)
     swap: ${policy.vision.position_swap}  # the share of a camera's position-head inputs taken from another sample
     # vision.wrist_ray's camera, its vision.wrist_mix where that is not the gate, its vision.table_lift camera (and
-    # `from the gripper` with vision.table_lift_relative, `plain and from the gripper` with vision.table_lift_both)
-    ray: ${only_if:${policy.vision.wrist_ray},null,none,${only_if:${policy.vision.wrist_mix},gate,${policy.vision.wrist_ray},${policy.vision.wrist_ray} ${policy.vision.wrist_mix}}${only_if:${policy.vision.table_lift},null,'',' + ${policy.vision.table_lift} lift${only_if:${policy.vision.table_lift_both},true," plain and from the gripper",${only_if:${policy.vision.table_lift_relative},true," from the gripper",""}}'}}
+    # `from the gripper` with vision.table_lift_relative, `plain and from the gripper` with vision.table_lift_both; its vision.gripper_jitter share where not 0)
+    ray: ${only_if:${policy.vision.wrist_ray},null,none,${only_if:${policy.vision.wrist_mix},gate,${policy.vision.wrist_ray},${policy.vision.wrist_ray} ${policy.vision.wrist_mix}}${only_if:${policy.vision.table_lift},null,'',' + ${policy.vision.table_lift} lift${only_if:${policy.vision.table_lift_both},true," plain and from the gripper",${only_if:${policy.vision.table_lift_relative},true," from the gripper",""}}'}${only_if:${policy.vision.gripper_jitter},0.0,'',' with gripper jitter ${policy.vision.gripper_jitter}'}}

@@ -63,6 +63,9 @@ vision:
   table_lift_relative: false
   # with table_lift_relative: the plain lift kept beside it, both in the gate with their disagreement as its input
   table_lift_both: false
+  # with table_lift_relative, training only: the share of samples whose gripper keypoint the relative lift reads is
+  # moved by up to ~10 px, so the gate learns to doubt that lift where the lifts disagree
+  gripper_jitter: 0.0
   weights: null  # resnet18: a local ImageNet file (.pth/.safetensors), `imagenet` (torchvision's cache), or random
   use_tsa: true
   tsa_temperature: 1.0

@@ -116,6 +116,10 @@ class VisionConfig:
     # With table_lift_relative: keep the plain lift beside the relative one, both in the gate with their disagreement
     # as a gate input (issue 25; WristRayHead's docstring). False for checkpoints before the field.
     table_lift_both: bool = False
+    # With table_lift_relative, training only: the share of samples whose gripper keypoint, as the relative lift
+    # reads it into the gate's mix, is moved as a new table moved it (models.common.focus.jitter_gripper_keypoint),
+    # so the gate learns to doubt that lift when the lifts disagree (issue 25). 0 for checkpoints before the field.
+    gripper_jitter: float = 0.0
 
 
 def _default_text() -> TextEncoderConfig:

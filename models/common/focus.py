@@ -135,6 +135,16 @@ def check_position_estimates(vision, cameras: Sequence[str], state_dim: int, nee
         f"vision.table_lift_relative=true reads the gripper's keypoint in the lift's camera: it needs "
         f"vision.table_lift set and vision.robot_slot=true, got table_lift={lift!r}, robot_slot={vision.robot_slot}",
     )
+    jitter = vision.gripper_jitter
+    need(
+        isinstance(jitter, int | float) and not isinstance(jitter, bool) and 0.0 <= jitter <= 1.0,
+        f"vision.gripper_jitter must be a share in [0, 1], got {jitter!r}",
+    )
+    need(
+        not jitter or vision.table_lift_relative,
+        f"vision.gripper_jitter moves the gripper's keypoint that the relative lift reads: it needs "
+        f"vision.table_lift_relative=true, got table_lift_relative={vision.table_lift_relative}",
+    )
     need(
         not vision.table_lift_both or vision.table_lift_relative,
         f"vision.table_lift_both=true keeps the plain lift beside the relative one: it needs "
@@ -154,6 +164,7 @@ def position_estimate_kwargs(vision, cameras: Sequence[str]) -> dict[str, Any]:
         "wrist_camera": index(vision.wrist_ray), "end_effector_dims": vision.end_effector_dims,
         "wrist_mix": vision.wrist_mix, "lift_camera": index(vision.table_lift),
         "lift_relative": vision.table_lift_relative, "lift_both": vision.table_lift_both,
+        "gripper_jitter": vision.gripper_jitter,
     }  # fmt: skip
 
 
@@ -188,6 +199,26 @@ def swap_camera_inputs(per_camera: Tensor, shares: Sequence[float]) -> Tensor:
         swap = torch.rand(b, device=per_camera.device) < share
         out[c] = torch.where(swap[:, None], per_camera[c, other], per_camera[c])
     return out
+
+
+# vision.gripper_jitter's offset, per axis, in the keypoints' [-1, 1] coordinates: up to 0.15 is ~10 px across and
+# ~7 px down the 96x128 top camera (~4 cm on the table), the size of the gripper keypoint's error that a new table
+# made (the relative lift's `table` calls: 4.2 px at the median, 40 % of them 8 px or more).
+GRIPPER_JITTER_SIZE = 0.15
+
+
+def jitter_gripper_keypoint(geometry: Tensor, n_slots: int, share: float) -> Tensor:
+    """geometry: (B, heat_slots * 3) one camera's keypoints + visibilities, the gripper's slot after the n_slots
+    objects'. With probability `share` per sample the gripper's keypoint moves by a uniform offset of up to
+    GRIPPER_JITTER_SIZE per axis (the rest untouched); training only (`vision.gripper_jitter`)."""
+    b = geometry.shape[0]
+    if share <= 0 or b == 0:
+        return geometry
+    out = geometry.clone().view(b, -1, 3)
+    offset = (torch.rand(b, 2, device=geometry.device) * 2 - 1) * GRIPPER_JITTER_SIZE
+    moved = (torch.rand(b, device=geometry.device) < share)[:, None]
+    out[:, n_slots, :2] = out[:, n_slots, :2] + torch.where(moved, offset, torch.zeros_like(offset)).to(out.dtype)
+    return out.view(b, -1)
 
 
 def soft_argmax(logits: Tensor, window: int | Tensor = 0) -> tuple[Tensor, Tensor]:
@@ -488,7 +519,13 @@ class WristRayHead(nn.Module):
     the gripper`, 600 demonstrations): 34/50 `clean`, 27 `table`, 19 `camera`, 17 `all`, below the plain lift alone
     (41/38/21/23): the gate learnt a switch by distance to the target (the relative lift 0.82 within 5 cm, the plain
     one 0.57 beyond 15 cm) and kept it under a new table, where the relative lift is 9 cm off beyond 15 cm: in
-    training the two disagree where they always do, not because a table or a camera changed."""
+    training the two disagree where they always do, not because a table or a camera changed.
+
+    gripper_jitter (`vision.gripper_jitter`, with lift_relative; training only; issue 25's next lever after that): in
+    that share of the samples the gripper's keypoint that the relative lift reads into the mix (and into the gate's
+    disagreement inputs) is moved as a new table moved it (jitter_gripper_keypoint), the target staying the truth, so
+    that the gate sees the relative lift wrong while the plain one is right, with the disagreement that says so. The
+    relative lift's own loss reads the keypoint as seen, as the ray's reads the wrist input before any swap."""
 
     def __init__(
         self,
@@ -503,9 +540,13 @@ class WristRayHead(nn.Module):
         lift_camera: int | None = None,
         lift_relative: bool = False,
         lift_both: bool = False,
+        gripper_jitter: float = 0.0,
     ):
         super().__init__()
         dims = list(end_effector_dims)
+        if gripper_jitter and not lift_relative:
+            raise ValueError("gripper_jitter moves the gripper keypoint a relative lift reads: it needs lift_relative")
+        self.gripper_jitter = float(gripper_jitter)
         if lift_both and (lift_camera is None or not lift_relative):
             raise ValueError(
                 "lift_both keeps the plain lift beside the relative one: it needs lift_camera and lift_relative"
@@ -577,9 +618,14 @@ class WristRayHead(nn.Module):
         mixed = [ray]  # the estimates mixed into the head's, as the heads read their inputs
         lifts = {"lift": self.lift, "lift_plain": self.plain_lift}
         for name, lifter in ((n, m) for n, m in lifts.items() if m is not None):
-            lift = lifter(geometry[lifter.camera], state)
+            lift_in = geometry[lifter.camera]
+            jittered = lifter.relative and self.training and self.gripper_jitter > 0
+            if jittered:
+                lift_in = jitter_gripper_keypoint(lift_in, self.n_slots, self.gripper_jitter)
+            lift = lifter(lift_in, state)
             parts.append(((lift - head) / POSITION_SCALE).detach().abs().reshape(b, -1))
-            branches[name] = lift if seen_geometry is geometry else lifter(seen_geometry[lifter.camera], state)
+            as_seen = seen_geometry is geometry and not jittered
+            branches[name] = lift if as_seen else lifter(seen_geometry[lifter.camera], state)
             mixed.append(lift)
         if self.plain_lift is not None:  # the lifts' disagreement: the camera moved, or the gripper's keypoint is off
             parts.append(((mixed[1] - mixed[2]) / POSITION_SCALE).detach().abs().reshape(b, -1))
@@ -638,6 +684,7 @@ class FocusEncoder(nn.Module):
         lift_camera: int | None = None,
         lift_relative: bool = False,
         lift_both: bool = False,
+        gripper_jitter: float = 0.0,
     ):
         super().__init__()
         if tokens not in ENCODER_TOKENS or (tokens == "positions" and not position_tokens):
@@ -673,7 +720,7 @@ class FocusEncoder(nn.Module):
         if wrist_camera is not None:
             self.wrist = WristRayHead(
                 dim_model, n_cameras, heat_slots, k, state_dim, wrist_camera, end_effector_dims, wrist_mix, lift_camera,
-                lift_relative, lift_both,
+                lift_relative, lift_both, gripper_jitter,
             )  # fmt: skip
         elif lift_camera is not None:
             raise ValueError("table_lift is a third estimate of the wrist ray's gate: it needs wrist_camera")

@@ -84,6 +84,7 @@ class VisionTowerConfig(PretrainedPartConfig):
     table_lift: str | None = None
     table_lift_relative: bool = False
     table_lift_both: bool = False
+    gripper_jitter: float = 0.0
 
 
 @dataclass

@@ -100,6 +100,13 @@ def test_defaults_are_the_paper_setting_and_round_trip_through_json():
             "vision.table_lift_both=true keeps the plain lift beside the relative one: it needs "
             "vision.table_lift_relative=true, got table_lift_relative=False",
         ),
+        (
+            {"cameras": ["top", "wrist"], "vision": {**RAY, "wrist_ray": "wrist", "table_lift": "top",
+                                                     "gripper_jitter": 0.3}},
+            "vision.gripper_jitter moves the gripper's keypoint that the relative lift reads: it needs "
+            "vision.table_lift_relative=true, got table_lift_relative=False",
+        ),
+        ({"vision": {"gripper_jitter": 1.5}}, "vision.gripper_jitter must be a share in [0, 1], got 1.5"),
     ],
 )
 def test_invalid_values_raise_naming_them(overrides, message):

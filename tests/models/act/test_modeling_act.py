@@ -191,8 +191,11 @@ def test_a_wrist_ray_focus_act_trains_both_estimates_and_predicts_from_pixels(
 ):
     episodes = make_episodes(cameras=("top", "wrist"))
     focus = {"backbone": "focus", "channels": 16, "map_pool": 4, "position_state": True, "wrist_ray": "wrist"}
-    # relative: the lift read against the gripper's slot, which robot_slot adds; both: the plain lift beside it
-    lifted = {"table_lift": lift, "table_lift_relative": relative, "robot_slot": relative, "table_lift_both": both}
+    # relative: the lift read against the gripper's slot, which robot_slot adds; both: the plain lift beside it, and
+    # the gripper keypoint it reads jittered in training
+    jitter = 0.3 if both else 0.0
+    lifted = {"table_lift": lift, "table_lift_relative": relative, "robot_slot": relative, "table_lift_both": both,
+              "gripper_jitter": jitter}  # fmt: skip
     policy = _policy(
         make_config, episodes, cameras=["top", "wrist"], localization={"enabled": True},
         vision={**focus, "wrist_mix": mix, **lifted},
@@ -211,7 +214,7 @@ def test_a_wrist_ray_focus_act_trains_both_estimates_and_predicts_from_pixels(
         assert wrist.lift.relative == relative and (not relative or wrist.lift.ee_scale.grad.abs().sum() > 0)
     assert ("loc_pos_lift_plain" in metrics) == ("lift_plain_gate" in metrics) == (wrist.plain_lift is not None) == both
     if both:
-        assert wrist.plain_lift.mlp[0].weight.grad.abs().sum() > 0
+        assert wrist.plain_lift.mlp[0].weight.grad.abs().sum() > 0 and wrist.gripper_jitter == jitter
     policy.eval()
     out = policy.predict_action_chunk(episodes.batch(FRAMES, seed=0))
     assert out["action"].shape == (4, 8, 3)

@@ -524,6 +524,50 @@ def test_both_table_lifts_enter_the_gate_as_separate_estimates_and_the_gate_read
         FocusEncoder(**{**kw, "lift_relative": False}, lift_both=True)
 
 
+def test_the_gripper_jitter_moves_only_the_gripper_keypoint_the_relative_lift_mixes_and_only_in_training():
+    """vision.gripper_jitter: in its share of the training samples the gripper slot's keypoint moves by up to
+    GRIPPER_JITTER_SIZE per axis (the objects' slots and every visibility untouched); the gate's mix reads the moved
+    one, the relative lift's own loss the keypoint as seen, and at evaluation nothing moves."""
+    from models.common.focus import GRIPPER_JITTER_SIZE, jitter_gripper_keypoint
+
+    torch.manual_seed(0)
+    geometry = torch.rand(256, (K + 1) * 3)
+    moved = jitter_gripper_keypoint(geometry, K, 0.5)
+    before, after = geometry.view(256, K + 1, 3), moved.view(256, K + 1, 3)
+    torch.testing.assert_close(after[:, :K], before[:, :K])
+    torch.testing.assert_close(after[..., 2], before[..., 2])
+    offset = (after[:, K, :2] - before[:, K, :2]).abs()
+    changed = (offset > 0).any(-1).float().mean().item()
+    assert 0.35 < changed < 0.65 and offset.max().item() <= GRIPPER_JITTER_SIZE + 1e-6
+    assert jitter_gripper_keypoint(geometry, K, 0.0) is geometry
+
+    images, cond = [torch.randn(4, 3, 48, 64) for _ in range(2)], torch.randn(4, 16)
+    state = torch.randn(4, 4)
+    kw = dict(dim_model=32, cond_dim=16, n_cameras=2, channels=16, map_pool=4, state_dim=4, wrist_camera=1,
+              robot_slot=True, lift_camera=0, lift_relative=True, lift_both=True)  # fmt: skip
+    enc = FocusEncoder(**kw, gripper_jitter=1.0).train()
+    aux = enc(images, cond, state=state)[2]
+    branches = aux["position_branches"]
+    weights = [aux[g] for g in ("wrist_gate", "lift_gate", "lift_plain_gate")]
+    head = branches["head"]
+    as_seen = head + sum(
+        w[..., None] * (branches[n] - head) for w, n in zip(weights, ("wrist", "lift", "lift_plain"), strict=True)
+    )
+    assert not torch.allclose(aux["positions"], as_seen, atol=1e-5)  # the mix read the moved keypoint
+    enc.eval()
+    aux = enc(images, cond, state=state)[2]
+    branches = aux["position_branches"]
+    weights = [aux[g] for g in ("wrist_gate", "lift_gate", "lift_plain_gate")]
+    head = branches["head"]
+    as_seen = head + sum(
+        w[..., None] * (branches[n] - head) for w, n in zip(weights, ("wrist", "lift", "lift_plain"), strict=True)
+    )
+    torch.testing.assert_close(aux["positions"], as_seen)
+    torch.testing.assert_close(enc(images, cond, state=state)[2]["positions"], aux["positions"])
+    with pytest.raises(ValueError, match="gripper_jitter moves the gripper keypoint"):
+        FocusEncoder(**{**kw, "lift_relative": False, "lift_both": False}, gripper_jitter=0.3)
+
+
 def test_a_precision_mixed_wrist_ray_weighs_each_estimate_by_its_predicted_scale_and_reads_the_unswapped_input():
     torch.manual_seed(0)
     images, cond = [torch.randn(4, 3, 48, 64) for _ in range(2)], torch.randn(4, 16)

@@ -80,6 +80,7 @@ def test_defaults_need_both_backbones_named():
             "vision.table_lift_both=true keeps the plain lift beside the relative one: it needs "
             "vision.table_lift_relative=true, got table_lift_relative=False",
         ),
+        ({"vision": {"gripper_jitter": -0.1}}, "vision.gripper_jitter must be a share in [0, 1], got -0.1"),
         ({"expert": 3}, "PiConfig.expert must be a ExpertConfig or a mapping, got int"),
     ],
 )
