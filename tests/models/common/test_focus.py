@@ -546,24 +546,21 @@ def test_the_gripper_jitter_moves_only_the_gripper_keypoint_the_relative_lift_mi
     kw = dict(dim_model=32, cond_dim=16, n_cameras=2, channels=16, map_pool=4, state_dim=4, wrist_camera=1,
               robot_slot=True, lift_camera=0, lift_relative=True, lift_both=True)  # fmt: skip
     enc = FocusEncoder(**kw, gripper_jitter=1.0).train()
-    aux = enc(images, cond, state=state)[2]
-    branches = aux["position_branches"]
-    weights = [aux[g] for g in ("wrist_gate", "lift_gate", "lift_plain_gate")]
-    head = branches["head"]
-    as_seen = head + sum(
-        w[..., None] * (branches[n] - head) for w, n in zip(weights, ("wrist", "lift", "lift_plain"), strict=True)
-    )
-    assert not torch.allclose(aux["positions"], as_seen, atol=1e-5)  # the mix read the moved keypoint
+
+    def mixed_and_as_seen() -> tuple[torch.Tensor, torch.Tensor]:
+        """-> the encoder's mix, and the same weights' mix of the branches as seen."""
+        aux = enc(images, cond, state=state)[2]
+        branches, head = aux["position_branches"], aux["position_branches"]["head"]
+        gates = ("wrist_gate", "lift_gate", "lift_plain_gate")
+        pairs = zip(gates, ("wrist", "lift", "lift_plain"), strict=True)
+        return aux["positions"], head + sum(aux[g][..., None] * (branches[n] - head) for g, n in pairs)
+
+    mixed, as_seen = mixed_and_as_seen()
+    assert not torch.allclose(mixed, as_seen, atol=1e-5)  # the mix read the moved keypoint
     enc.eval()
-    aux = enc(images, cond, state=state)[2]
-    branches = aux["position_branches"]
-    weights = [aux[g] for g in ("wrist_gate", "lift_gate", "lift_plain_gate")]
-    head = branches["head"]
-    as_seen = head + sum(
-        w[..., None] * (branches[n] - head) for w, n in zip(weights, ("wrist", "lift", "lift_plain"), strict=True)
-    )
-    torch.testing.assert_close(aux["positions"], as_seen)
-    torch.testing.assert_close(enc(images, cond, state=state)[2]["positions"], aux["positions"])
+    mixed, as_seen = mixed_and_as_seen()
+    torch.testing.assert_close(mixed, as_seen)
+    torch.testing.assert_close(enc(images, cond, state=state)[2]["positions"], mixed)
     with pytest.raises(ValueError, match="gripper_jitter moves the gripper keypoint"):
         FocusEncoder(**{**kw, "lift_relative": False, "lift_both": False}, gripper_jitter=0.3)
 
