@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from data.keys import ROBOT_INSTANCE
-from models.common.focus import FOCUS_SLOTS, FocusEncoder, pixel_coordinates
+from models.common.focus import FOCUS_SLOTS, POSITION_GATES, FocusEncoder, pixel_coordinates
 
 # An object this many pixels or more away from its keypoint (2 heat-map cells at stride 4) counts as lost; an object
 # with fewer than MIN_VISIBLE_PX pixels in a camera is not in view there.
@@ -64,7 +64,7 @@ class FocusProbe:
                 name: value.detach().float().cpu().numpy()[0] for name, value in aux["position_branches"].items()
             }
             self.latest["gate"] = aux["wrist_gate"].detach().float().cpu().numpy()[0]  # (K,)
-            for gate in ("lift_gate", "lift_plain_gate"):  # vision.table_lift (and table_lift_both): their weights
+            for gate in POSITION_GATES[1:]:  # vision.table_lift (and table_lift_both): the lifts' weights
                 if gate in aux:
                     self.latest[gate] = aux[gate].detach().float().cpu().numpy()[0]
 
@@ -150,7 +150,7 @@ def localisation_record(
         # vision.wrist_ray: each estimate's own error (cm per slot) and the gate's weight on the wrist ray's.
         record["branch_cm"] = {name: slot_cm(estimate) for name, estimate in focus["branches"].items()}
         record["gate"] = [float(g) for g in focus["gate"]]
-        for gate in ("lift_gate", "lift_plain_gate"):
+        for gate in POSITION_GATES[1:]:
             if gate in focus:
                 record[gate] = [float(g) for g in focus[gate]]
     return record

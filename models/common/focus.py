@@ -212,12 +212,12 @@ def jitter_gripper_keypoint(geometry: Tensor, n_slots: int, share: float) -> Ten
     objects'. With probability `share` per sample the gripper's keypoint moves by a uniform offset of up to
     GRIPPER_JITTER_SIZE per axis (the rest untouched); training only (`vision.gripper_jitter`)."""
     b = geometry.shape[0]
-    if share <= 0 or b == 0:
+    if share <= 0:
         return geometry
     out = geometry.clone().view(b, -1, 3)
     offset = (torch.rand(b, 2, device=geometry.device) * 2 - 1) * GRIPPER_JITTER_SIZE
     moved = (torch.rand(b, device=geometry.device) < share)[:, None]
-    out[:, n_slots, :2] = out[:, n_slots, :2] + torch.where(moved, offset, torch.zeros_like(offset)).to(out.dtype)
+    out[:, n_slots, :2] += (offset * moved).to(out.dtype)
     return out.view(b, -1)
 
 
@@ -363,6 +363,9 @@ class FocusBackbone(nn.Module):
 POSITION_SCALE = 0.1
 # vision.wrist_mix: how WristRayHead mixes its ray with the position head's estimate (see its docstring).
 WRIST_MIXES = ("gate", "precision")
+# WristRayHead's mixing weights in the encoder's aux, in the gate's order: the ray's, the lift's, the plain lift's
+# beside a relative one (each present only where that estimate is); what training logs and eval.localisation records.
+POSITION_GATES = ("wrist_gate", "lift_gate", "lift_plain_gate")
 
 
 class PositionTokens(nn.Module):
@@ -616,6 +619,7 @@ class WristRayHead(nn.Module):
         parts = [visible.permute(1, 0, 2).reshape(b, -1), state.float(), disagree]
         branches = {"head": head, "wrist": seen}
         mixed = [ray]  # the estimates mixed into the head's, as the heads read their inputs
+        lifted = {}  # each lift as mixed
         lifts = {"lift": self.lift, "lift_plain": self.plain_lift}
         for name, lifter in ((n, m) for n, m in lifts.items() if m is not None):
             lift_in = geometry[lifter.camera]
@@ -627,8 +631,9 @@ class WristRayHead(nn.Module):
             as_seen = seen_geometry is geometry and not jittered
             branches[name] = lift if as_seen else lifter(seen_geometry[lifter.camera], state)
             mixed.append(lift)
+            lifted[name] = lift
         if self.plain_lift is not None:  # the lifts' disagreement: the camera moved, or the gripper's keypoint is off
-            parts.append(((mixed[1] - mixed[2]) / POSITION_SCALE).detach().abs().reshape(b, -1))
+            parts.append(((lifted["lift"] - lifted["lift_plain"]) / POSITION_SCALE).detach().abs().reshape(b, -1))
         if precision:
             parts.append(seen_geometry[self.camera].float())
         out = self.gate(torch.cat(parts, dim=-1)).view(b, self.n_slots, -1)
@@ -640,11 +645,7 @@ class WristRayHead(nn.Module):
             # Softmax over (head, ray[, lift]) with the head's logit fixed at 0: the sigmoid when the ray is alone.
             weights = torch.softmax(torch.cat([torch.zeros_like(out[..., :1]), out], -1).float(), -1)[..., 1:]
         aux["positions"] = head + sum(weights[..., i, None] * (estimate - head) for i, estimate in enumerate(mixed))
-        aux["wrist_gate"] = weights[..., 0]
-        if self.lift is not None:
-            aux["lift_gate"] = weights[..., 1]
-        if self.plain_lift is not None:
-            aux["lift_plain_gate"] = weights[..., 2]
+        aux.update({gate: weights[..., i] for i, gate in enumerate(POSITION_GATES[: len(mixed)])})
         return aux
 
 
@@ -845,6 +846,7 @@ def position_teacher_slots(batch: Mapping[str, Any], position_teacher: float, de
 __all__ = [
     "ENCODER_TOKENS",
     "FOCUS_SLOTS",
+    "POSITION_GATES",
     "POSITION_INPUTS",
     "POSITION_SCALE",
     "ROBOT_SLOT",

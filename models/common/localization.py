@@ -29,7 +29,7 @@ from data.keys import (
     focus_robot_key,
     image_key,
 )
-from models.common.focus import POSITION_SCALE, FocusEncoder, pixel_coordinates
+from models.common.focus import POSITION_GATES, POSITION_SCALE, FocusEncoder, pixel_coordinates
 
 
 @dataclass
@@ -234,7 +234,7 @@ def localization_terms(
             nll = position_scale_loss(aux["position_log_scales"], branches, target, present)
             loss = loss + cfg.position_weight * nll
             metrics["loc_pos_nll"] = nll.item()
-        for gate in ("wrist_gate", "lift_gate", "lift_plain_gate"):
+        for gate in POSITION_GATES:
             if gate in aux:
                 metrics[gate] = aux[gate].float().mean().item()
     if cfg.object_embedding_weight > 0 and "slot_embedding" in aux and FOCUS_OBJECT_CROP in batch:
