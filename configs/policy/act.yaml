@@ -66,6 +66,9 @@ vision:
   # with table_lift_relative, training only: the share of samples whose gripper keypoint the relative lift reads is
   # moved by up to ~10 px, so the gate learns to doubt that lift where the lifts disagree
   gripper_jitter: 0.0
+  # with robot_slot: the gripper slot's soft-argmax window in heat-map cells (0 = the whole map; null = the camera's
+  # peak_window): the gripper has no look-alike, and from above a raised gripper is taller than a 5-cell window
+  robot_window: null
   weights: null  # resnet18: a local ImageNet file (.pth/.safetensors), `imagenet` (torchvision's cache), or random
   use_tsa: true
   tsa_temperature: 1.0

@@ -120,6 +120,11 @@ class VisionConfig:
     # reads it into the gate's mix, is moved as a new table moved it (models.common.focus.jitter_gripper_keypoint),
     # so the gate learns to doubt that lift when the lifts disagree (issue 25). 0 for checkpoints before the field.
     gripper_jitter: float = 0.0
+    # With robot_slot: the gripper slot's soft-argmax window in heat-map cells on every camera, whatever peak_window
+    # says for the objects' slots (0 = the whole map; None = the camera's peak_window, as checkpoints before the
+    # field). Why: peak_window is for a map split between look-alike objects, the gripper has none, and seen from
+    # above a raised gripper is taller than a 5-cell window (issue 25; models.common.focus.FocusEncoder).
+    robot_window: int | None = None
 
 
 def _default_text() -> TextEncoderConfig:

@@ -150,6 +150,17 @@ def check_position_estimates(vision, cameras: Sequence[str], state_dim: int, nee
         f"vision.table_lift_both=true keeps the plain lift beside the relative one: it needs "
         f"vision.table_lift_relative=true, got table_lift_relative={vision.table_lift_relative}",
     )
+    window = vision.robot_window
+    need(
+        window is None or (isinstance(window, int) and not isinstance(window, bool) and window >= 0),
+        f"vision.robot_window must be null (the camera's peak_window) or an integer >= 0 (0 = the whole map), "
+        f"got {window!r}",
+    )
+    need(
+        window is None or vision.robot_slot,
+        f"vision.robot_window is the gripper slot's soft-argmax window: it needs vision.robot_slot=true, "
+        f"got robot_slot={vision.robot_slot}",
+    )
     mix = vision.wrist_mix
     need(mix in WRIST_MIXES, f"vision.wrist_mix must be one of {list(WRIST_MIXES)}, got {mix!r}")
 
@@ -164,7 +175,7 @@ def position_estimate_kwargs(vision, cameras: Sequence[str]) -> dict[str, Any]:
         "wrist_camera": index(vision.wrist_ray), "end_effector_dims": vision.end_effector_dims,
         "wrist_mix": vision.wrist_mix, "lift_camera": index(vision.table_lift),
         "lift_relative": vision.table_lift_relative, "lift_both": vision.table_lift_both,
-        "gripper_jitter": vision.gripper_jitter,
+        "gripper_jitter": vision.gripper_jitter, "robot_window": vision.robot_window,
     }  # fmt: skip
 
 
@@ -230,7 +241,7 @@ def soft_argmax(logits: Tensor, window: int | Tensor = 0) -> tuple[Tensor, Tenso
     window > 0: the softmax runs over the `window` x `window` cells around each map's peak only (a local soft-argmax,
     as in pose estimation's integral regression around the argmax). A map split between two look-alike objects then
     points at the likelier one instead of at the table between them; 0 = the whole map. A (N,) integer tensor: one
-    window per sample (its 0s the whole map).
+    window per sample; (N, K): one per sample and map (its 0s the whole map).
     """
     n, k, h, w = logits.shape
     flat = logits.flatten(2).float()
@@ -240,7 +251,8 @@ def soft_argmax(logits: Tensor, window: int | Tensor = 0) -> tuple[Tensor, Tenso
         rows = torch.arange(h, device=logits.device)
         cols = torch.arange(w, device=logits.device)
         if per_sample:  # a window of 0 reaches every cell: half-width h + w
-            half = torch.where(window > 0, window // 2, h + w).to(logits.device)[:, None, None]
+            per_map = window if window.ndim == 2 else window[:, None]  # (N, K) or (N, 1)
+            half = torch.where(per_map > 0, per_map // 2, h + w).to(logits.device)[..., None]
         else:
             half = window // 2
         near_r = (rows[None, None, :] - (peak // w)[..., None]).abs() <= half  # (N, K, h)
@@ -328,7 +340,8 @@ class FocusBackbone(nn.Module):
         return self._pos_cache[key]
 
     def forward(self, images: Tensor, cond: Tensor, window: Tensor | None = None) -> dict[str, Tensor]:
-        """window: (N,) one soft-argmax window per image instead of `peak_window` (FocusEncoder's per camera)."""
+        """window: (N,) one soft-argmax window per image, or (N, K) one per image and slot, instead of `peak_window`
+        (FocusEncoder's per camera, and its robot slot's whole map)."""
         if images.ndim != 4 or images.shape[1] != 3:
             raise ValueError(f"FocusBackbone expects images (N, 3, H, W), got {tuple(images.shape)}")
         x = self.stem(images)
@@ -686,8 +699,11 @@ class FocusEncoder(nn.Module):
         lift_relative: bool = False,
         lift_both: bool = False,
         gripper_jitter: float = 0.0,
+        robot_window: int | None = None,
     ):
         super().__init__()
+        if robot_window is not None and (not robot_slot or robot_window < 0):
+            raise ValueError(f"robot_window={robot_window} is the gripper slot's window (>= 0): it needs robot_slot")
         if tokens not in ENCODER_TOKENS or (tokens == "positions" and not position_tokens):
             raise ValueError(f"tokens={tokens!r} must be 'all', or 'positions' with position_tokens=True")
         if position_from not in POSITION_INPUTS:
@@ -700,13 +716,22 @@ class FocusEncoder(nn.Module):
         heat_slots = k + int(robot_slot)  # the objects' slots, then the gripper's
         self.windows = camera_windows(peak_window, n_cameras)
         self.swaps = camera_swaps(position_swap, n_cameras)  # training only: see swap_camera_inputs
-        uniform = len(set(self.windows)) <= 1
+        # robot_window (`vision.robot_window`): the gripper slot's soft-argmax window on every camera, whatever the
+        # camera's own. Why (issue 25): the window is for a map split between look-alike objects, and the gripper has
+        # none; seen from above, a raised gripper is taller (up to ~37 px at 96x128) than a 5-cell (20 px) window, so
+        # the windowed keypoint lands on a part of it, not on its centroid.
+        self.robot_window = robot_window
+        slot_windows = [[win] * heat_slots for win in self.windows]
+        if robot_window is not None:
+            for row in slot_windows:
+                row[-1] = robot_window
+        uniform = len({win for row in slot_windows for win in row}) <= 1
         self.backbone = FocusBackbone(
             dim_model, dim_model, channels, map_pool, use_tsa, tsa_temperature, tsa_kernel_size,
             self.windows[0] if uniform else 0, n_slots=heat_slots,
         )  # fmt: skip
-        # Per-camera windows go to the backbone as one per image (camera-major), repeated over the batch per call.
-        self.register_buffer("_camera_window", None if uniform else torch.tensor(self.windows), persistent=False)
+        # Windows that differ go to the backbone as one per image (camera-major) and slot, repeated over the batch.
+        self.register_buffer("_slot_window", None if uniform else torch.tensor(slot_windows), persistent=False)
         self.cond_proj = nn.Linear(cond_dim, dim_model)
         self.camera_embed = nn.Embedding(n_cameras, dim_model)
         # Every slot's 3-D position from all cameras' slot tokens (trained by localization.position_weight), and with
@@ -741,7 +766,7 @@ class FocusEncoder(nn.Module):
         n_cam, b = len(images), images[0].shape[0]
         camera = self.camera_embed.weight[:, None, :].expand(n_cam, b, -1)
         film = camera + self.cond_proj(cond.to(camera.dtype))[None] if cond is not None else camera
-        window = None if self._camera_window is None else self._camera_window.repeat_interleave(b)
+        window = None if self._slot_window is None else self._slot_window.repeat_interleave(b, dim=0)
         return self.backbone(torch.cat(images, dim=0), film.reshape(n_cam * b, -1), window)
 
     def forward(

@@ -85,6 +85,7 @@ class VisionTowerConfig(PretrainedPartConfig):
     table_lift_relative: bool = False
     table_lift_both: bool = False
     gripper_jitter: float = 0.0
+    robot_window: int | None = None  # as ActConfig.vision.robot_window
 
 
 @dataclass

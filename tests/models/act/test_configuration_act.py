@@ -107,6 +107,16 @@ def test_defaults_are_the_paper_setting_and_round_trip_through_json():
             "vision.table_lift_relative=true, got table_lift_relative=False",
         ),
         ({"vision": {"gripper_jitter": 1.5}}, "vision.gripper_jitter must be a share in [0, 1], got 1.5"),
+        (
+            {"vision": {"robot_window": 0}},
+            "vision.robot_window is the gripper slot's soft-argmax window: it needs vision.robot_slot=true, "
+            "got robot_slot=False",
+        ),
+        (
+            {"vision": {"robot_slot": True, "robot_window": -1}},
+            "vision.robot_window must be null (the camera's peak_window) or an integer >= 0 (0 = the whole map), "
+            "got -1",
+        ),
     ],
 )
 def test_invalid_values_raise_naming_them(overrides, message):

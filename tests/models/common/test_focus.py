@@ -103,6 +103,40 @@ def test_peak_window_per_camera_windows_each_camera_as_its_own_setting():
         FocusEncoder(dim_model=32, cond_dim=16, n_cameras=2, channels=16, map_pool=4, peak_window=[5])
 
 
+def test_per_map_windows_match_one_window_each():
+    torch.manual_seed(0)
+    logits = torch.randn(2, 3, 8, 16) * 3
+    windows = torch.tensor([[5, 5, 0], [3, 0, 5]])
+    probs, keypoints = soft_argmax(logits, window=windows)
+    for i in range(2):
+        for k in range(3):
+            one_probs, one_keypoints = soft_argmax(logits[i : i + 1, k : k + 1], window=int(windows[i, k]))
+            torch.testing.assert_close(probs[i : i + 1, k : k + 1], one_probs)
+            torch.testing.assert_close(keypoints[i : i + 1, k : k + 1], one_keypoints)
+
+
+def test_robot_window_sets_the_gripper_slot_alone_and_leaves_the_object_slots_windowed():
+    """vision.robot_window: with peak_window=[5, 0] the objects' slots keep each camera's window, and the gripper slot
+    (the last) takes robot_window on every camera (0 = the whole map); same weights, only the keypoint moves."""
+    images = [torch.randn(2, 3, 32, 32), torch.randn(2, 3, 32, 32)]
+    cond = torch.randn(2, 16)
+    kw = dict(dim_model=32, cond_dim=16, n_cameras=2, channels=16, map_pool=4, robot_slot=True)
+    keypoints = {}
+    for name, window, robot in (("camera", [5, 0], None), ("robot 0", [5, 0], 0), ("robot 3", [5, 0], 3),
+                                ("all 0", 0, None), ("all 3", 3, None)):  # fmt: skip
+        torch.manual_seed(0)
+        enc = FocusEncoder(**kw, peak_window=window, robot_window=robot).eval()
+        with torch.no_grad():
+            keypoints[name] = enc.focus_maps(images, cond)["keypoints"].view(2, 2, K + 1, 2)  # camera-major
+    for robot in ("robot 0", "robot 3"):
+        torch.testing.assert_close(keypoints[robot][:, :, :K], keypoints["camera"][:, :, :K])
+    torch.testing.assert_close(keypoints["robot 0"][:, :, K], keypoints["all 0"][:, :, K])
+    torch.testing.assert_close(keypoints["robot 3"][:, :, K], keypoints["all 3"][:, :, K])
+    assert not torch.allclose(keypoints["camera"][0, :, K], keypoints["all 0"][0, :, K])  # the window did cut it
+    with pytest.raises(ValueError, match="robot_window=0 is the gripper slot's window"):
+        FocusEncoder(**{**kw, "robot_slot": False}, robot_window=0)
+
+
 def test_mask_targets_centroid_visibility_and_cell_distribution():
     masks = torch.zeros(1, K, 8, 8, dtype=torch.uint8)
     masks[0, 0, 2:4, 4:6] = 1  # a 2 x 2 square, pixels (x 4..5, y 2..3)

@@ -81,6 +81,11 @@ def test_defaults_need_both_backbones_named():
             "vision.table_lift_relative=true, got table_lift_relative=False",
         ),
         ({"vision": {"gripper_jitter": -0.1}}, "vision.gripper_jitter must be a share in [0, 1], got -0.1"),
+        (
+            {"vision": {"backbone": "focus", "robot_window": 0}},
+            "vision.robot_window is the gripper slot's soft-argmax window: it needs vision.robot_slot=true, "
+            "got robot_slot=False",
+        ),
         ({"expert": 3}, "PiConfig.expert must be a ExpertConfig or a mapping, got int"),
     ],
 )
