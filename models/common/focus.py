@@ -541,7 +541,10 @@ class WristRayHead(nn.Module):
     that share of the samples the gripper's keypoint that the relative lift reads into the mix (and into the gate's
     disagreement inputs) is moved as a new table moved it (jitter_gripper_keypoint), the target staying the truth, so
     that the gate sees the relative lift wrong while the plain one is right, with the disagreement that says so. The
-    relative lift's own loss reads the keypoint as seen, as the ray's reads the wrist input before any swap."""
+    relative lift's own loss reads the keypoint as seen, as the ray's reads the wrist input before any swap. Measured
+    (table 1, `with gripper jitter 0.3`): 35/38/26/34/27/20 of 50 against both lifts' 34/34/27/34/19/17; the gate gives
+    the plain lift more beyond 15 cm under a new table (0.45 against 0.36) but still switches by distance. The
+    gripper's keypoint it was meant to doubt was off because of the top camera's window (see `robot_window`)."""
 
     def __init__(
         self,
