@@ -122,7 +122,7 @@
     - {header: 'top px (all)', metric: 'loc_px:top', preset: all}
   order:
     views: [oracle, full, +masked, +crop, triplets]
-    augment: [none, object, photo+geo, object+photo+geo, object+lookalikes+photo+geo]
+    augment: [none, object, photo+geo, object+photo+geo, object+lookalikes+photo+geo, object+robot table+photo+geo]
     collect: [clean, randomised]
   planned:
     - [oracle, none, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, none, 600, 3000]
@@ -160,6 +160,7 @@
     - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, wrist 0.3, wrist + top lift, 600, 6000]
     - [full, object+photo+geo, clean, true, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, wrist 0.3, wrist + top lift from the gripper, 600, 3000]
     - [full, object+photo+geo, clean, true, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5 gripper 13, wrist 0.3, wrist + top lift from the gripper, 600, 3000]
+    - [full, object+robot table+photo+geo, clean, true, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5 gripper 13, wrist 0.3, wrist + top lift from the gripper, 600, 3000]
     - [full, object+photo+geo, clean, true, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, wrist 0.3, wrist + top lift plain and from the gripper, 600, 3000]
     - [full, object+photo+geo, clean, true, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, wrist 0.3, wrist + top lift plain and from the gripper with gripper jitter 0.3, 600, 3000]
     - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, both 0.3, wrist, 600, 3000]
@@ -169,7 +170,7 @@
     - [full, object+photo+geo, randomised, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, wrist 0.3, none, 600, 3000]
     - [full, object+photo+geo, randomised, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, wrist 0.3, none, 2000, 8000]
   reproduce:
-    - .venv/bin/python -m train -m +experiment=shift_oracle,shift_full,shift_masked,shift_crop,shift_triplets,shift_object,shift_photo_geo,shift_all,shift_triplets_all,shift_all_robot,shift_randomised,shift_all_positions,shift_all_position_weight,shift_all_object_embedding,shift_all_dora,shift_all_image,shift_all_lookalikes,shift_all_referral,shift_all_referral_window,shift_all_referral_window_top,shift_all_referral_window_top_swap,shift_all_referral_window_top_swap_robot,shift_full_swap,shift_all_referral_window_top_swap_randomised,shift_all_referral_window_top_swap_both,shift_all_referral_window_top_swap_ray,shift_all_referral_window_top_swap_ray_precision,shift_all_referral_window_top_swap_ray_lift,shift_all_referral_window_top_swap_ray_lift_relative,shift_all_referral_window_top_swap_ray_lift_relative_gripper_window,shift_all_referral_window_top_swap_ray_lift_both,shift_all_referral_window_top_swap_ray_lift_both_jitter,shift_all_referral_window_top_swap_both_ray
+    - .venv/bin/python -m train -m +experiment=shift_oracle,shift_full,shift_masked,shift_crop,shift_triplets,shift_object,shift_photo_geo,shift_all,shift_triplets_all,shift_all_robot,shift_randomised,shift_all_positions,shift_all_position_weight,shift_all_object_embedding,shift_all_dora,shift_all_image,shift_all_lookalikes,shift_all_referral,shift_all_referral_window,shift_all_referral_window_top,shift_all_referral_window_top_swap,shift_all_referral_window_top_swap_robot,shift_full_swap,shift_all_referral_window_top_swap_randomised,shift_all_referral_window_top_swap_both,shift_all_referral_window_top_swap_ray,shift_all_referral_window_top_swap_ray_precision,shift_all_referral_window_top_swap_ray_lift,shift_all_referral_window_top_swap_ray_lift_relative,shift_all_referral_window_top_swap_ray_lift_relative_gripper_window,shift_all_referral_window_top_swap_ray_lift_relative_gripper_window_robot_table,shift_all_referral_window_top_swap_ray_lift_both,shift_all_referral_window_top_swap_ray_lift_both_jitter,shift_all_referral_window_top_swap_both_ray
     - .venv/bin/python -m train -m +experiment=shift_all_referral fit.steps=6000
     - .venv/bin/python -m train -m +experiment=shift_all_lookalikes fit.steps=6000
     - .venv/bin/python -m train -m +experiment=shift_all fit.steps=6000
@@ -260,7 +261,7 @@
     - {header: 'related 3-D cm', metric: 'loc_cm:related'}
   order:
     views: [oracle, full, +masked, +crop, triplets]
-    augment: [none, object, photo+geo, object+photo+geo]
+    augment: [none, object, photo+geo, object+photo+geo, object+robot table+photo+geo]
     collect: [clean, randomised]
   planned:
     - [oracle, none, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, none, 600, 3000]
@@ -279,13 +280,14 @@
     - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, wrist 0.3, wrist + top lift, 600, 6000]
     - [full, object+photo+geo, clean, true, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, wrist 0.3, wrist + top lift from the gripper, 600, 3000]
     - [full, object+photo+geo, clean, true, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5 gripper 13, wrist 0.3, wrist + top lift from the gripper, 600, 3000]
+    - [full, object+robot table+photo+geo, clean, true, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5 gripper 13, wrist 0.3, wrist + top lift from the gripper, 600, 3000]
     - [full, object+photo+geo, clean, true, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, wrist 0.3, wrist + top lift plain and from the gripper, 600, 3000]
     - [full, object+photo+geo, clean, true, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, wrist 0.3, wrist + top lift plain and from the gripper with gripper jitter 0.3, 600, 3000]
     - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, both 0.3, wrist, 600, 3000]
     - [full, object+photo+geo, randomised, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, wrist 0.3, none, 600, 3000]
     - [full, object+photo+geo, randomised, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, wrist 0.3, none, 2000, 8000]
   reproduce:
-    - .venv/bin/python -m train -m +experiment=shift_oracle,shift_full,shift_randomised,shift_all_referral_window_top_swap_randomised,shift_all_referral_window_top_swap_both,shift_all_referral_window_top_swap_ray,shift_all_referral_window_top_swap_ray_precision,shift_all_referral_window_top_swap_ray_lift,shift_all_referral_window_top_swap_ray_lift_relative,shift_all_referral_window_top_swap_ray_lift_relative_gripper_window,shift_all_referral_window_top_swap_ray_lift_both,shift_all_referral_window_top_swap_ray_lift_both_jitter,shift_all_referral_window_top_swap_both_ray
+    - .venv/bin/python -m train -m +experiment=shift_oracle,shift_full,shift_randomised,shift_all_referral_window_top_swap_randomised,shift_all_referral_window_top_swap_both,shift_all_referral_window_top_swap_ray,shift_all_referral_window_top_swap_ray_precision,shift_all_referral_window_top_swap_ray_lift,shift_all_referral_window_top_swap_ray_lift_relative,shift_all_referral_window_top_swap_ray_lift_relative_gripper_window,shift_all_referral_window_top_swap_ray_lift_relative_gripper_window_robot_table,shift_all_referral_window_top_swap_ray_lift_both,shift_all_referral_window_top_swap_ray_lift_both_jitter,shift_all_referral_window_top_swap_both_ray
     - .venv/bin/python -m train -m +experiment=shift_all fit.steps=6000
     - .venv/bin/python -m train -m +experiment=shift_all_referral_window_top_swap_ray_lift fit.steps=6000
     - .venv/bin/python -m train -m +experiment=shift_all_positions

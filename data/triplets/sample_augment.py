@@ -7,7 +7,12 @@ order, each to a sample with probability `fit.data.augment.prob`):
 
     background   the table, sky and distractors replaced by a random procedural background (flat, gradient,
                  smooth noise, checker); the sub-task's relevant objects and the robot are kept
-    table        the table recoloured (random colour, often textured) with its shading and shadows kept
+    table        the table recoloured (random colour, often textured) with its shading and shadows kept; in a
+                 share `robot_table` of them the colour is the robot's own (its mean colour in that frame), so
+                 the gripper slot must find the gripper by its shape on a table of its tone. Why: under the
+                 `table` preset's dark table the gripper slot's keypoint was 5-11 px off where the target's was
+                 under 1 px (table 1's jitter cell): the grey gripper on a dark table is what no training frame
+                 showed. The robot's colour is read from the training frame's own mask, never from a preset.
     distractors  the other objects recoloured, and up to `blobs` random blobs drawn on the table; a new colour is
                  never near the target's own hue (the instruction names it: "the red cube")
     lookalikes   the other movable objects of another shape recoloured to the target's own colour (shading
@@ -71,6 +76,7 @@ class SampleAugmentConfig:
     translate: float = 0.06  # geometric: shift in [-t, t] of the image side
     perspective: float = 0.04  # geometric: each corner moved by up to this fraction of the side
     blobs: int = 3  # distractors: up to this many random blobs drawn on the table
+    robot_table: float = 0.0  # table: the share of recolours in the robot's own colour (0 = off, as before)
 
     @property
     def enabled(self) -> bool:
@@ -91,6 +97,7 @@ _STRENGTH_LIMITS = {  # name -> largest allowed value (all >= 0)
     "scale": 0.5,
     "translate": 0.25,
     "perspective": 0.2,
+    "robot_table": 1.0,
 }
 
 
@@ -203,14 +210,19 @@ def replace_background(image: np.ndarray, keep: np.ndarray, rng: np.random.Gener
 
 
 def recolour_table(image: np.ndarray, table: np.ndarray, rng: np.random.Generator,
-                   reference: tuple[float, float] | None, lum: np.ndarray | None = None) -> np.ndarray:
+                   reference: tuple[float, float] | None, lum: np.ndarray | None = None,
+                   robot_colour: np.ndarray | None = None) -> np.ndarray:
     """The `table` pixels (no object, not the robot) in a new colour, often textured, with their shading kept:
-    new = colour * texture * (luminance / the table's mean luminance), so shadows stay shadows."""
+    new = colour * texture * (luminance / the table's mean luminance), so shadows stay shadows. robot_colour (3,):
+    paint the table that colour (a camouflage draw, see `robot_table`) instead of a random one."""
     if not table.any():
         return image
     lum = luminance(image) if lum is None else lum
     factor = _relative(lum, table)
-    colour = safe_colour(rng, reference) if rng.random() < 0.5 else rng.uniform(0, 255, 3).astype(np.float32)
+    if robot_colour is not None:
+        colour = robot_colour.astype(np.float32)
+    else:
+        colour = safe_colour(rng, reference) if rng.random() < 0.5 else rng.uniform(0, 255, 3).astype(np.float32)
     if rng.random() < 0.6:
         pattern = luminance(np.ascontiguousarray(random_background(rng, image.shape[:2]))) * (1.0 / 255.0)
         strength = rng.uniform(0.2, 0.6)
@@ -392,7 +404,8 @@ class SampleAugmenter:
             hwc = replace_background(hwc, keep, rng)
         else:
             if "table" in on:
-                hwc = recolour_table(hwc, instances == 0, rng, reference)
+                robot_colour = self._robot_colour(hwc, instances)
+                hwc = recolour_table(hwc, instances == 0, rng, reference, robot_colour=robot_colour)
             if "distractors" in on:
                 present = np.flatnonzero(np.bincount(instances.ravel(), minlength=ROBOT_INSTANCE + 1))
                 skip = {*relevant_ids, *lookalikes}
@@ -400,6 +413,14 @@ class SampleAugmenter:
                 hwc = recolour_objects(hwc, instances, others, rng, reference, self._colours)
                 hwc = draw_blobs(hwc, instances == 0, rng, self.cfg.blobs, reference)
         return hwc
+
+    def _robot_colour(self, hwc: np.ndarray, instances: np.ndarray) -> np.ndarray | None:
+        """The robot's mean colour in this frame for a camouflage draw (probability `robot_table`), else None. The
+        draw is skipped at 0, so configs without it draw the same looks as before."""
+        if self.cfg.robot_table <= 0 or self._rng.random() >= self.cfg.robot_table:
+            return None
+        robot = instances == ROBOT_INSTANCE
+        return hwc[robot].astype(np.float32).mean(0) if robot.any() else None
 
     def camera(self, hwc: np.ndarray, focus: np.ndarray | None) -> tuple[np.ndarray, np.ndarray | None]:
         """hwc (H, W, 3) uint8 (any view), focus (K, H, W) or None -> both after photometric and geometric."""

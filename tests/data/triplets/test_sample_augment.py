@@ -70,6 +70,35 @@ def test_table_recolour_keeps_objects_and_robot_and_the_shadow_stays_darker():
         assert left.mean() <= right.mean() + 1  # the shadowed half stays the darker one, whatever the colour
 
 
+def test_robot_table_paints_the_table_in_the_robots_own_colour_and_nothing_else():
+    image, instances = _scene()
+    robot, table = instances == ROBOT_INSTANCE, instances == 0
+    image[robot] = (40, 70, 110)  # a tinted robot, so that "its colour" is not just a grey level
+    target = (image.transpose(2, 0, 1), instances == 1)
+
+    def tone(out):  # 1 - cos(angle) between each bright-enough table pixel's colour and the robot's: 0 = its hue
+        pixels = out[table].astype(float)
+        pixels = pixels[pixels.sum(-1) > 90]
+        robot_rgb = np.array([40.0, 70.0, 110.0]) / np.linalg.norm([40.0, 70.0, 110.0])
+        return np.median(1 - pixels @ robot_rgb / np.linalg.norm(pixels, axis=-1)) if len(pixels) else np.nan
+
+    for seed in range(10):
+        augmenter = SampleAugmenter(SampleAugmentConfig(ops=["table"], prob=1.0, robot_table=1.0))
+        augmenter.begin(np.random.default_rng(seed), [target])
+        out = augmenter.objects(image.copy(), instances, [1])
+        np.testing.assert_array_equal(out[~table], image[~table])  # the robot and the objects are never touched
+        assert tone(out) < 0.005  # the table is the robot's colour under its shading and texture
+    # Off (the default) the table draws other colours; no robot in view falls back to them too.
+    for cfg, scene in ((SampleAugmentConfig(ops=["table"], prob=1.0), instances),
+                       (SampleAugmentConfig(ops=["table"], prob=1.0, robot_table=1.0), np.where(robot, 0, instances))):
+        tones = []
+        for seed in range(10):
+            augmenter = SampleAugmenter(cfg)
+            augmenter.begin(np.random.default_rng(seed), [target])
+            tones.append(tone(augmenter.objects(image.copy(), scene, [1])))
+        assert np.nanmedian(tones) > 0.02
+
+
 def test_new_distractor_colours_keep_away_from_the_target_hue():
     image, instances = _scene()
     reference = target_hue(image, instances == 1)
@@ -130,6 +159,7 @@ def test_geometric_augmentation_moves_the_mask_and_the_image_together():
         ({"ops": ["table", "table"]}, r"names an augmentation twice"),
         ({"ops": ["photometric"], "prob": 1.5}, r"fit\.data\.augment\.prob=1\.5 is out of range; allowed"),
         ({"ops": ["geometric"], "rotate_deg": -1}, r"fit\.data\.augment\.rotate_deg=-1 is out of range"),
+        ({"robot_table": 1.5}, r"fit\.data\.augment\.robot_table=1\.5 is out of range; allowed: a number in \[0, 1"),
         ({"blobs": 11}, r"fit\.data\.augment\.blobs=11 is out of range; allowed: an integer in 0\.\.10"),
     ],
 )
