@@ -722,7 +722,9 @@ class FocusEncoder(nn.Module):
         # robot_window (`vision.robot_window`): the gripper slot's soft-argmax window on every camera, whatever the
         # camera's own. Why (issue 25): the window is for a map split between look-alike objects, and the gripper has
         # none; seen from above, a raised gripper is taller (up to ~37 px at 96x128) than a 5-cell (20 px) window, so
-        # the windowed keypoint lands on a part of it, not on its centroid.
+        # the windowed keypoint lands on a part of it, not on its centroid. Measured (table 1, `top 5 gripper 13`):
+        # with 13 cells the gripper's top keypoint is 0.4-0.6 px off on `clean` (5 cells: up to 5.2), and the relative
+        # lift that reads it rose from 13/50 to 24/50 on `all`.
         self.robot_window = robot_window
         slot_windows = [[win] * heat_slots for win in self.windows]
         if robot_window is not None:
