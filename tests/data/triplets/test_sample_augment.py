@@ -73,14 +73,15 @@ def test_table_recolour_keeps_objects_and_robot_and_the_shadow_stays_darker():
 def test_robot_table_paints_the_table_in_the_robots_own_colour_and_nothing_else():
     image, instances = _scene()
     robot, table = instances == ROBOT_INSTANCE, instances == 0
-    image[robot] = (40, 70, 110)  # a tinted robot, so that "its colour" is not just a grey level
+    robot_rgb = np.array([40.0, 70.0, 110.0])  # a tinted robot, so that "its colour" is not just a grey level
+    image[robot] = robot_rgb
     target = (image.transpose(2, 0, 1), instances == 1)
 
     def tone(out):  # 1 - cos(angle) between each bright-enough table pixel's colour and the robot's: 0 = its hue
         pixels = out[table].astype(float)
         pixels = pixels[pixels.sum(-1) > 90]
-        robot_rgb = np.array([40.0, 70.0, 110.0]) / np.linalg.norm([40.0, 70.0, 110.0])
-        return np.median(1 - pixels @ robot_rgb / np.linalg.norm(pixels, axis=-1)) if len(pixels) else np.nan
+        cosine = pixels @ robot_rgb / (np.linalg.norm(pixels, axis=-1) * np.linalg.norm(robot_rgb))
+        return np.median(1 - cosine) if len(pixels) else np.nan
 
     for seed in range(10):
         augmenter = SampleAugmenter(SampleAugmentConfig(ops=["table"], prob=1.0, robot_table=1.0))
