@@ -120,6 +120,11 @@ def validate_sample_augment(cfg: SampleAugmentConfig) -> None:
         raise ConfigError(f"{KEY}.brightness={gain} is out of range; allowed: [lo, hi] with 0 < lo <= hi <= 4")
     if isinstance(cfg.blobs, bool) or not isinstance(cfg.blobs, int) or not 0 <= cfg.blobs <= 10:
         raise ConfigError(f"{KEY}.blobs={cfg.blobs!r} is out of range; allowed: an integer in 0..10")
+    if cfg.robot_table > 0 and "table" not in ops:  # it shares out the `table` draws: without them it would do nothing
+        raise ConfigError(
+            f"{KEY}.robot_table={cfg.robot_table} paints a share of the `table` recolours, but {KEY}.ops={ops} has no "
+            "table; allowed: add table to ops, or robot_table=0"
+        )
 
 
 # ----------------------------------------------------------------------------------------------- object level

@@ -162,6 +162,8 @@ def test_geometric_augmentation_moves_the_mask_and_the_image_together():
         ({"ops": ["geometric"], "rotate_deg": -1}, r"fit\.data\.augment\.rotate_deg=-1 is out of range"),
         ({"robot_table": 1.5}, r"fit\.data\.augment\.robot_table=1\.5 is out of range; allowed: a number in \[0, 1"),
         ({"blobs": 11}, r"fit\.data\.augment\.blobs=11 is out of range; allowed: an integer in 0\.\.10"),
+        ({"ops": ["photometric"], "robot_table": 0.5}, r"robot_table=0\.5 paints a share of the `table` recolours, but "
+         r"fit\.data\.augment\.ops=\['photometric'\] has no table; allowed: add table to ops, or robot_table=0"),
     ],
 )
 def test_bad_augmentation_settings_are_one_line_naming_the_setting(augment, match):
