@@ -74,6 +74,9 @@ FOCUS_OBJECT_NAME = "focus.object_name"
 # name replaced by another movable object's of the scene ("" where the sample has none), whose masks are in
 # `focus.referral.<camera>`.
 FOCUS_REFERRAL_TASK = "focus.referral_task"
+# () bool, training samples only: every camera frame of the sample is as rendered (the full view, no geometric warp,
+# no random shift), so two such samples share one image frame per camera (policy.vision.gripper_swap pairs them).
+FRAME_AS_RENDERED = "augment.as_rendered"
 
 
 def focus_mask_key(camera: str) -> str:

@@ -6,10 +6,13 @@ Reads an evaluation folder written with `eval.localisation=true` (episodes.jsonl
 of the tabletop. Per preset and outcome, over the episodes' first grasp call (the one that sets the approach's
 course): the median 3-D error of the target estimate (cm), the share that lies nearer another object than the
 target ("wrong object"), the median top-camera keypoint error (px, where the target is in view), and the last grasp
-call's median error (does the estimate recover on the way?). The layouts are re-drawn from the episodes' seeds
-(the env draws a layout from the seed alone, so no rollout is needed) to count the target's look-alikes: the
-distractors sharing its colour, and those sharing its shape. A policy whose failures sit on layouts with a
-same-colour distractor and whose failed first estimates land on another object tells colours apart but not shapes.
+call's median error (does the estimate recover on the way?), and over every grasp call of the approach (the gripper
+over APPROACH_CM from the target) the share whose estimate lies nearer the gripper than the target ("at the
+gripper": the estimate has followed the gripper; logs written before `ee_offset_cm` give None). The layouts are
+re-drawn from the episodes' seeds (the env draws a layout from the seed alone, so no rollout is needed) to count the
+target's look-alikes: the distractors sharing its colour, and those sharing its shape. A policy whose failures sit
+on layouts with a same-colour distractor and whose failed first estimates land on another object tells colours apart
+but not shapes.
 """
 
 from __future__ import annotations
@@ -22,6 +25,8 @@ from typing import Any
 import numpy as np
 
 from evaluation.config import LOCALISATION_LOG, METRICS
+
+APPROACH_CM = 5.0  # a grasp call with the gripper farther than this from its target is the approach's
 
 
 def _median(values: list[float]) -> float | None:
@@ -51,12 +56,15 @@ def _look_alikes(task: str, n_distractors: int, seeds: set[int]) -> dict[int, tu
 def _stats(calls: list[list[dict[str, Any]]], look: list[tuple[int, int]]) -> dict[str, Any]:
     first = [c[0] for c in calls if c]
     top = [r["px"].get("top", [None])[0] for r in first]
+    approach = [r for c in calls for r in c if r["ee_cm"][0] is not None and r["ee_cm"][0] > APPROACH_CM]
+    offsets = [(r["ee_offset_cm"][0], r["cm"][0]) for r in approach if r.get("ee_offset_cm", [None])[0] is not None]
     return {
         "episodes": len(calls),
         "first_cm": _median([r["cm"][0] for r in first]),
         "first_wrong_object": float(np.mean([r["other_cm"][0] < r["cm"][0] for r in first])) if first else None,
         "first_top_px": _median([p for p in top if p is not None]),
         "last_cm": _median([c[-1]["cm"][0] for c in calls if c]),
+        "approach_at_gripper": float(np.mean([off < cm for off, cm in offsets])) if offsets else None,
         "same_colour_distractors": float(np.mean([x[0] for x in look])) if look else None,
         "same_shape_distractors": float(np.mean([x[1] for x in look])) if look else None,
     }

@@ -95,7 +95,8 @@ def localisation_record(
 ) -> dict[str, Any]:
     """One policy call: {"px": {camera: [error or None per slot]}, "cm": [error or None per slot], "kind": the
     sub-task's kind (grasp, place, ...) or None, "other_cm": [per slot, the estimate's distance to the nearest
-    *other* object, or None], "ee_cm": [per slot, the end effector's distance to that object, or None]}; with
+    *other* object, or None], "ee_cm": [per slot, the end effector's distance to that object, or None],
+    "ee_offset_cm": [per slot, the estimate's distance to the end effector, or None]}; with
     `vision.wrist_ray` also "branch_cm": {"head", "wrist": [per slot, that estimate's error]} and "gate": [per slot,
     the weight the mix gives the wrist ray's estimate]; with `vision.robot_slot` also "robot_px": {camera: the
     gripper slot's keypoint against the gripper's mask centroid, or None} (the relative table lift reads it).
@@ -103,6 +104,8 @@ def localisation_record(
     An estimate nearer another object than its own (other_cm < cm) has picked the wrong object; one that is far
     from every object is imprecise. ee_cm says how close the gripper was: the calls of the approach (far, the object
     seen only from above) against those of the grasp itself (near, the wrist camera on it, the fingers around it).
+    An approach's estimate nearer the gripper than its object (ee_offset_cm < cm) has followed the gripper: a policy
+    told its object is where its gripper already is closes there (issue 25, vision.gripper_swap).
 
     focus: FocusProbe.take(); masks: camera -> (H, W) instance ids; positions: (N, 3) true positions (row i = id i + 1);
     ids: the sub-task's (target id, related id), 0 = empty slot (no error); ee: (3,) the end effector's position."""
@@ -143,7 +146,13 @@ def localisation_record(
         else None
         for oid in ids
     ]
-    record = {"px": px, "cm": cm, "kind": kind, "other_cm": other_cm, "ee_cm": ee_cm}
+    ee_offset_cm = [
+        float(np.linalg.norm(np.asarray(focus["positions"][k], np.float64) - np.asarray(ee, np.float64)[:3]) * 100)
+        if oid > 0 and ee is not None
+        else None
+        for k, oid in enumerate(ids)
+    ]
+    record = {"px": px, "cm": cm, "kind": kind, "other_cm": other_cm, "ee_cm": ee_cm, "ee_offset_cm": ee_offset_cm}
     if robot_px:
         record["robot_px"] = robot_px
     if "branches" in focus:

@@ -5,7 +5,8 @@
 EVAL_DIR is an evaluation folder written with `eval.localisation=true` (it holds localisation.jsonl). Prints, per
 preset, the successful and the failed episodes side by side: the first grasp call's 3-D target error and how often
 it lay nearer another object, the top camera's keypoint error, the last grasp call's error, and how many of the
-target's look-alikes (same colour, same shape) their layouts held; writes EVAL_DIR/failures.json.
+target's look-alikes (same colour, same shape) their layouts held, and the share of the approach's grasp calls whose
+estimate lay nearer the gripper than the target ("at gripper"); writes EVAL_DIR/failures.json.
 """
 
 from __future__ import annotations
@@ -38,6 +39,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(str(error))
     print(
         "preset       outcome  episodes  first cm  first wrong-object  first top px  last cm  same-colour  same-shape"
+        "  at gripper"
     )
     for preset, rows in result.items():
         for outcome, s in rows.items():
@@ -45,6 +47,7 @@ def main(argv: list[str] | None = None) -> int:
                 f"{preset:12s} {outcome:8s} {s['episodes']:8d}  {_fmt(s['first_cm']):>8s}  "
                 f"{_fmt(s['first_wrong_object'], 2):>18s}  {_fmt(s['first_top_px']):>12s}  {_fmt(s['last_cm']):>7s}  "
                 f"{_fmt(s['same_colour_distractors'], 2):>11s}  {_fmt(s['same_shape_distractors'], 2):>10s}"
+                f"  {_fmt(s['approach_at_gripper'], 2):>10s}"
             )
     path = args.eval_dir / "failures.json"
     path.write_text(json.dumps(result, indent=2))

@@ -69,6 +69,10 @@ vision:
   # with robot_slot: the gripper slot's soft-argmax window in heat-map cells (0 = the whole map; null = the camera's
   # peak_window): the gripper has no look-alike, and from above a raised gripper is taller than a 5-cell window
   robot_window: null
+  # with table_lift_relative, training only: the share of as-rendered samples whose relative lift reads another
+  # sample's gripper (keypoint and state) beside its own target's keypoint, so that it sees grippers low away from the
+  # object, which demonstrations never show
+  gripper_swap: 0.0
   weights: null  # resnet18: a local ImageNet file (.pth/.safetensors), `imagenet` (torchvision's cache), or random
   use_tsa: true
   tsa_temperature: 1.0

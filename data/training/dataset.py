@@ -383,6 +383,9 @@ class ChunkDataset(torch.utils.data.Dataset):
                 sample[keys.FOCUS_OBJECT_NAME] = torch.tensor(targets.target_name[sub], dtype=torch.int64)
         if self._referral:
             sample[keys.FOCUS_REFERRAL_TASK] = referral[1] if referral is not None else ""
+        if self.train:  # where a warp, a shift or a cut view moved no frame (training only, like the augmentation)
+            warped = augmenter is not None and "geometric" in augmenter.active
+            sample[keys.FRAME_AS_RENDERED] = torch.tensor(view == 0 and not shift and not warped)
         c, k = int(cols.chunk_at[g]), self.cfg.chunk_size
         task = int(cols.task_index[g])
         sample[VIEW_INDEX] = torch.tensor(view, dtype=torch.int64)

@@ -125,6 +125,12 @@ class VisionConfig:
     # field). Why: peak_window is for a map split between look-alike objects, the gripper has none, and seen from
     # above a raised gripper is taller than a 5-cell window (issue 25; models.common.focus.FocusEncoder).
     robot_window: int | None = None
+    # With table_lift_relative, training only: the share of as-rendered samples (no geometric warp, no random shift)
+    # whose relative lift reads another as-rendered sample's gripper (keypoint, visibility, state) beside its own
+    # target's keypoint, the truth staying its target; a demonstration's gripper descends only onto its object, so
+    # without it the lift can learn "gripper low: the object is here" (issue 25; models.common.focus.WristRayHead).
+    # 0 for checkpoints before the field.
+    gripper_swap: float = 0.0
 
 
 def _default_text() -> TextEncoderConfig:

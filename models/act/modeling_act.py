@@ -25,6 +25,7 @@ from models.base import Policy
 from models.common.focus import (
     FocusEncoder,
     PositionTokens,
+    gripper_swap_frames,
     masked_mean,
     oracle_slots,
     position_estimate_kwargs,
@@ -212,6 +213,7 @@ class ActModel(nn.Module):
         aux: dict | None = None,
         privileged: Tensor | None = None,
         teacher: Tensor | None = None,
+        as_rendered: Tensor | None = None,
     ) -> tuple[Tensor, Tensor | None, tuple[Tensor, Tensor] | None]:
         """Predict a normalised action chunk and its validity logits.
 
@@ -221,7 +223,8 @@ class ActModel(nn.Module):
         aux: a dict to receive the focus backbone's outputs ("focus": its dict over the n_cam*B images, camera-major;
         "positions": (B, K, 3) in metres), for the localisation losses;
         privileged: (B, K, 4) true slot positions (m) and presence, for the oracle (`vision.backbone="oracle"`);
-        teacher: the same, in training, for the focus backbone's `vision.position_teacher`.
+        teacher: the same, in training, for the focus backbone's `vision.position_teacher`;
+        as_rendered: (B,) bool, in training, the samples `vision.gripper_swap` may pair.
         Returns actions (B, k, D), mask_logits (B, k) or None, (mu, logvar) each (B, latent) or None.
         """
         c = self.config
@@ -247,7 +250,10 @@ class ActModel(nn.Module):
         elif self.focus:
             cond = masked_mean(txt, txt_pad) if txt is not None else None
             teach = c.vision.position_teacher if self.training else 0.0
-            vis, vis_pos, focus_aux = self.vision(images, cond, teacher=teacher, teacher_prob=teach, state=state)
+            rendered = as_rendered if self.training else None
+            vis, vis_pos, focus_aux = self.vision(
+                images, cond, teacher=teacher, teacher_prob=teach, state=state, as_rendered=rendered
+            )
             if aux is not None:
                 aux.update(focus_aux)
         else:
@@ -317,8 +323,9 @@ class ActPolicy(Policy):
         aux: dict = {}
         focus = c.vision.backbone == "focus"
         teacher = position_teacher_slots(batch, c.vision.position_teacher, self.device) if focus else None
+        rendered = gripper_swap_frames(batch, c.vision.gripper_swap, self.training, self.device) if focus else None
         pred, mask_logits, posterior = self.model(
-            images, state, texts, target, is_pad, aux=aux, privileged=privileged, teacher=teacher
+            images, state, texts, target, is_pad, aux=aux, privileged=privileged, teacher=teacher, as_rendered=rendered
         )
 
         # L1 averaged over the valid (non-padded) elements of the whole batch (paper 003 A.4 "averaged over

@@ -30,7 +30,7 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 
-from data.keys import FOCUS_POSITIONS, FOCUS_PRESENT
+from data.keys import FOCUS_POSITIONS, FOCUS_PRESENT, FRAME_AS_RENDERED
 from models.common.vision import TemperatureScaledSpatialAttention, shared_or_new_tsa, sinusoidal_positions_2d
 
 # The two object slots every sub-task fills: the object it acts on and the one it relates it to (receptacle or base of
@@ -145,6 +145,16 @@ def check_position_estimates(vision, cameras: Sequence[str], state_dim: int, nee
         f"vision.gripper_jitter moves the gripper's keypoint that the relative lift reads: it needs "
         f"vision.table_lift_relative=true, got table_lift_relative={vision.table_lift_relative}",
     )
+    swap = vision.gripper_swap
+    need(
+        isinstance(swap, int | float) and not isinstance(swap, bool) and 0.0 <= swap <= 1.0,
+        f"vision.gripper_swap must be a share in [0, 1], got {swap!r}",
+    )
+    need(
+        not swap or vision.table_lift_relative,
+        f"vision.gripper_swap gives the relative lift another sample's gripper: it needs "
+        f"vision.table_lift_relative=true, got table_lift_relative={vision.table_lift_relative}",
+    )
     need(
         not vision.table_lift_both or vision.table_lift_relative,
         f"vision.table_lift_both=true keeps the plain lift beside the relative one: it needs "
@@ -176,6 +186,7 @@ def position_estimate_kwargs(vision, cameras: Sequence[str]) -> dict[str, Any]:
         "wrist_mix": vision.wrist_mix, "lift_camera": index(vision.table_lift),
         "lift_relative": vision.table_lift_relative, "lift_both": vision.table_lift_both,
         "gripper_jitter": vision.gripper_jitter, "robot_window": vision.robot_window,
+        "gripper_swap": vision.gripper_swap,
     }  # fmt: skip
 
 
@@ -229,6 +240,32 @@ def jitter_gripper_keypoint(geometry: Tensor, n_slots: int, share: float) -> Ten
     offset = (torch.rand(b, 2, device=geometry.device) * 2 - 1) * GRIPPER_JITTER_SIZE
     moved = (torch.rand(b, device=geometry.device) < share)[:, None]
     out[:, n_slots, :2] += (offset * moved).to(out.dtype)
+    return out.view(b, -1)
+
+
+def gripper_swap_rows(as_rendered: Tensor, share: float) -> Tensor:
+    """as_rendered: (B,) bool, the samples whose frames are as the camera rendered them (data.keys.FRAME_AS_RENDERED)
+    -> (B,) long: for each such sample, with probability `share`, another such sample of the batch; every other row
+    its own index. Only as-rendered frames are paired: the training camera is fixed, so two of them place the
+    gripper's keypoint and the target's in one image frame, where a geometric warp or a random shift would move one
+    of them by up to ~15 px (~7 cm) against the other."""
+    b = as_rendered.shape[0]
+    rows = torch.arange(b, device=as_rendered.device)
+    ok = as_rendered.bool()
+    pool = rows[ok]
+    if share <= 0 or len(pool) < 2:
+        return rows
+    place = torch.cumsum(ok.long(), 0) - 1  # each as-rendered sample's place in the pool
+    other = pool[(place + torch.randint(1, len(pool), (b,), device=rows.device)) % len(pool)]
+    return torch.where(ok & (torch.rand(b, device=rows.device) < share), other, rows)
+
+
+def with_gripper_of(geometry: Tensor, rows: Tensor, n_slots: int) -> Tensor:
+    """geometry: (B, heat_slots * 3) one camera's keypoints + visibilities -> the same with the gripper's slot (after
+    the n_slots objects') taken from sample rows[i]; the objects' slots untouched."""
+    b = geometry.shape[0]
+    out = geometry.clone().view(b, -1, 3)
+    out[:, n_slots] = geometry.view(b, -1, 3)[rows, n_slots]
     return out.view(b, -1)
 
 
@@ -544,7 +581,19 @@ class WristRayHead(nn.Module):
     relative lift's own loss reads the keypoint as seen, as the ray's reads the wrist input before any swap. Measured
     (table 1, `with gripper jitter 0.3`): 35/38/26/34/27/20 of 50 against both lifts' 34/34/27/34/19/17; the gate gives
     the plain lift more beyond 15 cm under a new table (0.45 against 0.36) but still switches by distance. The
-    gripper's keypoint it was meant to doubt was off because of the top camera's window (see `robot_window`)."""
+    gripper's keypoint it was meant to doubt was off because of the top camera's window (see `robot_window`).
+
+    gripper_swap (`vision.gripper_swap`, with lift_relative; training only; issue 25): in that share of the training
+    samples whose frames are as rendered (`as_rendered`, no geometric warp or random shift), the relative lift reads
+    another such sample's gripper, its top keypoint and visibility and the state (gripper_swap_rows), with this
+    sample's target keypoint; the truth stays this sample's target. With the camera fixed in training, that pair is a
+    real configuration: the gripper where the other sample had it. Why: in the failed episodes of the cells with the
+    relative lift (and of the plain lift at 2000 demonstrations), 24-42 % of the approach's grasp calls (gripper over
+    5 cm from the target) have a 3-D estimate off by about the gripper's own distance from the target, with both
+    keypoints right (successes: 0-4 %): the estimate sits at the gripper. A demonstration's gripper descends only
+    onto its object, so a lift that reads the state can learn "gripper low: the object is here"; a policy that
+    descends elsewhere is then told it has arrived. The lift's own loss and the mix both read the swapped inputs (the
+    estimate stays right), the gate and the head this sample's."""
 
     def __init__(
         self,
@@ -560,12 +609,16 @@ class WristRayHead(nn.Module):
         lift_relative: bool = False,
         lift_both: bool = False,
         gripper_jitter: float = 0.0,
+        gripper_swap: float = 0.0,
     ):
         super().__init__()
         dims = list(end_effector_dims)
         if gripper_jitter and not lift_relative:
             raise ValueError("gripper_jitter moves the gripper keypoint a relative lift reads: it needs lift_relative")
+        if gripper_swap and not lift_relative:
+            raise ValueError("gripper_swap gives a relative lift another sample's gripper: it needs lift_relative")
         self.gripper_jitter = float(gripper_jitter)
+        self.gripper_swap = float(gripper_swap)
         if lift_both and (lift_camera is None or not lift_relative):
             raise ValueError(
                 "lift_both keeps the plain lift beside the relative one: it needs lift_camera and lift_relative"
@@ -616,7 +669,8 @@ class WristRayHead(nn.Module):
         return (self.ee_scale * ee[:, None, :] + offset + height * slope) * POSITION_SCALE
 
     def forward(
-        self, head: Tensor, geometry: Tensor, seen_geometry: Tensor, visible: Tensor, state: Tensor
+        self, head: Tensor, geometry: Tensor, seen_geometry: Tensor, visible: Tensor, state: Tensor,
+        as_rendered: Tensor | None = None,
     ) -> dict[str, Any]:
         """head: (B, K, 3) m, the position head's estimate; geometry / seen_geometry: (n_cam, B, heat_slots * 3) the
         cameras' keypoints and visibilities as the heads read them (swapped in training) and as seen; visible:
@@ -624,7 +678,7 @@ class WristRayHead(nn.Module):
         "position_branches" {"head", "wrist"} for their own losses, "wrist_gate" (B, K) the ray's weight, and with
         mix="precision" "position_log_scales" (B, K, 2) (head, ray) for their likelihood; with lift_camera also the
         branch "lift" and "lift_gate" (B, K) the lift's weight; with lift_both also "lift_plain" and
-        "lift_plain_gate"."""
+        "lift_plain_gate". as_rendered: (B,) bool, training only, the samples gripper_swap may pair (None: none)."""
         ee = state.float().index_select(1, self.ee_dims)
         ray = self.estimate(geometry[self.camera], ee)
         b = ee.shape[0]
@@ -638,14 +692,19 @@ class WristRayHead(nn.Module):
         lifted = {}  # each lift as mixed
         lifts = {"lift": self.lift, "lift_plain": self.plain_lift}
         for name, lifter in ((n, m) for n, m in lifts.items() if m is not None):
-            lift_in = geometry[lifter.camera]
+            lift_in, seen_in, lift_state = geometry[lifter.camera], seen_geometry[lifter.camera], state
+            swapped = lifter.relative and self.training and self.gripper_swap > 0 and as_rendered is not None
+            if swapped:  # another as-rendered sample's gripper, for the mix and the lift's own loss alike
+                rows = gripper_swap_rows(as_rendered, self.gripper_swap)
+                lift_in, lift_state = with_gripper_of(lift_in, rows, self.n_slots), state[rows]
+                seen_in = lift_in if seen_geometry is geometry else with_gripper_of(seen_in, rows, self.n_slots)
             jittered = lifter.relative and self.training and self.gripper_jitter > 0
             if jittered:
                 lift_in = jitter_gripper_keypoint(lift_in, self.n_slots, self.gripper_jitter)
-            lift = lifter(lift_in, state)
+            lift = lifter(lift_in, lift_state)
             parts.append(((lift - head) / POSITION_SCALE).detach().abs().reshape(b, -1))
             as_seen = seen_geometry is geometry and not jittered
-            branches[name] = lift if as_seen else lifter(seen_geometry[lifter.camera], state)
+            branches[name] = lift if as_seen else lifter(seen_in, lift_state)
             mixed.append(lift)
             lifted[name] = lift
         if self.plain_lift is not None:  # the lifts' disagreement: the camera moved, or the gripper's keypoint is off
@@ -703,6 +762,7 @@ class FocusEncoder(nn.Module):
         lift_both: bool = False,
         gripper_jitter: float = 0.0,
         robot_window: int | None = None,
+        gripper_swap: float = 0.0,
     ):
         super().__init__()
         if robot_window is not None and (not robot_slot or robot_window < 0):
@@ -751,7 +811,7 @@ class FocusEncoder(nn.Module):
         if wrist_camera is not None:
             self.wrist = WristRayHead(
                 dim_model, n_cameras, heat_slots, k, state_dim, wrist_camera, end_effector_dims, wrist_mix, lift_camera,
-                lift_relative, lift_both, gripper_jitter,
+                lift_relative, lift_both, gripper_jitter, gripper_swap,
             )  # fmt: skip
         elif lift_camera is not None:
             raise ValueError("table_lift is a third estimate of the wrist ray's gate: it needs wrist_camera")
@@ -781,10 +841,12 @@ class FocusEncoder(nn.Module):
         teacher: Tensor | None = None,
         teacher_prob: float = 0.0,
         state: Tensor | None = None,
+        as_rendered: Tensor | None = None,
     ) -> tuple[Tensor, Tensor, dict]:
         """teacher: (B, K, 4) true slot positions (m) and presence; with probability `teacher_prob` per sample the
         position tokens are made from it instead of the estimate (training only; the caller passes 0 otherwise).
-        state: (B, state_dim) normalised robot state, required when the encoder was built with state_dim > 0."""
+        state: (B, state_dim) normalised robot state, required when the encoder was built with state_dim > 0.
+        as_rendered: (B,) bool, training only: the samples whose frames no augmentation moved (vision.gripper_swap)."""
         n_cam, b, k = len(images), images[0].shape[0], len(FOCUS_SLOTS)
         out = self.focus_maps(images, cond)
         n = out["tokens"].shape[1]
@@ -812,7 +874,7 @@ class FocusEncoder(nn.Module):
         positions = self.position_head(slots).view(b, k, 3).float() * POSITION_SCALE
         aux = {"focus": out, "positions": positions}
         if self.wrist is not None:
-            aux.update(self.wrist(positions, geometry, seen_geometry, visible.view(n_cam, b, -1), state))
+            aux.update(self.wrist(positions, geometry, seen_geometry, visible.view(n_cam, b, -1), state, as_rendered))
             positions = aux["positions"]
         if self.slot_embedding is not None:
             # The target slot of every camera, averaged: the policy's own "which object" features.
@@ -860,6 +922,23 @@ def oracle_slots(batch: Mapping[str, Any], device: torch.device) -> Tensor:
     return true_slots(batch, device)
 
 
+def gripper_swap_frames(
+    batch: Mapping[str, Any], gripper_swap: float, training: bool, device: torch.device
+) -> Tensor | None:
+    """(B,) bool, the training batch's as-rendered samples that `vision.gripper_swap` may pair (None when it is 0 or
+    the policy is not training: validation batches carry no such key); a clear error when a training batch does not
+    say which they are (the project's training set always does)."""
+    if gripper_swap <= 0 or not training:
+        return None
+    if FRAME_AS_RENDERED not in batch:
+        raise ValueError(
+            f"vision.gripper_swap={gripper_swap} pairs samples whose frames are as rendered, and the batch does not "
+            f"say which are (key '{FRAME_AS_RENDERED}', written by data.training.dataset's training set); batch has "
+            f"keys {sorted(batch)}"
+        )
+    return batch[FRAME_AS_RENDERED].to(device=device, dtype=torch.bool)
+
+
 def position_teacher_slots(batch: Mapping[str, Any], position_teacher: float, device: torch.device) -> Tensor | None:
     """The true slots a training batch gives `vision.position_teacher` (None when it is 0); a clear error when the
     batch has no positions (a dataset recorded without ground_truth.object_positions)."""
@@ -894,6 +973,9 @@ __all__ = [
     "swap_camera_inputs",
     "valid_end_effector_dims",
     "valid_position_swap",
+    "gripper_swap_frames",
+    "gripper_swap_rows",
+    "with_gripper_of",
     "WRIST_MIXES",
     "WristRayHead",
 ]

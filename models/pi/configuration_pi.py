@@ -86,6 +86,7 @@ class VisionTowerConfig(PretrainedPartConfig):
     table_lift_both: bool = False
     gripper_jitter: float = 0.0
     robot_window: int | None = None  # as ActConfig.vision.robot_window
+    gripper_swap: float = 0.0  # as ActConfig.vision.gripper_swap
 
 
 @dataclass

@@ -22,7 +22,7 @@ import torch.nn.functional as F
 from torch import Tensor, nn
 
 from models.base import Policy
-from models.common.focus import oracle_slots, position_teacher_slots
+from models.common.focus import gripper_swap_frames, oracle_slots, position_teacher_slots
 from models.pi.configuration_pi import PiConfig
 from models.pi.expert import ActionExpert
 from models.pi.flow import euler, interpolate, sample_time
@@ -98,7 +98,9 @@ class PiPolicy(Policy):
         aux: dict = {}
         # None unless vision.position_teacher > 0, which the config allows only with the focus backbone.
         teacher = position_teacher_slots(batch, c.vision.position_teacher, self.device)
-        memory = m.prefix(images, state, texts, aux=aux, teacher=teacher, privileged=privileged)
+        # None unless vision.gripper_swap > 0 (in training)
+        rendered = gripper_swap_frames(batch, c.vision.gripper_swap, self.training, self.device)
+        memory = m.prefix(images, state, texts, aux=aux, teacher=teacher, privileged=privileged, as_rendered=rendered)
         cache = m.expert.cache(*memory).repeat_interleave(n)
         velocity, logits = m.expert(x_t, t, cache)
 

@@ -222,16 +222,21 @@ class PrefixEncoder(nn.Module):
         return out
 
     def encode_focus(
-        self, images: list[Tensor], cond: Tensor, state: Tensor, teacher: Tensor | None = None
+        self, images: list[Tensor], cond: Tensor, state: Tensor, teacher: Tensor | None = None,
+        as_rendered: Tensor | None = None,
     ) -> tuple[Tensor, dict]:
         """The focus path: one (B, 3, H, W) uint8 tensor per camera, cond (B, width), state (B, state_dim) -> tokens
         (B, T, width) with their 2-D / slot positions added (the language model numbers its inputs itself), and the
-        encoder's aux dict. teacher: the true slots (B, K, 4) for vision.position_teacher, in training only."""
+        encoder's aux dict. teacher: the true slots (B, K, 4) for vision.position_teacher, in training only;
+        as_rendered: (B,) bool, the samples vision.gripper_swap may pair, in training only."""
         v = self.config.vision
         pixels = [(self._unit(i) - self.image_mean) / self.image_std for i in images]
         teacher_prob = v.position_teacher if self.training else 0.0
         state = state if v.position_state else None
-        tokens, pos, aux = self.vision(pixels, cond, teacher=teacher, teacher_prob=teacher_prob, state=state)
+        rendered = as_rendered if self.training else None
+        tokens, pos, aux = self.vision(
+            pixels, cond, teacher=teacher, teacher_prob=teacher_prob, state=state, as_rendered=rendered
+        )
         return tokens + pos, aux
 
     def _unit(self, images: Tensor) -> Tensor:
@@ -297,10 +302,11 @@ class PrefixEncoder(nn.Module):
         aux: dict | None = None,
         teacher: Tensor | None = None,
         privileged: Tensor | None = None,
+        as_rendered: Tensor | None = None,
     ) -> tuple[Tensor, Tensor]:
         """aux: a dict to receive the focus encoder's outputs (for the localisation losses); teacher: the true slots
         for vision.position_teacher (training only); privileged: the true slots (B, K, 4) the oracle reads instead of
-        images (always)."""
+        images (always); as_rendered: the samples vision.gripper_swap may pair (training only)."""
         c = self.config
         b = state.shape[0]
         if self.late:
@@ -316,7 +322,7 @@ class PrefixEncoder(nn.Module):
         elif self.focus:
             # FiLM from the mean over the instruction's real tokens: its input embeddings before the language model
             # (joint), or its hidden states (late).
-            visual, focus_aux = self.encode_focus(images, masked_mean(text, text_pad), state, teacher)
+            visual, focus_aux = self.encode_focus(images, masked_mean(text, text_pad), state, teacher, as_rendered)
             if aux is not None:
                 aux.update(focus_aux)
         else:

@@ -121,6 +121,8 @@ def test_the_tail_says_whether_a_miss_picked_another_object_and_how_close_the_gr
     )
     assert near["other_cm"][0] == pytest.approx(1.0, abs=1e-4) and near["other_cm"][1] is None
     assert near["ee_cm"][0] == pytest.approx(np.hypot(3.0, 3.0), abs=1e-4) and near["ee_cm"][1] is None
+    # the estimate (0.1, 0, 0.02) is 3 cm below the gripper at (0.1, 0, 0.05): nearer it than the target, 3 cm away
+    assert near["ee_offset_cm"] == [pytest.approx(3.0, abs=1e-4), None]
     positions[4] = 9.0  # no distractor near: the same miss is imprecise, not the wrong object
     far = localisation_record(focus, masks, positions, (3, 0), ["top", "wrist"], "grasp", ee=np.array([0.3, 0.0, 0.2]))
     hit = {**far, "cm": [0.5, None]}
@@ -171,6 +173,9 @@ def test_an_evaluation_with_localisation_checks_every_policy_call(focus_export, 
     first = next(c for c in calls if c["kind"] == "grasp")
     assert breakdown[outcome]["episodes"] == 1 and breakdown[outcome]["first_cm"] == pytest.approx(first["cm"][0])
     assert breakdown[outcome]["same_colour_distractors"] in (0.0, 1.0, 2.0, 3.0)
+    approach = [c for c in calls if c["kind"] == "grasp" and c["ee_cm"][0] > 5.0]
+    at_gripper = [c["ee_offset_cm"][0] < c["cm"][0] for c in approach]
+    assert breakdown[outcome]["approach_at_gripper"] == (pytest.approx(np.mean(at_gripper)) if approach else None)
     assert breakdown["success" if outcome == "failure" else "failure"]["episodes"] == 0
     with pytest.raises(FileNotFoundError, match="evaluate with eval.localisation=true first"):
         failure_breakdown(tmp_path / "p")

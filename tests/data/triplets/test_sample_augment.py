@@ -278,3 +278,20 @@ def test_lookalikes_are_the_objects_of_another_shape_and_colour_and_need_them_in
     cfg = TrainingSetConfig(chunk_size=8, views="full", shift_pad=0, augment=SampleAugmentConfig(ops=["lookalikes"]))
     with pytest.raises(ConfigError, match="lookalikes paints other objects in the target's colour and needs"):
         ChunkDataset(roots["collect"], COLLECT_ID, cfg, [0, 1], train=True, segments=bare)
+
+
+def test_a_training_sample_says_whether_its_frames_are_as_rendered(roots):
+    """data.keys.FRAME_AS_RENDERED (what policy.vision.gripper_swap pairs): true exactly where no geometric warp ran on
+    a full view without random shift; validation samples do not carry it."""
+    plain, photometric = _dataset(roots), _dataset(roots, ops=["photometric"], prob=1.0)
+    geometric = _dataset(roots, ops=["geometric", "photometric"], prob=0.5)
+    flags = []
+    for g in range(0, plain.num_frames, 7):
+        assert bool(plain[g][keys.FRAME_AS_RENDERED]) and bool(photometric[g][keys.FRAME_AS_RENDERED])
+        flags.append(bool(geometric[g][keys.FRAME_AS_RENDERED]))
+        assert flags[-1] == ("geometric" not in geometric._augmenter.active)  # the draw of the sample just read
+    assert 0.2 < np.mean(flags) < 0.8
+    shifted = ChunkDataset(roots["collect"], COLLECT_ID, TrainingSetConfig(chunk_size=8, views="full", shift_pad=4),
+                           [0, 1], train=True, segments=roots["segment"])  # fmt: skip
+    assert not bool(shifted[3][keys.FRAME_AS_RENDERED])
+    assert keys.FRAME_AS_RENDERED not in _dataset(roots, train=False)[3]

@@ -107,6 +107,13 @@ def test_defaults_are_the_paper_setting_and_round_trip_through_json():
             "vision.table_lift_relative=true, got table_lift_relative=False",
         ),
         ({"vision": {"gripper_jitter": 1.5}}, "vision.gripper_jitter must be a share in [0, 1], got 1.5"),
+        ({"vision": {"gripper_swap": 2}}, "vision.gripper_swap must be a share in [0, 1], got 2"),
+        (
+            {"cameras": ["top", "wrist"], "vision": {**RAY, "wrist_ray": "wrist", "table_lift": "top",
+                                                     "gripper_swap": 0.5}},
+            "vision.gripper_swap gives the relative lift another sample's gripper: it needs "
+            "vision.table_lift_relative=true, got table_lift_relative=False",
+        ),
         (
             {"vision": {"robot_window": 0}},
             "vision.robot_window is the gripper slot's soft-argmax window: it needs vision.robot_slot=true, "

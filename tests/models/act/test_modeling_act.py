@@ -192,16 +192,27 @@ def test_a_wrist_ray_focus_act_trains_both_estimates_and_predicts_from_pixels(
     episodes = make_episodes(cameras=("top", "wrist"))
     focus = {"backbone": "focus", "channels": 16, "map_pool": 4, "position_state": True, "wrist_ray": "wrist"}
     # relative: the lift read against the gripper's slot, which robot_slot adds; both: the plain lift beside it, and
-    # the gripper keypoint it reads jittered in training
+    # the gripper keypoint it reads jittered in training; relative alone: another as-rendered sample's gripper in it
     jitter = 0.3 if both else 0.0
+    swap = 0.5 if relative and not both else 0.0
     lifted = {"table_lift": lift, "table_lift_relative": relative, "robot_slot": relative, "table_lift_both": both,
-              "gripper_jitter": jitter}  # fmt: skip
+              "gripper_jitter": jitter, "gripper_swap": swap}  # fmt: skip
     policy = _policy(
         make_config, episodes, cameras=["top", "wrist"], localization={"enabled": True},
         vision={**focus, "wrist_mix": mix, **lifted},
     ).train()  # fmt: skip
     assert policy.model.vision.wrist.camera == 1 and policy.model.vision.wrist.mix == mix
-    loss, metrics = policy(episodes.focus_batch(FRAMES, seed=0), step=0)
+    batch = episodes.focus_batch(FRAMES, seed=0)
+    if swap:  # the training set says which samples are as rendered; a batch without that is refused by name
+        from data.keys import FRAME_AS_RENDERED
+
+        with pytest.raises(ValueError, match="vision.gripper_swap=0.5 pairs samples whose frames are as rendered"):
+            policy(batch, step=0)
+        with torch.no_grad():
+            policy.eval()(batch, step=0)  # validation batches carry no such key, and need none
+        policy.train()
+        batch[FRAME_AS_RENDERED] = torch.ones(len(FRAMES), dtype=torch.bool)
+    loss, metrics = policy(batch, step=0)
     assert {"loc_pos", "loc_pos_head", "loc_pos_wrist", "wrist_gate"} <= set(metrics)
     assert ("loc_pos_nll" in metrics) == (mix == "precision")
     assert ("loc_pos_lift" in metrics) == ("lift_gate" in metrics) == (lift is not None)
@@ -212,6 +223,7 @@ def test_a_wrist_ray_focus_act_trains_both_estimates_and_predicts_from_pixels(
     if lift is not None:  # the top camera (cameras[0]) feeds the lift
         assert wrist.lift.camera == 0 and wrist.lift.mlp[0].weight.grad.abs().sum() > 0
         assert wrist.lift.relative == relative and (not relative or wrist.lift.ee_scale.grad.abs().sum() > 0)
+        assert wrist.gripper_swap == swap
     assert ("loc_pos_lift_plain" in metrics) == ("lift_plain_gate" in metrics) == (wrist.plain_lift is not None) == both
     if both:
         assert wrist.plain_lift.mlp[0].weight.grad.abs().sum() > 0 and wrist.gripper_jitter == jitter

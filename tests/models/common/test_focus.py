@@ -654,3 +654,51 @@ def test_the_scale_likelihood_learns_each_estimate_s_own_error_and_never_moves_t
     # The precision share then gives the precise estimate the weight: 0.03^2 / (0.005^2 + 0.03^2) ~ 0.97.
     share = learnt[:, 1] ** 2 / (learnt[:, 0] ** 2 + learnt[:, 1] ** 2)
     assert (share > 0.95).all()
+
+
+def test_the_gripper_swap_gives_the_relative_lift_another_as_rendered_sample_s_gripper_in_training_only():
+    """vision.gripper_swap: gripper_swap_rows pairs an as-rendered sample only with another as-rendered one (the
+    others keep their own row); the relative lift then reads that sample's gripper slot and state beside its own
+    target's keypoint, in the mix and in its own loss alike; without as-rendered samples, or at evaluation, nothing
+    is swapped."""
+    from models.common.focus import WristRayHead, gripper_swap_rows, with_gripper_of
+
+    torch.manual_seed(0)
+    rendered = torch.rand(400) < 0.5
+    rows = gripper_swap_rows(rendered, 1.0)
+    idx = torch.arange(400)
+    assert torch.equal(rows[~rendered], idx[~rendered])  # a warped sample keeps its own gripper
+    assert rendered[rows[rendered]].all()  # paired with an as-rendered sample only
+    assert (rows[rendered] != idx[rendered]).all()  # another sample, never itself
+    half = gripper_swap_rows(rendered, 0.5)
+    assert 0.4 < (half[rendered] != idx[rendered]).float().mean().item() < 0.6
+    assert torch.equal(gripper_swap_rows(rendered, 0.0), idx)
+    one = torch.zeros(400, dtype=torch.bool)
+    one[7] = True
+    assert torch.equal(gripper_swap_rows(one, 1.0), idx)  # nobody to pair with
+    geometry = torch.rand(400, (K + 1) * 3)
+    moved = with_gripper_of(geometry, rows, K).view(400, K + 1, 3)
+    torch.testing.assert_close(moved[:, :K], geometry.view(400, K + 1, 3)[:, :K])
+    torch.testing.assert_close(moved[:, K], geometry.view(400, K + 1, 3)[rows, K])
+
+    heat, n, b = K + 1, K, 6
+    ray = WristRayHead(32, 2, heat, n, 4, 1, [0, 1, 2], lift_camera=0, lift_relative=True, gripper_swap=1.0).train()
+    geometry, visible, state = torch.rand(2, b, heat * 3), torch.rand(2, b, heat), torch.randn(b, 4)
+    head, everyone = torch.zeros(b, n, 3), torch.ones(b, dtype=torch.bool)
+    torch.manual_seed(1)
+    swapped = ray(head, geometry, geometry, visible, state, everyone)
+    torch.manual_seed(1)
+    rows = gripper_swap_rows(everyone, 1.0)
+    expected = ray.lift(with_gripper_of(geometry[0], rows, n), state[rows])
+    torch.testing.assert_close(swapped["position_branches"]["lift"], expected)  # the lift's own loss reads it
+    plain = ray.lift(geometry[0], state)
+    assert not torch.allclose(expected, plain)
+    mix = head + swapped["wrist_gate"][..., None] * (swapped["position_branches"]["wrist"] - head)
+    mix = mix + swapped["lift_gate"][..., None] * (expected - head)
+    torch.testing.assert_close(swapped["positions"], mix)  # and so does the mix
+    for as_rendered, mode in ((torch.zeros(b, dtype=torch.bool), "train"), (None, "train"), (everyone, "eval")):
+        getattr(ray, mode)()
+        out = ray(head, geometry, geometry, visible, state, as_rendered)
+        torch.testing.assert_close(out["position_branches"]["lift"], plain)
+    with pytest.raises(ValueError, match="gripper_swap gives a relative lift another sample's gripper"):
+        WristRayHead(32, 2, heat, n, 4, 1, [0, 1, 2], lift_camera=0, gripper_swap=0.5)

@@ -81,6 +81,7 @@ def test_defaults_need_both_backbones_named():
             "vision.table_lift_relative=true, got table_lift_relative=False",
         ),
         ({"vision": {"gripper_jitter": -0.1}}, "vision.gripper_jitter must be a share in [0, 1], got -0.1"),
+        ({"vision": {"gripper_swap": True}}, "vision.gripper_swap must be a share in [0, 1], got True"),
         (
             {"vision": {"backbone": "focus", "robot_window": 0}},
             "vision.robot_window is the gripper slot's soft-argmax window: it needs vision.robot_slot=true, "
