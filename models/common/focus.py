@@ -135,26 +135,21 @@ def check_position_estimates(vision, cameras: Sequence[str], state_dim: int, nee
         f"vision.table_lift_relative=true reads the gripper's keypoint in the lift's camera: it needs "
         f"vision.table_lift set and vision.robot_slot=true, got table_lift={lift!r}, robot_slot={vision.robot_slot}",
     )
-    jitter = vision.gripper_jitter
-    need(
-        isinstance(jitter, int | float) and not isinstance(jitter, bool) and 0.0 <= jitter <= 1.0,
-        f"vision.gripper_jitter must be a share in [0, 1], got {jitter!r}",
-    )
-    need(
-        not jitter or vision.table_lift_relative,
-        f"vision.gripper_jitter moves the gripper's keypoint that the relative lift reads: it needs "
-        f"vision.table_lift_relative=true, got table_lift_relative={vision.table_lift_relative}",
-    )
-    swap = vision.gripper_swap
-    need(
-        isinstance(swap, int | float) and not isinstance(swap, bool) and 0.0 <= swap <= 1.0,
-        f"vision.gripper_swap must be a share in [0, 1], got {swap!r}",
-    )
-    need(
-        not swap or vision.table_lift_relative,
-        f"vision.gripper_swap gives the relative lift another sample's gripper: it needs "
-        f"vision.table_lift_relative=true, got table_lift_relative={vision.table_lift_relative}",
-    )
+    # The relative lift's training-only shares: each a share in [0, 1], and only with that lift.
+    for name, what in (
+        ("gripper_jitter", "moves the gripper's keypoint that the relative lift reads"),
+        ("gripper_swap", "gives the relative lift another sample's gripper"),
+    ):
+        share = getattr(vision, name)
+        need(
+            isinstance(share, int | float) and not isinstance(share, bool) and 0.0 <= share <= 1.0,
+            f"vision.{name} must be a share in [0, 1], got {share!r}",
+        )
+        need(
+            not share or vision.table_lift_relative,
+            f"vision.{name} {what}: it needs vision.table_lift_relative=true, got "
+            f"table_lift_relative={vision.table_lift_relative}",
+        )
     need(
         not vision.table_lift_both or vision.table_lift_relative,
         f"vision.table_lift_both=true keeps the plain lift beside the relative one: it needs "
