@@ -590,8 +590,9 @@ class WristRayHead(nn.Module):
     descends elsewhere is then told it has arrived. The lift's own loss and the mix both read the swapped inputs (the
     estimate stays right), the gate and the head this sample's. Measured (table 1, `with gripper swap 0.5`, 600
     demonstrations): 41/41/38/36/38/29 of 50 against 37/35/36/35/39/27 without it, within the intervals; the failed
-    approaches' estimates left the gripper (9-12 cm from it, against 2.5-2.9), but their target keypoint was 8-48 px
-    off: it was the target's heat map, moved onto the gripper, that the lift had turned into "here"."""
+    approaches' estimates left the gripper (9-12 cm from it, against 2.5-2.9), but those calls all come after the
+    gripper closed away from the target (a missed grasp: the target's heat map then takes the closed, empty gripper
+    for the held object), and the miss before them is the estimate's 2-4 cm error, which the swap did not change."""
 
     def __init__(
         self,
