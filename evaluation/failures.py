@@ -8,11 +8,11 @@ course): the median 3-D error of the target estimate (cm), the share that lies n
 target ("wrong object"), the median top-camera keypoint error (px, where the target is in view), and the last grasp
 call's median error (does the estimate recover on the way?), and over every grasp call of the approach (the gripper
 over APPROACH_CM from the target) the share whose estimate lies nearer the gripper than the target ("at the
-gripper": the estimate has followed the gripper; logs written before `ee_offset_cm` give None). The layouts are
-re-drawn from the episodes' seeds (the env draws a layout from the seed alone, so no rollout is needed) to count the
-target's look-alikes: the distractors sharing its colour, and those sharing its shape. A policy whose failures sit
-on layouts with a same-colour distractor and whose failed first estimates land on another object tells colours apart
-but not shapes.
+gripper": the estimate has followed the gripper, as after a missed grasp; logs written before `ee_offset_cm` give
+None). The layouts are re-drawn from the episodes' seeds (the env draws a layout from the seed alone, so no
+rollout is needed) to count the target's look-alikes: the distractors sharing its colour, and those sharing its
+shape. A policy whose failures sit on layouts with a same-colour distractor and whose failed first estimates land on
+another object tells colours apart but not shapes.
 """
 
 from __future__ import annotations

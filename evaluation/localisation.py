@@ -104,8 +104,8 @@ def localisation_record(
     An estimate nearer another object than its own (other_cm < cm) has picked the wrong object; one that is far
     from every object is imprecise. ee_cm says how close the gripper was: the calls of the approach (far, the object
     seen only from above) against those of the grasp itself (near, the wrist camera on it, the fingers around it).
-    An approach's estimate nearer the gripper than its object (ee_offset_cm < cm) has followed the gripper: a policy
-    told its object is where its gripper already is closes there (issue 25, vision.gripper_swap).
+    An approach's estimate nearer the gripper than its object (ee_offset_cm < cm) has followed the gripper; measured
+    (issue 25, table 1), such calls come after the gripper closed away from its object: a miss not recovered.
 
     focus: FocusProbe.take(); masks: camera -> (H, W) instance ids; positions: (N, 3) true positions (row i = id i + 1);
     ids: the sub-task's (target id, related id), 0 = empty slot (no error); ee: (3,) the end effector's position."""

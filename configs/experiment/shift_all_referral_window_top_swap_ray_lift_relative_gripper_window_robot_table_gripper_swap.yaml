@@ -4,7 +4,7 @@
 # reading another as-rendered sample's gripper in half of the as-rendered training samples (policy.vision.gripper_swap;
 # models.common.focus.gripper_swap_rows). Why: in that cell's failed episodes 24-42 % of the approach's grasp calls
 # (gripper over 5 cm from the target) have the 3-D estimate off by about the gripper's own distance from the target,
-# with both top keypoints right, against 0-2 % in the successful ones (clean 0.28, all 0.41; the plain lift at 2000
+# against 0-2 % in the successful ones (clean 0.28, all 0.41; the plain lift at 2000
 # demonstrations alike, 0.31-0.35): the estimate sits at the gripper. A demonstration's gripper descends only onto its
 # object, so the lift, which reads the state, never saw a low gripper away from the object. Half the samples are as
 # rendered (the geometric warp runs on the other half), so 0.5 gives about one in four another gripper. Measured

@@ -127,9 +127,9 @@ class VisionConfig:
     robot_window: int | None = None
     # With table_lift_relative, training only: the share of as-rendered samples (no geometric warp, no random shift)
     # whose relative lift reads another as-rendered sample's gripper (keypoint, visibility, state) beside its own
-    # target's keypoint, the truth staying its target; a demonstration's gripper descends only onto its object, so
-    # without it the lift can learn "gripper low: the object is here" (issue 25; models.common.focus.WristRayHead).
-    # 0 for checkpoints before the field.
+    # target's keypoint, the truth staying its target, so the lift sees grippers away from the object, which
+    # demonstrations never show (issue 25; measured in models.common.focus.WristRayHead's docstring). 0 for
+    # checkpoints before the field.
     gripper_swap: float = 0.0
 
 

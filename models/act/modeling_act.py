@@ -250,9 +250,8 @@ class ActModel(nn.Module):
         elif self.focus:
             cond = masked_mean(txt, txt_pad) if txt is not None else None
             teach = c.vision.position_teacher if self.training else 0.0
-            rendered = as_rendered if self.training else None
             vis, vis_pos, focus_aux = self.vision(
-                images, cond, teacher=teacher, teacher_prob=teach, state=state, as_rendered=rendered
+                images, cond, teacher=teacher, teacher_prob=teach, state=state, as_rendered=as_rendered
             )
             if aux is not None:
                 aux.update(focus_aux)

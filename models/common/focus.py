@@ -584,8 +584,8 @@ class WristRayHead(nn.Module):
     sample's target keypoint; the truth stays this sample's target. With the camera fixed in training, that pair is a
     real configuration: the gripper where the other sample had it. Why: in the failed episodes of the cells with the
     relative lift (and of the plain lift at 2000 demonstrations), 24-42 % of the approach's grasp calls (gripper over
-    5 cm from the target) have a 3-D estimate off by about the gripper's own distance from the target, with both
-    keypoints right (successes: 0-4 %): the estimate sits at the gripper. A demonstration's gripper descends only
+    5 cm from the target) have a 3-D estimate off by about the gripper's own distance from the target (successes:
+    0-4 %): the estimate sits at the gripper. A demonstration's gripper descends only
     onto its object, so a lift that reads the state can learn "gripper low: the object is here"; a policy that
     descends elsewhere is then told it has arrived. The lift's own loss and the mix both read the swapped inputs (the
     estimate stays right), the gate and the head this sample's. Measured (table 1, `with gripper swap 0.5`, 600

@@ -233,9 +233,8 @@ class PrefixEncoder(nn.Module):
         pixels = [(self._unit(i) - self.image_mean) / self.image_std for i in images]
         teacher_prob = v.position_teacher if self.training else 0.0
         state = state if v.position_state else None
-        rendered = as_rendered if self.training else None
         tokens, pos, aux = self.vision(
-            pixels, cond, teacher=teacher, teacher_prob=teacher_prob, state=state, as_rendered=rendered
+            pixels, cond, teacher=teacher, teacher_prob=teacher_prob, state=state, as_rendered=as_rendered
         )
         return tokens + pos, aux
 
