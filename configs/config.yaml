@@ -3,6 +3,9 @@
 defaults:
   - base_config
   - policy: act
+  # The object-centric levers for the chosen policy (configs/object_centric/<policy>.yaml, where one exists):
+  # `object_centric=none` trains without them.
+  - optional object_centric: ${policy}
   - logger: wandb
   - _self_
 

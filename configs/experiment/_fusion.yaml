@@ -6,6 +6,10 @@
 # the focus backbone's temperature-scaled spatial attention (TSA), and the bidirectional cross-attention between
 # visual and text tokens (BCA). The cells train on the main job's data (runs/demo: `bash scripts/setup.sh`, or
 # `python -m train stage=all workdir=runs/demo`); the main job's own export is the frozen / TSA / BCA cell.
+# Measured before the main job took the object-centric levers (configs/object_centric/act.yaml): pinned without
+# them, so that the cells' commands keep reproducing them.
+defaults:
+  - override /object_centric: none
 stage: all
 seed: 0
 data_workdir: runs/demo

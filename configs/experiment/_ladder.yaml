@@ -7,6 +7,10 @@
 #                      positions in ground_truth.object_positions (the CPU default; nothing privileged at run time)
 #   ladder_pixels:     the focus backbone alone (policy.localization.enabled=false)
 # The data stages are shared by the rungs with the same data settings (built once, then reused).
+# Measured before the main job took the object-centric levers (configs/object_centric/act.yaml): pinned without
+# them, so that the cells' commands keep reproducing them.
+defaults:
+  - override /object_centric: none
 stage: all
 seed: 0
 data_workdir: runs/ladder/data/${collect.task}_d${collect.episodes}_x${env.n_distractors}_s${seed}

@@ -6,6 +6,10 @@
 # Every cell is evaluated on every preset, with the focus backbone's localisation error (eval.localisation), and
 # watched on clean and `all` every 1000 steps. Training never renders or reads a preset's values.
 # The data stages are shared by the cells with the same data settings (built once, then reused).
+# Measured before the main job took the object-centric levers (configs/object_centric/act.yaml): pinned without
+# them, so that the cells' commands keep reproducing them.
+defaults:
+  - override /object_centric: none
 stage: all
 seed: 0
 data_workdir: runs/shift/data/${collect.task}_d${collect.episodes}_x${env.n_distractors}_${results.cell.collect}_s${seed}

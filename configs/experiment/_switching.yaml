@@ -5,6 +5,10 @@
 # `python -m train stage=all workdir=runs/two_pick_place collect.task=two_pick_place eval.task=two_pick_place
 # collect.episodes=400 fit.steps=4000`: 1600 sub-tasks, as many as the main job's 800 pick-and-places make twice).
 # Evaluation only: a cell takes a few minutes of rollouts on the 2-core CPU.
+# Measured before the main job took the object-centric levers (configs/object_centric/act.yaml): pinned without
+# them, so that the cells' commands keep reproducing them.
+defaults:
+  - override /object_centric: none
 stage: evaluate
 seed: 0
 workdir: runs/two_pick_place

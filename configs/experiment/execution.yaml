@@ -5,6 +5,10 @@
 # `python -m train stage=all workdir=runs/demo`); another export: workdir=<its pipeline folder>
 # results.cell.policy=<its name>. Evaluation only: a cell takes ~2-3 min of rollouts on the 2-core CPU.
 # Sweeps: eval.execution=naive,ensemble; eval.execution=align,shift eval.offset=0,1,2,5,10.
+# Measured before the main job took the object-centric levers (configs/object_centric/act.yaml): pinned without
+# them, so that the cells' commands keep reproducing them.
+defaults:
+  - override /object_centric: none
 stage: evaluate
 seed: 0
 workdir: runs/demo

@@ -5,6 +5,10 @@
 # shift. Beside table 1b's measured 3-D errors, it says how much of each cell's loss its localisation error explains.
 # Evaluation only (the oracle cell's export: `.venv/bin/python -m train +experiment=shift_oracle`).
 # Sweep: eval.oracle_offset_m=0,0.01,0.02,0.03,0.04,0.06.
+# Measured before the main job took the object-centric levers (configs/object_centric/act.yaml): pinned without
+# them, so that the cells' commands keep reproducing them.
+defaults:
+  - override /object_centric: none
 stage: evaluate
 seed: 0
 workdir: runs/shift/oracle_none_clean_rFalse_d600_s3000
