@@ -185,7 +185,7 @@
     - .venv/bin/python -m train -m +experiment=recipe_referral_window_top_swap_ray_lift_relative_gripper_window_robot_table
     - .venv/bin/python -m train -m +experiment=recipe_randomised
   notes: |-
-    The main job's policy (the focus ACT with localisation supervision, configs/policy/act.yaml), data (600 `pick_place` demonstrations among 3 distractors) and budget (3000 steps, batch 32, lr 1e-3) unless a row says otherwise; per cell what the training samples look like. No training sample is rendered under a preset or reads its values. Every cell is evaluated on the same 50 layouts per preset, with align execution (offset 2, the default when they ran).
+    The full-view main job's policy (the focus ACT with localisation supervision, configs/policy/act.yaml, with `object_centric=none`: the main job until it took this table's levers on 2026-12-25), data (600 `pick_place` demonstrations among 3 distractors) and budget (3000 steps, batch 32, lr 1e-3) unless a row says otherwise; per cell what the training samples look like. No training sample is rendered under a preset or reads its values. Every cell is evaluated on the same 50 layouts per preset, with align execution (offset 2, the default when they ran).
 
     <details><summary>What the row settings mean</summary>
 
@@ -609,7 +609,7 @@
     task on 50 layouts neither policy saw, clean and under the env's own re-colourings (the demonstrations are all
     clean). Success: gym-aloha's reward 4 (the left gripper holds the cube off the table); right arm lifts the cube:
     the first sub-task's success (reward 2 or more); hand-over: the second's. Both policies trained side by side,
-    one thread each, for the same wall time on a 2-core AMD EPYC (2026-12-22): focus ACT (the main job's policy,
+    one thread each, for the same wall time on a 2-core AMD EPYC (2026-12-22): focus ACT (the full-view main job's policy,
     50-step chunks) 8000 steps x 32 in 44 min (34 min of steps at 125 samples/s, the rest three 10-episode rollouts);
     LeRobot's ACT (its defaults, no ImageNet weights) 1000 steps x 8 in 47 min (3 samples/s: its 52M parameters at
     one thread). Jumps and jerk are not shown: this world's state is 14 joint angles, not an end-effector position (evaluations since 2026-12-22 do not measure them where the env declares no end effector).

@@ -54,6 +54,10 @@ class FitConfig:
     wandb_project: str = "objmask"
     device: str = "auto"  # auto | cpu | cuda
     data: TrainingSetConfig = field(default_factory=TrainingSetConfig)
+    # Set by the main job's object-centric levers (configs/object_centric/act.yaml): on a dataset without the
+    # tabletop's own segmentation and true positions the fit turns those levers off, in one line, instead of refusing
+    # them (train/levers.py). Explicit settings without it are refused as before.
+    adapt_levers: bool = False
 
 
 LOGGERS = ("wandb", "none")

@@ -18,6 +18,8 @@ from train.atomic import StageOutput, StageOutputError, stage_lock
 from train.config import Config, data_root
 from train.fit_config import FitConfig
 
+NOT_RUN_SETTINGS = ("resume", "num_workers", "processes", "adapt_levers")  # they do not change what is trained
+
 
 def _fit_dataset(cfg: Config) -> tuple[Path, str, Path | None]:
     """(dataset root, repo id, segment output or None) of the fit: fit.dataset if given; else DIR/triplets when
@@ -190,6 +192,12 @@ def run_fit(cfg: Config) -> StageOutput:
     fit_cfg, policy = fit_settings(cfg)
     name = policy.pop("name", None)
     dataset_root, repo_id, segments = _fit_dataset(cfg)
+    if fit_cfg.adapt_levers:
+        from train.levers import data_feeds_the_levers, drop_levers
+
+        feeds, lacks = data_feeds_the_levers(dataset_root, segments)
+        if not feeds:
+            fit_cfg, policy, _ = drop_levers(fit_cfg, policy, name, lacks)
     policy = _adapt_to_the_data(policy, dataset_root)
     _check_localisation_data(policy, dataset_root, segments)
     _check_shift_against_images(fit_cfg.data.shift_pad, dataset_root)
@@ -201,9 +209,8 @@ def run_fit(cfg: Config) -> StageOutput:
         "dataset": str(dataset_root),
         "segments": str(segments) if segments else None,
         "policy": {"name": name, **policy},
-        "fit": {
-            k: v for k, v in dataclasses.asdict(fit_cfg).items() if k not in ("resume", "num_workers", "processes")
-        },
+        # adapt_levers only says how the settings above were reached (train/levers.py): not a setting of the run
+        "fit": {k: v for k, v in dataclasses.asdict(fit_cfg).items() if k not in NOT_RUN_SETTINGS},
     }
     settings = json.loads(json.dumps(settings, default=str))
     rank = int(os.environ.get("RANK", "0"))

@@ -5,7 +5,8 @@
 # instruction reaches the policy: the text encoder (frozen MiniLM features, DoRA-adapted, or no instruction at all),
 # the focus backbone's temperature-scaled spatial attention (TSA), and the bidirectional cross-attention between
 # visual and text tokens (BCA). The cells train on the main job's data (runs/demo: `bash scripts/setup.sh`, or
-# `python -m train stage=all workdir=runs/demo`); the main job's own export is the frozen / TSA / BCA cell.
+# `python -m train stage=all workdir=runs/demo`; the data do not depend on the policy's levers); the full-view main
+# job's export is the frozen / TSA / BCA cell (fusion_frozen.yaml).
 # Measured before the main job took the object-centric levers (configs/object_centric/act.yaml): pinned without
 # them, so that the cells' commands keep reproducing them.
 defaults:

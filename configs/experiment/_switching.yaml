@@ -3,7 +3,7 @@
 # cell itself). One trained policy on the 4-sub-task family, rolled out on the same 50 clean layouts with each way of
 # moving on to the next sub-task. The policy: the main job's recipe on two_pick_place (train it once with
 # `python -m train stage=all workdir=runs/two_pick_place collect.task=two_pick_place eval.task=two_pick_place
-# collect.episodes=400 fit.steps=4000`: 1600 sub-tasks, as many as the main job's 800 pick-and-places make twice).
+# collect.episodes=400 fit.steps=4000 object_centric=none`: 1600 sub-tasks, as many as the main job's 800 pick-and-places make twice).
 # Evaluation only: a cell takes a few minutes of rollouts on the 2-core CPU.
 # Measured before the main job took the object-centric levers (configs/object_centric/act.yaml): pinned without
 # them, so that the cells' commands keep reproducing them.

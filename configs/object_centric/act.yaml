@@ -6,6 +6,9 @@
 # 42/33/17/11/27/7), measured with align execution; the main job executes with temporal ensembling.
 # `object_centric=none` trains the earlier full-view main job; every preset measured before 2026-12-25 pins it.
 fit:
+  # On a dataset without the tabletop's own segmentation (every object's and the gripper's masks, the objects' names)
+  # and true positions, the fit turns these levers off in one line instead of refusing them (train/levers.py).
+  adapt_levers: true
   data:
     # Paper 002's object-level augmentation done per sample from the masks (the background, the table and the
     # distractors replaced or recoloured around the sub-task's objects and the robot), photometric and geometric

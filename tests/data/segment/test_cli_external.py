@@ -54,6 +54,8 @@ def test_a_dataset_recorded_elsewhere_fits_with_the_defaults_and_its_masks_never
     assert read_summary(tmp_path / "segment")["mask_backend"] == "dataset_key"
     fit = run("stage=fit", "debug=true")
     assert "has no ground_truth.object_positions: localisation from the masks alone" in fit.stdout
+    # the main job's object-centric levers read the tabletop's own segmentation: off here, in one line
+    assert "(masks from dataset_key, no ground_truth.object_positions): the object-centric levers" in fit.stdout
     run("stage=export", "debug=true", f"export.checkpoints_dir={tmp_path / 'checkpoints'}")
     config = json.loads((tmp_path / "export" / "config.json").read_text())
     cameras = config.get("config", config).get("cameras")
@@ -74,6 +76,8 @@ def test_every_foreign_convention_at_once_fits_with_the_defaults(external_foreig
     assert all([s.kind for s in ep.subtasks] == ["grasp", "place"] for ep in read_segments(tmp_path / "segment"))
     fit = run("stage=fit", "debug=true")
     assert "has no ground_truth.object_positions: localisation from the masks alone" in fit.stdout
+    # the main job's object-centric levers read the tabletop's own segmentation: off here, in one line
+    assert "(masks from dataset_key, no ground_truth.object_positions): the object-centric levers" in fit.stdout
     run("stage=export", "debug=true", f"export.checkpoints_dir={tmp_path / 'checkpoints'}")
     exported = json.loads((tmp_path / "export" / "config.json").read_text())
     assert exported["data"]["action_space"] == "delta", exported.get("data")

@@ -1,0 +1,56 @@
+"""train/levers.py: the main job's object-centric levers turned off, in one line, on data that cannot feed them."""
+
+from pathlib import Path
+
+import pytest
+from hydra import compose, initialize_config_dir
+from omegaconf import OmegaConf
+
+from train.config import Config, register_configs
+from train.levers import data_feeds_the_levers, drop_levers
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _compose(*overrides: str) -> Config:
+    register_configs()
+    with initialize_config_dir(config_dir=str(ROOT / "configs"), version_base="1.3"):
+        return OmegaConf.to_object(compose("config", overrides=list(overrides)))
+
+
+def test_dropping_the_levers_gives_the_full_view_job_but_the_appearance_augmentation(capsys):
+    main, plain = _compose(), _compose("object_centric=none")
+    assert main.fit.adapt_levers and not plain.fit.adapt_levers
+    fit_cfg, policy, changes = drop_levers(main.fit, dict(main.policy), "act", "masks from dataset_key")
+    assert fit_cfg.data.augment.ops == ["photometric", "geometric"]  # they read no mask
+    assert fit_cfg.data.referral == 0.0 and fit_cfg.data.augment.robot_table == 0.0
+    assert policy["vision"] == plain.policy["vision"]  # every vision lever back at configs/policy/act.yaml's value
+    assert {k: v for k, v in policy.items() if k != "vision"} == {
+        k: v for k, v in plain.policy.items() if k != "vision"
+    }
+    assert any(c.startswith("fit.data.referral 0.5 -> 0.0") for c in changes)
+    assert any(c.startswith("policy.vision.table_lift top -> None") for c in changes)
+    line = capsys.readouterr().out.strip()
+    assert line.count("\n") == 0 and "(masks from dataset_key)" in line and "object_centric=none" in line
+
+
+def test_nothing_to_drop_without_the_levers(capsys):
+    plain = _compose("object_centric=none")
+    fit_cfg, policy, changes = drop_levers(plain.fit, dict(plain.policy), "act", "why")
+    assert changes == [] and fit_cfg == plain.fit and policy["vision"] == plain.policy["vision"]
+    assert capsys.readouterr().out == ""
+    assert drop_levers(plain.fit, {}, "pi", "why")[2] == []  # a policy with no levers file
+
+
+@pytest.fixture(scope="module")
+def segmented(tmp_path_factory) -> dict[str, Path]:
+    from helpers.datasets import small_segmented
+
+    return small_segmented(tmp_path_factory.mktemp("levers"), episodes=1)
+
+
+def test_the_tabletop_s_segmented_data_feeds_the_levers(segmented):
+    collect, segment = segmented["collect"], segmented["segment"]
+    assert data_feeds_the_levers(collect, segment) == (True, "")
+    feeds, lacks = data_feeds_the_levers(collect, None)
+    assert not feeds and lacks == "no stage=segment output"
