@@ -454,13 +454,20 @@
     - [strong recipe, shift, 2]
     - [strong recipe, shift, 5]
     - [strong recipe, shift, 10]
+    - [object-centric main job, naive, —]
+    - [object-centric main job, ensemble, —]
+    - [object-centric main job, align, 0]
+    - [object-centric main job, align, 1]
+    - [object-centric main job, align, 2]
   reproduce:
     - .venv/bin/python -m train -m +experiment=execution eval.execution=naive,ensemble
     - .venv/bin/python -m train -m +experiment=execution eval.execution=align,shift eval.offset=0,1,2,5,10
     - .venv/bin/python -m train -m +experiment=execution workdir=runs/shift/full_object+photo+geo_referral0.5_window5_d2000_s8000 'results.cell.policy=strong recipe' eval.execution=naive,ensemble
     - .venv/bin/python -m train -m +experiment=execution workdir=runs/shift/full_object+photo+geo_referral0.5_window5_d2000_s8000 'results.cell.policy=strong recipe' eval.execution=align,shift eval.offset=0,1,2,5,10
+    - .venv/bin/python -m train -m +experiment=execution workdir=runs/demo 'results.cell.policy=object-centric main job' eval.execution=naive,ensemble
+    - .venv/bin/python -m train -m +experiment=execution workdir=runs/demo 'results.cell.policy=object-centric main job' eval.execution=align eval.offset=0,1,2
   notes: >-
-    The main job's export (600 demonstrations, 3000 steps, full views) rolled out on the same 50 layouts per preset
+    The full-view main job's export (600 demonstrations, 3000 steps, full views; `object_centric=none` since 2026-12-25) rolled out on the same 50 layouts per preset
     with each execution mode (`eval.execution`; align and shift look for i* in the chunk's first 5 steps,
     `eval.align_window`). naive: run the chunk's first 10 actions, then predict a new chunk. ensemble: predict every
     step and average the overlapping chunks' actions (ACT's temporal ensembling). align: start the new chunk at
@@ -486,7 +493,12 @@
     success (40/50, 28/50) while the boundary jump doubles and triples (24, 33 mm) and jerk rises (11.8, 13.5
     against 8.8 m/s³), and 5 and 10 lose it (38 and 16 of 50 clean); shift loses 10-15 episodes at every offset
     (26-31/50 at 0-2). Ensembling ties naive on success (38/50 clean, 26/50 all; clean -0.06 [-0.22, +0.10]) with
-    less than half its jerk (3.9 m/s³), so the default stays.
+    less than half its jerk (3.9 m/s³), so the default stays. On the object-centric main job's export (the main job
+    since 2026-12-25: table 1's levers, 40/50 clean and 30/50 all with ensembling; the same 50 layouts, 1 thread,
+    evaluation only, 2026-12-25, the faster AMD EPYC) it is the same again: align 0 is naive execution (38/50 and
+    28-29/50, boundary jump 12-13 mm), offsets 1 and 2 triple the boundary jump (23, 33 mm) and raise jerk (11.3,
+    13.7 against 9.4 m/s³) for 40-41/50 clean and 26-29/50 all, and ensembling ties the best success with the least
+    jerk (3.7 m/s³; naive against it: clean -0.04 [-0.20, +0.12]).
 
 - name: switching_focus
   title: '3. Sub-task switching on the focus ACT (paper 003, Table 2d)'
