@@ -85,6 +85,12 @@ def check_fit_settings(cfg: Config) -> None:
     name = policy.pop("name", None)
     if name not in available_policies():
         raise ConfigError(f"policy.name={name!r} is not a policy; allowed: {', '.join(available_policies())}")
+    if cfg.fit.dataset and fit_cfg.adapt_levers:
+        # fit.dataset comes without stage=segment's output, so run_fit turns the levers off (train/levers.py): check
+        # what it will train, not the tabletop's camera names against a dataset whose cameras are not known yet.
+        from train.levers import drop_levers
+
+        fit_cfg, policy, _ = drop_levers(fit_cfg, policy, name, "", say=False)
     # The fields fit takes from the dataset get stand-ins; everything else is checked by the config class. The
     # cameras are the tabletop's where collect will write them; another dataset's are known only once it is open,
     # so a per-camera setting (vision.peak_window as a list) gets as many stand-ins and is checked then.

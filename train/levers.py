@@ -41,10 +41,12 @@ def _policy_vision_defaults(name: str) -> dict:
     return OmegaConf.to_container(OmegaConf.load(path)).get("vision", {}) if path.is_file() else {}
 
 
-def drop_levers(fit_cfg: FitConfig, policy: dict, name: str, why: str) -> tuple[FitConfig, dict, list[str]]:
+def drop_levers(
+    fit_cfg: FitConfig, policy: dict, name: str, why: str, say: bool = True
+) -> tuple[FitConfig, dict, list[str]]:
     """fit and policy settings with the levers of configs/object_centric/<name>.yaml off: the object-level
     augmentation ops and the robot-coloured table, the referrals, and the policy.vision levers at the policy's own
-    defaults. Returns the changes said as `key old -> new`."""
+    defaults. Returns the changes said as `key old -> new` (and prints them in one line, unless `say` is false)."""
     path = CONFIGS / "object_centric" / f"{name}.yaml"
     if not path.is_file():
         return fit_cfg, policy, []
@@ -68,7 +70,7 @@ def drop_levers(fit_cfg: FitConfig, policy: dict, name: str, why: str) -> tuple[
         if key in defaults and vision.get(key) != defaults[key]:
             changes.append(f"policy.vision.{key} {vision.get(key)} -> {defaults[key]}")
             vision[key] = defaults[key]
-    if changes:
+    if changes and say:
         print(
             f"[fit] the data has not the tabletop's own segmentation ({why}): the object-centric levers that read "
             f"every object's and the gripper's masks, names and true positions are off ({'; '.join(changes)}); "
