@@ -3,7 +3,9 @@
 # policy's name, `object_centric: ${policy}`, so a policy without a file here trains as configured). They are the
 # best 600-demonstration, 3000-step cell of the shift table (README table 1, `with gripper swap 0.5`: 41/41/38/36/
 # 38/29 of 50 on clean / distractors / table / lighting / camera / all, against the earlier full-view main job's
-# 42/33/17/11/27/7), measured with align execution; the main job executes with temporal ensembling.
+# 42/33/17/11/27/7), measured with align execution; the main job executes with temporal ensembling. A fresh clone's
+# `bash scripts/setup.sh` with them (2026-12-25, 2-core AMD EPYC Zen 5): 40/50 clean, 30/50 all, 40/38/37/38 on the
+# single presets, 21.2 min end to end (README, Quick start).
 # `object_centric=none` trains the earlier full-view main job; every preset measured before 2026-12-25 pins it.
 fit:
   # On a dataset without the tabletop's own segmentation (every object's and the gripper's masks, the objects' names)
