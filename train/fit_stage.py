@@ -86,11 +86,13 @@ def check_fit_settings(cfg: Config) -> None:
     if name not in available_policies():
         raise ConfigError(f"policy.name={name!r} is not a policy; allowed: {', '.join(available_policies())}")
     if cfg.fit.dataset and fit_cfg.adapt_levers:
-        # fit.dataset comes without stage=segment's output, so run_fit turns the levers off (train/levers.py): check
-        # what it will train, not the tabletop's camera names against a dataset whose cameras are not known yet.
-        from train.levers import drop_levers
+        # Check what run_fit will train on that dataset (the levers off where it cannot feed them; train/levers.py),
+        # not the tabletop's camera names against a dataset whose cameras are not known yet. Only fit.dataset exists
+        # before stage=all's work; the pipeline's own outputs are checked in run_fit.
+        from train.levers import levers_for_the_data
 
-        fit_cfg, policy, _ = drop_levers(fit_cfg, policy, name, "", say=False)
+        dataset_root, _, segments = _fit_dataset(cfg)
+        fit_cfg, policy = levers_for_the_data(fit_cfg, policy, name, dataset_root, segments, say=False)
     # The fields fit takes from the dataset get stand-ins; everything else is checked by the config class. The
     # cameras are the tabletop's where collect will write them; another dataset's are known only once it is open,
     # so a per-camera setting (vision.peak_window as a list) gets as many stand-ins and is checked then.
@@ -198,12 +200,9 @@ def run_fit(cfg: Config) -> StageOutput:
     fit_cfg, policy = fit_settings(cfg)
     name = policy.pop("name", None)
     dataset_root, repo_id, segments = _fit_dataset(cfg)
-    if fit_cfg.adapt_levers:
-        from train.levers import data_feeds_the_levers, drop_levers
+    from train.levers import levers_for_the_data
 
-        feeds, lacks = data_feeds_the_levers(dataset_root, segments)
-        if not feeds:
-            fit_cfg, policy, _ = drop_levers(fit_cfg, policy, name, lacks)
+    fit_cfg, policy = levers_for_the_data(fit_cfg, policy, name, dataset_root, segments)
     policy = _adapt_to_the_data(policy, dataset_root)
     _check_localisation_data(policy, dataset_root, segments)
     _check_shift_against_images(fit_cfg.data.shift_pad, dataset_root)

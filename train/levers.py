@@ -78,3 +78,17 @@ def drop_levers(
             flush=True,
         )
     return fit_cfg, {**policy, "vision": vision}, changes
+
+
+def levers_for_the_data(
+    fit_cfg: FitConfig, policy: dict, name: str, dataset_root: Path, segments: Path | None, say: bool = True
+) -> tuple[FitConfig, dict]:
+    """The fit and policy settings to train on this data: as given, unless the levers file set fit.adapt_levers and
+    the data cannot feed them (data_feeds_the_levers), then with them off (drop_levers)."""
+    if not fit_cfg.adapt_levers:
+        return fit_cfg, policy
+    feeds, lacks = data_feeds_the_levers(dataset_root, segments)
+    if feeds:
+        return fit_cfg, policy
+    fit_cfg, policy, _ = drop_levers(fit_cfg, policy, name, lacks, say=say)
+    return fit_cfg, policy

@@ -3,6 +3,7 @@
 from pathlib import Path
 
 import pytest
+from helpers.config import compose_config
 from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
@@ -20,14 +21,8 @@ def test_compose_gives_typed_config():
     assert obj.stage is Stage.collect and obj.collect.episodes == 3 and obj.seed == 5
 
 
-def _compose_main(*overrides: str) -> Config:
-    register_configs()
-    with initialize_config_dir(config_dir=str(ROOT / "configs"), version_base="1.3"):
-        return OmegaConf.to_object(compose("config", overrides=list(overrides)))
-
-
 def test_the_main_job_trains_act_with_the_object_centric_levers_and_none_turns_them_off():
-    main, plain = _compose_main(), _compose_main("object_centric=none")
+    main, plain = compose_config(), compose_config("object_centric=none")
     data, vision = main.fit.data, main.policy["vision"]  # the policy block stays a dict (each policy types its own)
     assert sorted(data.augment.ops) == sorted(["background", "table", "distractors", "photometric", "geometric"])
     assert data.augment.robot_table == 0.5 and data.referral == 0.5
@@ -42,7 +37,7 @@ def test_the_main_job_trains_act_with_the_object_centric_levers_and_none_turns_t
 def test_a_policy_without_levers_composes_as_configured():
     """The levers are selected by the policy's name (configs/object_centric/<policy>.yaml): π has none, so
     `policy=pi` gets no ACT-only setting (a referral would be refused for it)."""
-    pi = _compose_main("policy=pi")
+    pi = compose_config("policy=pi")
     assert pi.fit.data.referral == 0.0 and pi.fit.data.augment.ops == []
 
 

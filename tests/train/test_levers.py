@@ -3,19 +3,9 @@
 from pathlib import Path
 
 import pytest
-from hydra import compose, initialize_config_dir
-from omegaconf import OmegaConf
+from helpers.config import compose_config as _compose
 
-from train.config import Config, register_configs
 from train.levers import data_feeds_the_levers, drop_levers
-
-ROOT = Path(__file__).resolve().parents[2]
-
-
-def _compose(*overrides: str) -> Config:
-    register_configs()
-    with initialize_config_dir(config_dir=str(ROOT / "configs"), version_base="1.3"):
-        return OmegaConf.to_object(compose("config", overrides=list(overrides)))
 
 
 def test_dropping_the_levers_gives_the_full_view_job_but_the_appearance_augmentation(capsys):
