@@ -28,6 +28,11 @@ VIEWS = ("full", "masked", "crop")
 GT_PREFIX = "ground_truth"
 # (N_max, 3) float32: world position of each object instance (row i is instance id i + 1).
 GT_OBJECT_POSITIONS = "ground_truth.object_positions"
+# (1,) int64, written by collect only with `collect.retry` > 0: 1 on the frames of the expert's recorded miss (its
+# descent beside the object and its close on nothing; data/sim/expert.py). The training set samples no action chunk
+# that holds one of them (data/training/chunk_columns.py): the frames after the miss teach the recovery, the miss
+# itself is never a label. Never a policy input.
+EXPERT_MISS = "expert.miss"
 
 
 def image_key(camera: str) -> str:

@@ -36,7 +36,7 @@ def preview(dataset: Path, segments: Path, out: Path, frames: int = 3, scale: in
         cfg = TrainingSetConfig(views="full", shift_pad=0, augment=SampleAugmentConfig(ops=ops, prob=1.0))
         ds = ChunkDataset(dataset, "local/preview", cfg, [0], seed=0, train=True, segments=segments)
         tiles = []
-        for g in np.linspace(0, ds.num_frames - 1, frames).astype(int):
+        for g in np.linspace(0, len(ds) - 1, frames).astype(int):
             sample = ds[int(g)]
             for cam in ds.camera_names:
                 image = np.ascontiguousarray(sample[keys.image_key(cam)].numpy().transpose(1, 2, 0))

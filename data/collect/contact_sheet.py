@@ -56,10 +56,25 @@ def label_tile(tile: np.ndarray, text: str) -> np.ndarray:
     return np.concatenate([bar, tile], axis=0)
 
 
-def save_contact_sheet(record, path: Path, cameras: list[str], n_frames: int = 5, scale: int = 2) -> Path:
-    """Write `path` (PNG) for an `EpisodeRecord`: for each camera, `n_frames` evenly spaced frames."""
+def miss_times(record) -> list[int]:
+    """The frames that tell a recorded miss (collect.retry): the descent beside the object, the close on nothing, the
+    reopened jaws, the second close and the last frame; [] for an episode without one."""
+    miss = record.frames.get(keys.EXPERT_MISS)
+    if miss is None or not miss.any():
+        return []
+    first, last = (int(t) for t in np.flatnonzero(miss[:, 0])[[0, -1]])
+    shut = record.frames[keys.ACTION][:, 3] > 0.5
+    reopened = last + 1 + int(np.argmax(~shut[last + 1 :]))
+    closed = reopened + int(np.argmax(shut[reopened:]))
+    return sorted({first, last, reopened, closed, record.length - 1})
+
+
+def save_contact_sheet(record, path: Path, cameras: list[str], n_frames: int = 5, scale: int = 2,
+                       times: list[int] | None = None) -> Path:
+    """Write `path` (PNG) for an `EpisodeRecord`: for each camera, `n_frames` evenly spaced frames (or `times`)."""
     length = record.length
-    times = np.linspace(0, length - 1, num=min(n_frames, length)).round().astype(int)
+    if times is None:
+        times = np.linspace(0, length - 1, num=min(n_frames, length)).round().astype(int)
     subtasks = record.frames[keys.SUBTASK_INDEX][:, 0]
     rows = []
     for cam in cameras:

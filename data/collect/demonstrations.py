@@ -34,6 +34,9 @@ SIDECAR = Path("meta") / "tabletop"
 
 
 WORLDS = ("tabletop", "aloha")
+# The most a recorded miss turns away from the pads' width axis: past the pad's half-width plus an object's half-size
+# (1.2 + 2.25 cm) along x at the smallest miss, so the pads close beside the object rather than on it.
+MISS_TURN_DEG = 25.0
 
 
 @dataclass
@@ -52,6 +55,13 @@ class CollectConfig:
     workers: int = 1
     # Failed expert episodes are dropped by default; the success rate is still reported.
     keep_failed: bool = False
+    # Recorded misses (issue 25): the share of episodes whose expert closes its first grasp beside the object on
+    # purpose, then reopens, rises and grasps it (data/sim/expert.py); their miss frames are marked (keys.EXPERT_MISS)
+    # and never start a training chunk. 0 = none (the dataset then has no such column).
+    retry: float = 0.0
+    # [min, max] cm of the miss from the object's centre, drawn uniformly, along the pads' width (x) turned by up to
+    # MISS_TURN_DEG: a miss along the jaws' closing axis (y) would land a pad on the object instead of beside it.
+    miss_cm: list[float] = field(default_factory=lambda: [4.0, 5.5])
     # Attempts allowed per requested episode before collect gives up.
     max_attempts_per_episode: float = 2.0
     contact_sheet: bool = True
@@ -75,6 +85,14 @@ def validate_collect(cfg: CollectConfig) -> None:
         raise ConfigError(f"collect.workers={cfg.workers} must be >= 0")
     if cfg.noise < 0:
         raise ConfigError(f"collect.noise={cfg.noise} must be >= 0")
+    if isinstance(cfg.retry, bool) or not isinstance(cfg.retry, int | float) or not 0 <= cfg.retry <= 1:
+        raise ConfigError(f"collect.retry={cfg.retry!r} is out of range; allowed: a number in [0, 1] (0 = no misses)")
+    lo_hi = list(cfg.miss_cm)
+    if len(lo_hi) != 2 or not all(isinstance(v, int | float) and 0 < v <= 15 for v in lo_hi) or lo_hi[0] > lo_hi[1]:
+        raise ConfigError(f"collect.miss_cm={lo_hi} is invalid; allowed: [min, max] cm with 0 < min <= max <= 15")
+    if cfg.retry and not tabletop:
+        raise ConfigError(f"collect.retry={cfg.retry} records the tabletop expert's misses; collect.world="
+                          f"'{cfg.world}' has no such expert; allowed there: 0")
     if cfg.max_attempts_per_episode < 1:
         raise ConfigError(f"collect.max_attempts_per_episode={cfg.max_attempts_per_episode} must be >= 1")
 
@@ -92,6 +110,7 @@ class EpisodeRecord:
     objects: list[dict[str, Any]]
     subtask_success: list[bool]
     sim_seconds: float
+    miss_offset: tuple[float, float] | None = None  # the recorded miss, m from the object (CollectConfig.retry)
 
     @property
     def length(self) -> int:
@@ -144,15 +163,34 @@ def make_env(env_cfg: EnvConfig, task: str, shift: str):
     )
 
 
-def rollout_expert(env, attempt: int, seed: int, noise: float) -> EpisodeRecord:
-    """Run the scripted expert for one episode and record every frame (observation before its action)."""
+def miss_offset(seed: int, attempt: int, retry: float, miss_cm: list[float]) -> tuple[float, float] | None:
+    """The attempt's recorded miss, (x, y) m from the object, or None: drawn with probability `retry` from a stream of
+    its own, so the layouts and the expert's noise are those of the same attempt without misses."""
+    if retry <= 0:
+        return None
+    rng = np.random.default_rng(np.random.SeedSequence([seed, attempt, MISS_STREAM]))
+    if rng.random() >= retry:
+        return None
+    distance = rng.uniform(*miss_cm) / 100.0
+    angle = np.deg2rad(rng.uniform(-MISS_TURN_DEG, MISS_TURN_DEG)) + np.pi * rng.integers(2)
+    return float(distance * np.cos(angle)), float(distance * np.sin(angle))
+
+
+MISS_STREAM = 7  # the recorded miss's random stream of an attempt, apart from the layout's and the expert's
+
+
+def rollout_expert(env, attempt: int, seed: int, noise: float, retry: float = 0.0,
+                   miss_cm: list[float] | None = None) -> EpisodeRecord:
+    """Run the scripted expert for one episode and record every frame (observation before its action); with
+    `retry` > 0 some attempts record a miss first (CollectConfig.retry), marked per frame in keys.EXPERT_MISS."""
     from data.sim import ScriptedExpert
 
     seq = episode_seed(seed, attempt)
     env_seed = int(seq.generate_state(1)[0])
     started = time.perf_counter()
     obs, info = env.reset(seed=env_seed)
-    expert = ScriptedExpert(env, rng=np.random.default_rng(seq.spawn(1)[0]), noise=noise)
+    offset = miss_offset(seed, attempt, retry, miss_cm or CollectConfig().miss_cm)
+    expert = ScriptedExpert(env, rng=np.random.default_rng(seq.spawn(1)[0]), noise=noise, miss_offset=offset)
     expert.reset()
     spec = env.task_spec
     cameras = list(info["masks"])
@@ -180,6 +218,8 @@ def rollout_expert(env, attempt: int, seed: int, noise: float) -> EpisodeRecord:
         positions = np.zeros((MAX_OBJECTS, 3), dtype=np.float32)
         positions[:n_objects] = info["object_positions"]
         record(keys.GT_OBJECT_POSITIONS, positions)
+        if retry > 0:
+            record(keys.EXPERT_MISS, np.array([int(expert.in_miss)], dtype=np.int64))
         obs, _, _, truncated, info = env.step(action)
         if truncated:
             break
@@ -210,6 +250,7 @@ def rollout_expert(env, attempt: int, seed: int, noise: float) -> EpisodeRecord:
         objects=[asdict(o) for o in env.objects],
         subtask_success=[bool(s) for s in info["subtask_success"]],
         sim_seconds=time.perf_counter() - started,
+        miss_offset=offset,
     )
 
 
@@ -217,21 +258,23 @@ def rollout_expert(env, attempt: int, seed: int, noise: float) -> EpisodeRecord:
 _WORKER: dict[str, Any] = {}
 
 
-def _init_worker(env_cfg: EnvConfig, task: str, shift: str, seed: int, noise: float) -> None:
+def _init_worker(env_cfg: EnvConfig, cfg: CollectConfig, seed: int) -> None:
     from data.sim.gl import ensure_gl
 
     ensure_gl()
-    _WORKER.update(env=make_env(env_cfg, task, shift), seed=seed, noise=noise)
+    _WORKER.update(env=make_env(env_cfg, cfg.task, cfg.shift), seed=seed, noise=cfg.noise, retry=cfg.retry,
+                   miss_cm=list(cfg.miss_cm))
 
 
 def _worker_rollout(attempt: int) -> EpisodeRecord:
-    return rollout_expert(_WORKER["env"], attempt, _WORKER["seed"], _WORKER["noise"])
+    w = _WORKER
+    return rollout_expert(w["env"], attempt, w["seed"], w["noise"], w["retry"], w["miss_cm"])
 
 
 def _rollouts(cfg: CollectConfig, env_cfg: EnvConfig, seed: int, max_attempts: int) -> Iterator[EpisodeRecord]:
     """Episodes in attempt order; the caller stops iterating once it has enough."""
     if cfg.workers == 0:
-        _init_worker(env_cfg, cfg.task, cfg.shift, seed, cfg.noise)
+        _init_worker(env_cfg, cfg, seed)
         try:
             for attempt in range(max_attempts):
                 yield _worker_rollout(attempt)
@@ -240,12 +283,12 @@ def _rollouts(cfg: CollectConfig, env_cfg: EnvConfig, seed: int, max_attempts: i
         return
     # spawn: a fresh interpreter per worker, so no GL context or renderer is inherited through fork.
     ctx = mp.get_context("spawn")
-    with ctx.Pool(cfg.workers, _init_worker, (env_cfg, cfg.task, cfg.shift, seed, cfg.noise)) as pool:
+    with ctx.Pool(cfg.workers, _init_worker, (env_cfg, cfg, seed)) as pool:
         yield from pool.imap(_worker_rollout, range(max_attempts))
         # Leaving the `with` terminates the workers still simulating attempts we no longer need.
 
 
-def dataset_features(env_cfg: EnvConfig) -> dict[str, dict[str, Any]]:
+def dataset_features(env_cfg: EnvConfig, retry: float = 0.0) -> dict[str, dict[str, Any]]:
     h, w = env_cfg.height, env_cfg.width
     features: dict[str, dict[str, Any]] = {}
     for cam in env_cfg.cameras:
@@ -266,6 +309,8 @@ def dataset_features(env_cfg: EnvConfig) -> dict[str, dict[str, Any]]:
         "shape": (MAX_OBJECTS, 3),
         "names": ["object", "xyz"],
     }
+    if retry > 0:
+        features[keys.EXPERT_MISS] = {"dtype": "int64", "shape": (1,), "names": None}
     return features
 
 
@@ -276,6 +321,7 @@ def _sidecar_info(cfg: CollectConfig, env_cfg: EnvConfig, seed: int) -> dict[str
         "shift": cfg.shift,
         "seed": seed,
         "noise": cfg.noise,
+        **({"retry": cfg.retry, "miss_cm": list(cfg.miss_cm)} if cfg.retry > 0 else {}),
         "env": asdict(env_cfg),
         "max_objects": MAX_OBJECTS,
         "state": "end-effector position x, y, z (m, world frame) + gripper closure (0 open .. 1 closed)",
@@ -287,6 +333,8 @@ def _sidecar_info(cfg: CollectConfig, env_cfg: EnvConfig, seed: int) -> dict[str
             "rows past the episode's object count are zero",
             keys.SUBTASK_INDEX: "(1,) int64 index into the episode's sub-tasks (episodes.jsonl)",
             keys.SUBTASK_OBJECTS: "(2,) int64 instance ids (target, related object of a place); 0 = none",
+            **({keys.EXPERT_MISS: "(1,) int64 1 on the frames of the expert's recorded miss (collect.retry); no "
+                "training chunk holds one"} if cfg.retry > 0 else {}),
         },
     }
 
@@ -300,7 +348,7 @@ def collect_demonstrations(out: Path, cfg: CollectConfig, env_cfg: EnvConfig, se
     dataset = create_dataset(
         repo_id=cfg.repo_id,
         fps=env_cfg.control_hz,
-        features=dataset_features(env_cfg),
+        features=dataset_features(env_cfg, cfg.retry),
         root=out,
         robot_type="tabletop_floating_gripper",
     )
@@ -330,6 +378,7 @@ def write_records(out: Path, dataset, records: Iterator[EpisodeRecord], cfg: Col
     lengths: list[int] = []
     language: dict[int, list[dict[str, Any]]] = {}
     first: EpisodeRecord | None = None
+    missed: EpisodeRecord | None = None  # the first kept episode with a recorded miss (collect.retry)
     attempts = successes = 0
     (out / SIDECAR).mkdir(parents=True, exist_ok=True)
     bar = tqdm(total=cfg.episodes, desc=f"collect {task}", unit="ep", dynamic_ncols=True)
@@ -344,6 +393,8 @@ def write_records(out: Path, dataset, records: Iterator[EpisodeRecord], cfg: Col
                 language[len(lengths)] = language_rows(record, fps)
                 lengths.append(record.length)
                 first = first or record
+                if missed is None and record.miss_offset is not None:
+                    missed = record
                 bar.update(1)
             if len(lengths) == cfg.episodes:
                 break
@@ -360,6 +411,10 @@ def write_records(out: Path, dataset, records: Iterator[EpisodeRecord], cfg: Col
         from data.collect.contact_sheet import save_contact_sheet
 
         save_contact_sheet(first, out / "contact_sheet.png", cameras=list(cameras))
+        if missed is not None:
+            from data.collect.contact_sheet import miss_times
+
+            save_contact_sheet(missed, out / "contact_sheet_miss.png", cameras=list(cameras), times=miss_times(missed))
     summary = CollectSummary(
         episodes=len(lengths),
         frames=sum(lengths),
@@ -396,6 +451,7 @@ def episode_metadata(episode_index: int, record: EpisodeRecord) -> dict[str, Any
         "subtasks": record.subtasks,
         "subtask_success": record.subtask_success,
         "objects": record.objects,
+        **({"miss_offset": list(record.miss_offset)} if record.miss_offset is not None else {}),
     }
 
 

@@ -2,6 +2,13 @@
 
 grasp:  above the object -> descend -> close -> lift
 place:  carry above the destination -> lower -> open -> retreat
+With `miss_offset` the first grasp misses on purpose, then recovers (recorded misses, issue 25):
+        above the object -> descend beside it -> close on nothing -> reopen -> rise -> the grasp above
+Demonstrations never miss, so a policy that closes its gripper a few cm off the object has never seen what to do next
+(it was seen keeping the closed gripper for ever). DART (Laskey et al., 2017) records an expert's corrections from the
+states its own disturbed execution reaches; here the disturbance is a whole miss, and the frames of the miss itself
+(`in_miss`) are left out of the training set's chunk starts (data/training/chunk_columns.py), so the miss's actions
+are never a label and what is learnt is the recovery: reopen, rise, find the object where it really is.
 The sub-task label of each step comes from this script (which phase it is in), never from the
 success checks, so success labels stay an independent judgement of the physics.
 """
@@ -26,25 +33,39 @@ ACTION_STD = 0.0015
 GRIPPER_STD = 0.03
 
 _GRASP_PHASES = ("above", "descend", "close", "lift")
+# The recorded miss before the first grasp (see the module docstring): a descent beside the object, a close on nothing,
+# then reopen and rise to the travel height before the grasp's own phases.
+_MISS_PHASES = ("above", "miss_descend", "miss_close", "reopen", "rise")
+_MISS_FRAMES = ("miss_descend", "miss_close")
 _PLACE_PHASES = ("carry", "lower", "open", "retreat")
 
 
 class ScriptedExpert:
     """``act() -> (action (4,) float32, subtask_index int, done bool)``; call ``reset()`` after
-    every ``env.reset()``. ``noise`` scales all noise (0 = noiseless)."""
+    every ``env.reset()``. ``noise`` scales all noise (0 = noiseless). ``miss_offset``: (x, y) m from the object
+    where the first grasp of the episode closes on purpose before it recovers (None: no miss); ``in_miss`` is True
+    while the action just returned belongs to that miss."""
 
-    def __init__(self, env: TabletopEnv, rng: np.random.Generator | None = None, noise: float = 1.0):
+    def __init__(self, env: TabletopEnv, rng: np.random.Generator | None = None, noise: float = 1.0,
+                 miss_offset: tuple[float, float] | None = None):
         if noise < 0:
             raise ValueError(f"noise={noise!r} is invalid; allowed: a float >= 0")
         self.env = env
         self.rng = rng if rng is not None else np.random.default_rng()
         self.noise = float(noise)
+        self.miss_offset = None if miss_offset is None else np.asarray(miss_offset, dtype=np.float64)
+        self.in_miss = False
 
     def reset(self) -> None:
         if self.env.task_spec is None:
             raise RuntimeError("ScriptedExpert.reset() needs env.reset() first")
         self.plan = [(i, phase) for i, st in enumerate(self.env.task_spec.subtasks)
                      for phase in (_GRASP_PHASES if st.kind == "grasp" else _PLACE_PHASES)]
+        if self.miss_offset is not None:
+            first = next((n for n, (_, phase) in enumerate(self.plan) if phase == "above"), None)
+            if first is not None:
+                self.plan[first:first] = [(self.plan[first][0], phase) for phase in _MISS_PHASES]
+        self.in_miss = False
         self.setpoint = self.env.ee_position()
         self.gripper = 0.0
         self.settle_left = math.ceil(SETTLE_S * self.env.control_hz)
@@ -56,8 +77,9 @@ class ScriptedExpert:
             return self._action(), len(self.env.task_spec.subtasks) - 1, self.settle_left <= 0
         subtask_index, phase = self.plan[self.phase_index]
         self.phase_steps += 1
-        if phase in ("close", "open"):
-            self.gripper = 1.0 if phase == "close" else 0.0
+        self.in_miss = phase in _MISS_FRAMES
+        if phase in ("close", "open", "miss_close", "reopen"):
+            self.gripper = 1.0 if phase in ("close", "miss_close") else 0.0
             if self.phase_steps >= self.hold_steps:
                 self._enter(self.phase_index + 1)
         else:
@@ -77,7 +99,7 @@ class ScriptedExpert:
         self.z_noise = float(self._clipped_normal(WAYPOINT_Z_STD, WAYPOINT_Z_CLIP, 1)[0])
         self.hold_steps = 0
         if index < len(self.plan):
-            seconds = CLOSE_S if self.plan[index][1] == "close" else OPEN_S
+            seconds = CLOSE_S if self.plan[index][1] in ("close", "miss_close") else OPEN_S
             extra = int(self.rng.integers(0, 2)) if self.noise > 0 else 0  # timing jitter
             self.hold_steps = math.ceil(seconds * self.env.control_hz) + extra
             self._grip_offset = None  # ee - object offset, measured when a place starts lowering
@@ -92,10 +114,11 @@ class ScriptedExpert:
         obj = positions[target_id - 1]
         if phase == "above":
             return np.array([*(obj[:2] + self.xy_noise), HOVER_Z + self.z_noise])
-        if phase == "descend":
+        if phase in ("descend", "miss_descend"):
             # Grasp at the object's centre height, never below the table clearance.
-            return np.array([*(obj[:2] + self.xy_noise), max(obj[2] + self.z_noise, EE_LOW[2])])
-        if phase in ("lift", "retreat"):
+            xy = obj[:2] + self.xy_noise + (self.miss_offset if phase == "miss_descend" else 0.0)
+            return np.array([*xy, max(obj[2] + self.z_noise, EE_LOW[2])])
+        if phase in ("lift", "retreat", "rise"):
             return np.array([*self.setpoint[:2], HOVER_Z + self.z_noise])
         support = env.objects[related_id - 1]
         support_pos = positions[related_id - 1]

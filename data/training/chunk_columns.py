@@ -36,6 +36,14 @@ class ChunkColumns:
     task_names: list[str]
     # (N,) int64: index of frame g's sub-task in its episode's segments (zeros without segment output).
     subtask: np.ndarray
+    # (N,) bool: frame g's chunk holds none of the expert's recorded miss frames (keys.EXPERT_MISS), so it may be a
+    # sample; all True on data without that column.
+    chunk_ok: np.ndarray | None = None
+
+    @property
+    def sample_rows(self) -> np.ndarray:
+        """The frames whose chunk is a sample (every frame but those whose chunk holds a recorded miss)."""
+        return np.arange(self.n_frames) if self.chunk_ok is None else np.flatnonzero(self.chunk_ok)
 
     @property
     def n_frames(self) -> int:
@@ -66,8 +74,8 @@ def load_chunk_columns(
     frame and key of a non-finite state or action."""
     src, k = source, cfg.chunk_size
     lengths = np.asarray(src.dataset.meta.episodes["length"], dtype=np.int64)
-    names = [keys.OBS_STATE, keys.ACTION, FRAME_INDEX, "task_index", "timestamp", keys.SUBTASK_INDEX]
-    states, actions, pads, frame_idx, tasks, times = [], [], [], [], [], []
+    names = [keys.OBS_STATE, keys.ACTION, FRAME_INDEX, "task_index", "timestamp", keys.SUBTASK_INDEX, keys.EXPERT_MISS]
+    states, actions, pads, frame_idx, tasks, times, chunk_ok = [], [], [], [], [], [], []
     ep_of, start_of, chunk_at, subtask = [], [], [], []
     task_names: dict[str, int] = {}
     offset = padded = 0
@@ -109,6 +117,7 @@ def load_chunk_columns(
         else:
             tasks.append(cols["task_index"].reshape(n) if "task_index" in cols else np.full(n, -1))
         subtask.append(frame_sub)
+        chunk_ok.append(_chunk_free_of_misses(cols.get(keys.EXPERT_MISS), n, k))
         times.append(cols["timestamp"].reshape(n) if "timestamp" in cols else np.zeros(n))
         ep_of.append(np.full(n, ep, np.int64))
         start_of.append(np.full(n, offset, np.int64))
@@ -131,7 +140,19 @@ def load_chunk_columns(
         task_index=np.concatenate(tasks).astype(np.int64),
         task_names=names_list,
         subtask=np.concatenate(subtask).astype(np.int64),
+        chunk_ok=np.concatenate(chunk_ok) if table.get(keys.EXPERT_MISS) is not None else None,
     )
+
+
+def _chunk_free_of_misses(miss: np.ndarray | None, n: int, k: int) -> np.ndarray:
+    """(n,) bool: frame t's chunk, frames t .. t+k-1, holds no recorded miss frame (all True without `miss`). The miss
+    frames' actions (a descent beside the object, a close on nothing) must never be a label; the frames after them, the
+    recovery, are (data/sim/expert.py)."""
+    if miss is None:
+        return np.ones(n, dtype=bool)
+    seen = np.concatenate([[0], np.cumsum(miss.reshape(n) > 0)])
+    ends = np.minimum(np.arange(n) + k, n)
+    return seen[ends] - seen[:n] == 0
 
 
 def _spans(

@@ -186,6 +186,10 @@ class ChunkDataset(torch.utils.data.Dataset):
         # Per frame: state, action chunk, padding, task (and its sub-task's index in the episode's segments).
         self.columns: ChunkColumns = load_chunk_columns(src, episodes, cfg, self._segments)
         cols = self.columns
+        self._sample_rows = cols.sample_rows
+        if not len(self._sample_rows):
+            raise DatasetError(f"{src.root}: every action chunk of episodes {episodes} holds a recorded miss frame "
+                               f"({keys.EXPERT_MISS}); no sample is left")
         self._targets: SubtaskTargets | None = None
         if self._segments:
             with_positions = cfg.focus and src.has(keys.GT_OBJECT_POSITIONS)
@@ -290,17 +294,19 @@ class ChunkDataset(torch.utils.data.Dataset):
         self._epoch.fill_(int(epoch))
 
     def view_of(self, i: int) -> tuple[int, int]:
-        """Sample i -> (frame row g, view index)."""
+        """Sample i -> (frame row g, view index). The samples are the frames of `columns.sample_rows` (every frame
+        but those whose chunk holds a recorded miss)."""
+        rows = self._sample_rows
         if self._mode == "all":
             nv = len(self._views)
-            return i // nv, self._views[i % nv]
+            return int(rows[i // nv]), self._views[i % nv]
         if self._mode == "full":
-            return i, 0
+            return int(rows[i]), 0
         u = uniform(self.seed, int(self._epoch), i)
         for view, edge in zip(self._views, self._cum_probs, strict=True):
             if u < edge:
-                return i, view
-        return i, self._views[-1]
+                return int(rows[i]), view
+        return int(rows[i]), self._views[-1]
 
     # ------------------------------------------------------------------ samples
     def _draw_referral(self, sub: int, i: int) -> tuple[int, str] | None:
@@ -315,7 +321,7 @@ class ChunkDataset(torch.utils.data.Dataset):
         return choices[int(rng.integers(len(choices)))]
 
     def __len__(self) -> int:
-        return self.columns.n_frames * (len(self._views) if self._mode == "all" else 1)
+        return len(self._sample_rows) * (len(self._views) if self._mode == "all" else 1)
 
     def __getitem__(self, i: int) -> dict[str, Any]:
         n = len(self)

@@ -45,6 +45,10 @@ INSTRUCTION = "instruction"
 CAPTION = "caption"
 VIEW_INDEX = "view_index"
 AUGMENTED = "augmented"
+# Per-frame columns of the source carried into the triplets dataset unchanged: training targets (the true positions,
+# stage=fit's localisation supervision) and the expert's recorded miss frames (no chunk that holds one is sampled);
+# never policy inputs.
+CARRIED = (keys.GT_OBJECT_POSITIONS, keys.EXPERT_MISS)
 
 
 @dataclass
@@ -150,11 +154,9 @@ def episode_views(
 
 def _features(source_features: dict, camera_keys: list[str], cameras: list[str], as_episodes: bool) -> dict:
     features = {}
-    if keys.GT_OBJECT_POSITIONS in source_features:
-        # Carried as a training target (stage=fit's localisation supervision), never a policy input.
-        features[keys.GT_OBJECT_POSITIONS] = {
-            k: v for k, v in source_features[keys.GT_OBJECT_POSITIONS].items() if k != "info"
-        }
+    for key in CARRIED:
+        if key in source_features:
+            features[key] = {k: v for k, v in source_features[key].items() if k != "info"}
     for key in camera_keys:
         features[key] = {k: v for k, v in source_features[key].items() if k != "info"}
         features[key]["dtype"] = "video"
@@ -180,8 +182,11 @@ def _write(dataset, ep: EpisodeViews, image_keys: dict[str, str], view_index: in
         frame: dict[str, Any] = {out: ep.images[src][t] for out, src in image_keys.items()}
         frame[keys.OBS_STATE] = ep.columns[keys.OBS_STATE][t].astype(np.float32)
         frame[keys.ACTION] = ep.columns[keys.ACTION][t].astype(np.float32)
-        if keys.GT_OBJECT_POSITIONS in ep.columns:
-            frame[keys.GT_OBJECT_POSITIONS] = ep.columns[keys.GT_OBJECT_POSITIONS][t].astype(np.float32)
+        for key in CARRIED:
+            if key in ep.columns:
+                value = np.asarray(ep.columns[key][t])
+                frame[key] = value.astype(np.float32) if key == keys.GT_OBJECT_POSITIONS else value.reshape(1).astype(
+                    np.int64)
         frame[keys.SUBTASK_INDEX] = np.array([ep.subtask_index[t]], dtype=np.int64)
         frame[INSTRUCTION] = ep.instruction
         frame[CAPTION] = ep.captions[t]
@@ -256,10 +261,8 @@ def build_triplets(out: Path, cfg: TripletsConfig, segment_root: Path, seed: int
         if seg.length == 0:
             raise ValueError(f"episode {seg.episode_index}: length 0")
         images = {k: source_ds.frames(seg.episode_index, k) for k in camera_keys}
-        has_positions = keys.GT_OBJECT_POSITIONS in src.meta.features
         columns = source_ds.columns(
-            seg.episode_index,
-            [keys.OBS_STATE, keys.ACTION] + ([keys.GT_OBJECT_POSITIONS] if has_positions else []),
+            seg.episode_index, [keys.OBS_STATE, keys.ACTION, *(k for k in CARRIED if k in src.meta.features)]
         )
         positions = columns.get(keys.GT_OBJECT_POSITIONS)
         for key, values in columns.items():
