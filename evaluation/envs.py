@@ -123,6 +123,13 @@ def end_effector_dims(env) -> tuple[int, ...] | None:
     return tuple(int(d) for d in dims) if dims is not None else None
 
 
+def gripper_command_dim(env) -> int | None:
+    """The action dim of the gripper command (0 open .. 1 closed), as the env declares it (metadata["gripper_command"];
+    the tabletop does); None where it does not (gym-aloha: one per arm), and closes are not counted."""
+    dim = env.unwrapped.metadata.get("gripper_command")
+    return int(dim) if dim is not None else None
+
+
 def env_fps(env, default: float) -> float:
     """Control rate (Hz): the tabletop's `fps`, else the env's metadata["render_fps"], else `default`."""
     unwrapped = env.unwrapped

@@ -8,6 +8,8 @@ from typing import Any
 
 import numpy as np
 
+GRIPPER_SHUT = 0.5  # a gripper command above this closes the jaws (0 open .. 1 closed)
+
 
 @dataclass
 class EpisodeResult:
@@ -45,6 +47,23 @@ class EpisodeResult:
     # switches): the checker or the clock moved on too early.
     false_switches: int = 0
     ee_dims: tuple[int, ...] | None = (0, 1, 2)
+    gripper_dim: int | None = None  # the action's gripper command (evaluation.envs.gripper_command_dim)
+
+    @property
+    def closes(self) -> int | None:
+        """How often the policy commanded the gripper shut (the command crossing 0.5 from open; the episode starts
+        open), None where the env declares no gripper command. More closes than the plan has grasps: a re-grasp
+        after a miss (issue 25's recovery)."""
+        if self.gripper_dim is None or not len(self.actions):
+            return None
+        shut = np.asarray(self.actions)[:, self.gripper_dim] > GRIPPER_SHUT
+        return int(np.count_nonzero(shut & ~np.r_[False, shut[:-1]]))
+
+    @property
+    def regrasped(self) -> bool:
+        """The policy closed the gripper more often than its plan has grasp sub-tasks (a second try at a grasp)."""
+        closes = self.closes
+        return closes is not None and closes > sum(kind == "grasp" for kind in self.kinds)
 
     @property
     def steps(self) -> int:

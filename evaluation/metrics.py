@@ -129,6 +129,7 @@ def episode_summary(result: EpisodeResult) -> dict[str, Any]:
         "plan_done": result.plan_done,
         "switches": result.switches,
         "false_switches": result.false_switches,
+        "closes": result.closes,
         **smoothness(result),
         "latency_s": latency_stats(result.latency),
     }
@@ -181,6 +182,9 @@ def preset_metrics(results: list[EpisodeResult]) -> dict[str, Any]:
         "forward_latency_s": latency_stats(forward),
         "switches": switches,
         "false_switches": sum(r.false_switches for r in results),
+        # Episodes with more gripper closes than grasps (a re-grasp after a miss), and how many of them succeeded.
+        "regrasps": {"episodes": sum(r.regrasped for r in results),
+                     "successes": sum(r.regrasped and r.success for r in results)},
         "seeds": [r.seed for r in results],
         **located,
     }

@@ -44,6 +44,7 @@ PRESET_KEYS = {
     "forward_latency_s",
     "switches",
     "false_switches",
+    "regrasps",
     "seeds",
     "video",
 }
@@ -377,6 +378,36 @@ def test_a_switch_before_the_env_saw_the_sub_task_succeed_is_counted_false():
     early = rollout(env, SwitchesAtStep(env, at=2), seed, budget=env.max_steps, preset="clean")
     assert early.switches == {"expert": 1, "mask": 1} and early.false_switches == 1
     assert preset_metrics([expert, early])["false_switches"] == 1
+
+
+class MissesFirst(ExpertAsPolicy):
+    """The expert with a recorded miss (collect.retry): it closes beside the object, reopens, and grasps it."""
+
+    def reset(self, plan):
+        super().reset(plan)
+        from data.sim import ScriptedExpert
+
+        self.expert = ScriptedExpert(self.env, rng=np.random.default_rng(0), noise=0.0, miss_offset=(0.045, 0.0))
+        self.expert.reset()
+
+
+def test_closes_are_counted_and_a_second_try_at_a_grasp_is_a_regrasp(monkeypatch):
+    from data.sim import TabletopEnv
+    from evaluation.metrics import episode_summary, preset_metrics
+    from evaluation.rollout import rollout
+
+    env = TabletopEnv(render_masks=False, cameras=("top",))
+    seed = episode_env_seed(0, 10_000)
+    once = rollout(env, ExpertAsPolicy(env), seed, budget=env.max_steps, preset="clean")
+    twice = rollout(env, MissesFirst(env), seed, budget=env.max_steps, preset="clean")
+    assert once.success and twice.success
+    assert (once.closes, once.regrasped) == (1, False) and (twice.closes, twice.regrasped) == (2, True)
+    assert episode_summary(twice)["closes"] == 2
+    assert preset_metrics([once, twice])["regrasps"] == {"episodes": 1, "successes": 1}
+    # An env that declares no gripper command (gym-aloha's two arms) has no closes counted.
+    monkeypatch.delitem(TabletopEnv.metadata, "gripper_command")
+    unknown = rollout(env, ExpertAsPolicy(env), seed, budget=12, preset="clean")
+    assert unknown.closes is None and not unknown.regrasped
 
 
 def _stderr_lines(proc) -> list[str]:
