@@ -37,6 +37,7 @@ WORLDS = ("tabletop", "aloha")
 # The most a recorded miss turns away from the pads' width axis: past the pad's half-width plus an object's half-size
 # (1.2 + 2.25 cm) along x at the smallest miss, so the pads close beside the object rather than on it.
 MISS_TURN_DEG = 25.0
+MISS_STREAM = 7  # the recorded miss's random stream of an attempt, apart from the layout's and the expert's
 
 
 @dataclass
@@ -174,9 +175,6 @@ def miss_offset(seed: int, attempt: int, retry: float, miss_cm: list[float]) -> 
     distance = rng.uniform(*miss_cm) / 100.0
     angle = np.deg2rad(rng.uniform(-MISS_TURN_DEG, MISS_TURN_DEG)) + np.pi * rng.integers(2)
     return float(distance * np.cos(angle)), float(distance * np.sin(angle))
-
-
-MISS_STREAM = 7  # the recorded miss's random stream of an attempt, apart from the layout's and the expert's
 
 
 def rollout_expert(env, attempt: int, seed: int, noise: float, retry: float = 0.0,

@@ -43,8 +43,8 @@ class TabletopEnv(gym.Env):
 
     # end_effector_xyz: the dims of observation.state that hold the gripper's position (m) and of the action that hold
     # its target; evaluation's chunk-boundary jumps and jerk read them (evaluation.envs.end_effector_dims).
-    # end_effector_xyz: the state's and the action's end-effector dims; gripper_command: the action's gripper dim
-    # (0 open .. 1 closed), from which evaluation counts the closes of an episode (a second close is a re-grasp).
+    # gripper_command: the action's gripper dim (0 open .. 1 closed), from which evaluation counts an episode's closes
+    # (evaluation.envs.gripper_command_dim; a second close is a re-grasp).
     metadata = {"render_modes": ["rgb_array"], "end_effector_xyz": (0, 1, 2), "gripper_command": 3}
 
     def __init__(self, task: str = "pick_place", n_distractors: int = 3, shift: str = "clean",

@@ -117,7 +117,8 @@ def load_chunk_columns(
         else:
             tasks.append(cols["task_index"].reshape(n) if "task_index" in cols else np.full(n, -1))
         subtask.append(frame_sub)
-        chunk_ok.append(_chunk_free_of_misses(cols.get(keys.EXPERT_MISS), n, k))
+        if keys.EXPERT_MISS in cols:
+            chunk_ok.append(_chunk_free_of_misses(cols[keys.EXPERT_MISS], n, k))
         times.append(cols["timestamp"].reshape(n) if "timestamp" in cols else np.zeros(n))
         ep_of.append(np.full(n, ep, np.int64))
         start_of.append(np.full(n, offset, np.int64))
@@ -140,16 +141,14 @@ def load_chunk_columns(
         task_index=np.concatenate(tasks).astype(np.int64),
         task_names=names_list,
         subtask=np.concatenate(subtask).astype(np.int64),
-        chunk_ok=np.concatenate(chunk_ok) if table.get(keys.EXPERT_MISS) is not None else None,
+        chunk_ok=np.concatenate(chunk_ok) if chunk_ok else None,
     )
 
 
-def _chunk_free_of_misses(miss: np.ndarray | None, n: int, k: int) -> np.ndarray:
-    """(n,) bool: frame t's chunk, frames t .. t+k-1, holds no recorded miss frame (all True without `miss`). The miss
-    frames' actions (a descent beside the object, a close on nothing) must never be a label; the frames after them, the
-    recovery, are (data/sim/expert.py)."""
-    if miss is None:
-        return np.ones(n, dtype=bool)
+def _chunk_free_of_misses(miss: np.ndarray, n: int, k: int) -> np.ndarray:
+    """(n,) bool: frame t's chunk, frames t .. t+k-1, holds no recorded miss frame. The miss frames' actions (a descent
+    beside the object, a close on nothing) must never be a label; the frames after them, the recovery, are
+    (data/sim/expert.py)."""
     seen = np.concatenate([[0], np.cumsum(miss.reshape(n) > 0)])
     ends = np.minimum(np.arange(n) + k, n)
     return seen[ends] - seen[:n] == 0

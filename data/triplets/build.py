@@ -48,7 +48,7 @@ AUGMENTED = "augmented"
 # Per-frame columns of the source carried into the triplets dataset unchanged: training targets (the true positions,
 # stage=fit's localisation supervision) and the expert's recorded miss frames (no chunk that holds one is sampled);
 # never policy inputs.
-CARRIED = (keys.GT_OBJECT_POSITIONS, keys.EXPERT_MISS)
+CARRIED = {keys.GT_OBJECT_POSITIONS: np.float32, keys.EXPERT_MISS: np.int64}
 
 
 @dataclass
@@ -182,11 +182,9 @@ def _write(dataset, ep: EpisodeViews, image_keys: dict[str, str], view_index: in
         frame: dict[str, Any] = {out: ep.images[src][t] for out, src in image_keys.items()}
         frame[keys.OBS_STATE] = ep.columns[keys.OBS_STATE][t].astype(np.float32)
         frame[keys.ACTION] = ep.columns[keys.ACTION][t].astype(np.float32)
-        for key in CARRIED:
-            if key in ep.columns:
-                value = np.asarray(ep.columns[key][t])
-                frame[key] = value.astype(np.float32) if key == keys.GT_OBJECT_POSITIONS else value.reshape(1).astype(
-                    np.int64)
+        for key, dtype in CARRIED.items():
+            if key in ep.columns:  # a (1,) column reads back as a scalar per frame
+                frame[key] = np.atleast_1d(np.asarray(ep.columns[key][t], dtype=dtype))
         frame[keys.SUBTASK_INDEX] = np.array([ep.subtask_index[t]], dtype=np.int64)
         frame[INSTRUCTION] = ep.instruction
         frame[CAPTION] = ep.captions[t]
