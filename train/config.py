@@ -108,6 +108,18 @@ def only_if(value: Any, expected: Any, then: Any, otherwise: Any = None) -> Any:
     return then if value == expected else otherwise
 
 
+def referral_label(share: float, related: bool, lookalikes: float, repeat: int) -> float | str:
+    """`${referral_label:...}`: a results cell's `referral` label (configs/experiment/_shift.yaml). The share alone,
+    a number as every cell before fit.data.referral_related / referral_lookalikes / lookalike_repeat recorded it, so
+    a rerun of such a cell replaces its row; else the share with the draw's settings, e.g. `0.5 and related,
+    look-alikes 1.0 x3`."""
+    if not related and not lookalikes and repeat == 1:
+        return share
+    return f"{share}{' and related' if related else ''}{f', look-alikes {lookalikes}' if lookalikes else ''}" + (
+        f" x{repeat}" if repeat != 1 else ""
+    )
+
+
 def register_configs() -> None:
     schema = OmegaConf.structured(Config)
     # Maps keyed by the user's own names (a camera's mask key, an env's keyword): Hydra puts the whole config in
@@ -118,6 +130,7 @@ def register_configs() -> None:
     ConfigStore.instance().store(name="base_config", node=schema)
     OmegaConf.register_new_resolver("package_dir", package_dir, replace=True)
     OmegaConf.register_new_resolver("only_if", only_if, replace=True)
+    OmegaConf.register_new_resolver("referral_label", referral_label, replace=True)
     # Cached: a config reads it more than once (the policy dict is copied), and it builds files the first time.
     OmegaConf.register_new_resolver("tiny_vision_tower", tiny_vision_tower, replace=True, use_cache=True)
 

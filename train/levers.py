@@ -60,11 +60,12 @@ def drop_levers(
     robot_table = off_augment.robot_table
     if augment.robot_table != robot_table:
         changes.append(f"fit.data.augment.robot_table {augment.robot_table} -> {robot_table}")
-    referral = type(data)().referral
-    if data.referral != referral:
-        changes.append(f"fit.data.referral {data.referral} -> {referral}")
+    off_data = type(data)()
+    draw = ("referral", "referral_related", "referral_lookalikes", "lookalike_repeat")  # the referrals and their draw
+    referrals = {k: getattr(off_data, k) for k in draw}
+    changes += [f"fit.data.{k} {getattr(data, k)} -> {v}" for k, v in referrals.items() if getattr(data, k) != v]
     augment = dataclasses.replace(augment, ops=ops, robot_table=robot_table)
-    fit_cfg = dataclasses.replace(fit_cfg, data=dataclasses.replace(data, augment=augment, referral=referral))
+    fit_cfg = dataclasses.replace(fit_cfg, data=dataclasses.replace(data, augment=augment, **referrals))
     defaults, vision = _policy_vision_defaults(name), dict(policy.get("vision") or {})
     for key in levers.get("policy", {}).get("vision", {}):
         if key in defaults and vision.get(key) != defaults[key]:

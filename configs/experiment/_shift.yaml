@@ -43,7 +43,9 @@ results:
     object_embedding: ${policy.localization.object_embedding_weight}  # paper 002's object embedding loss weight
     text: ${policy.text.mode}  # the instruction's encoder: frozen MiniLM features or DoRA-adapted
     image: ${env.height}x${env.width}  # the cameras' resolution in collect, fit and evaluation alike
-    referral: ${fit.data.referral}  # the share of samples that also learn to find an object named instead (fit.data)
+    # the share of samples that also learn to find an object named instead (fit.data.referral), with the referral
+    # draw's other settings where they are set (train.config.referral_label)
+    referral: ${referral_label:${fit.data.referral},${fit.data.referral_related},${fit.data.referral_lookalikes},${fit.data.lookalike_repeat}}
     window: ${policy.vision.peak_window}  # the keypoints' soft-argmax window around the peak (0 = the whole map)
     swap: ${policy.vision.position_swap}  # the share of a camera's position-head inputs taken from another sample
     # vision.wrist_ray's camera, its vision.wrist_mix where that is not the gate, its vision.table_lift camera (and

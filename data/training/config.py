@@ -51,6 +51,20 @@ class TrainingSetConfig:
     # target per layout, from which the backbone learned to follow the named colour and the gripper, not the shape
     # (scripts/diagnose_failures.py). 0 = off. Needs stage=segment's masks and named objects.
     referral: float = 0.0
+    # Issue 25: the strong recipe's failures on `clean` were every one a look-alike's: 0 of 4 layouts with a
+    # same-colour receptacle beside the named one succeeded and 7 of 12 with a same-colour object (34 of 35 without
+    # either), and a referral only ever named another object in place of the target. `referral_related`: referrals
+    # also name another object of the related one's kind in place of it (a place's other receptacles), the target
+    # kept. `referral_lookalikes`: the share of referrals drawn among the stand-ins that look alike (the colour of
+    # the object they replace, another shape) where the sub-task has one; the rest are drawn uniformly. Hard
+    # negatives, as in referring-expression training: a uniform draw names a same-colour stand-in in under a tenth
+    # of the referrals, and colour alone passes the rest.
+    referral_related: bool = False
+    referral_lookalikes: float = 0.0
+    # The frames of sub-tasks whose scene holds a look-alike of an object their instruction names (as above) are
+    # drawn this many times per epoch, the others once: those layouts are about a third of the tabletop's and all of
+    # its failures. The layout is a training target's kind of knowledge (the segment's names), never an input.
+    lookalike_repeat: int = 1
 
 
 def validate_training_set(cfg: TrainingSetConfig) -> None:
@@ -75,6 +89,19 @@ def validate_training_set(cfg: TrainingSetConfig) -> None:
     r = cfg.referral
     if isinstance(r, bool) or not isinstance(r, int | float) or not 0 <= r <= 1:
         raise ConfigError(f"{KEY}.referral={r!r} is out of range; allowed: a number in [0, 1] (0 = off)")
+    h = cfg.referral_lookalikes
+    if isinstance(h, bool) or not isinstance(h, int | float) or not 0 <= h <= 1:
+        raise ConfigError(f"{KEY}.referral_lookalikes={h!r} is out of range; allowed: a number in [0, 1] (0 = off)")
+    if not isinstance(cfg.referral_related, bool):
+        raise ConfigError(f"{KEY}.referral_related={cfg.referral_related!r} is not valid; allowed: true, false")
+    n = cfg.lookalike_repeat
+    if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= 10:
+        raise ConfigError(f"{KEY}.lookalike_repeat={n!r} is out of range; allowed: an integer in [1, 10] (1 = off)")
+    if (h > 0 or cfg.referral_related) and not r:
+        raise ConfigError(
+            f"{KEY}.referral_lookalikes={h} / referral_related={cfg.referral_related} shape the referrals, and "
+            f"{KEY}.referral=0 draws none; allowed: a referral share in (0, 1]"
+        )
     validate_sample_augment(cfg.augment)
 
 

@@ -50,7 +50,7 @@ from data.training.config import (
     validate_training_set,
 )
 from data.training.episode_split import episode_groups, split_episodes
-from data.training.focus_targets import SubtaskTargets, load_instances, mask_cameras, subtask_targets
+from data.training.focus_targets import Referral, SubtaskTargets, load_instances, mask_cameras, subtask_targets
 from data.training.frame_cache import FrameStore
 from data.training.sample_views import OBJECT_CROP_SIDE, focus_masks, object_crop, random_shift, view_of_frame
 from data.training.stats import action_space, lerobot_stats
@@ -193,7 +193,9 @@ class ChunkDataset(torch.utils.data.Dataset):
         self._targets: SubtaskTargets | None = None
         if self._segments:
             with_positions = cfg.focus and src.has(keys.GT_OBJECT_POSITIONS)
-            self._targets = subtask_targets(src, self._segments, cols.episode_of, cols.subtask, with_positions)
+            self._targets = subtask_targets(
+                src, self._segments, cols.episode_of, cols.subtask, with_positions, cfg.referral_related
+            )
         if train and "lookalikes" in cfg.augment.ops and not (self._targets and any(self._targets.lookalikes)):
             raise ConfigError(
                 f"{KEY}.augment.ops: lookalikes paints other objects in the target's colour and needs the objects' "
@@ -201,11 +203,14 @@ class ChunkDataset(torch.utils.data.Dataset):
                 "and shape than their target"
             )
         self._referral = float(cfg.referral) if train and cfg.focus else 0.0
+        self._referral_lookalikes = float(cfg.referral_lookalikes)
         if self._referral > 0 and not (self._mask_cameras and self._targets and any(self._targets.referrals)):
             raise ConfigError(
                 f"{KEY}.referral={cfg.referral}: a referral names another movable object of the scene and needs "
                 f"stage=segment's masks and named objects in the instructions; {src.root}'s sub-tasks have none"
             )
+        if train and cfg.lookalike_repeat > 1:
+            self._sample_rows = self._repeat_lookalikes(cfg.lookalike_repeat, src.root)
         self._frames = FrameStore(src, self._cache_keys(), episodes, cols, cfg.cache)
         # camera -> (N, H, W) uint8 instance ids of every frame, from the segment masks (small: no colour).
         self._instances: dict[str, np.ndarray] = {}
@@ -309,16 +314,34 @@ class ChunkDataset(torch.utils.data.Dataset):
         return int(rows[i]), self._views[-1]
 
     # ------------------------------------------------------------------ samples
-    def _draw_referral(self, sub: int, i: int) -> tuple[int, str] | None:
-        """(object id, instruction) of sample i's referral, or None: with probability fit.data.referral, one of the
-        sub-task's other named movable objects, uniformly; a function of (seed, epoch, i) like every other draw."""
+    def _draw_referral(self, sub: int, i: int) -> Referral | None:
+        """Sample i's referral, or None: with probability fit.data.referral one of the sub-task's referrals, drawn
+        among the look-alikes with probability fit.data.referral_lookalikes where it has any, else uniformly; a
+        function of (seed, epoch, i) like every other draw."""
         choices = self._targets.referrals[sub] if self._targets is not None and sub >= 0 else []
         if not choices:
             return None
         rng = np.random.default_rng([self.seed, int(self._epoch), i, REFERRAL_STREAM])
         if rng.random() >= self._referral:
             return None
+        if self._referral_lookalikes > 0:  # a draw of its own, so a share of 0 leaves the earlier draws as they were
+            alike = [c for c in choices if c.lookalike]
+            if alike and rng.random() < self._referral_lookalikes:
+                choices = alike
         return choices[int(rng.integers(len(choices)))]
+
+    def _repeat_lookalikes(self, times: int, root: Path) -> np.ndarray:
+        """The sample rows with those of sub-tasks whose scene holds a look-alike (a referral stand-in of the named
+        object's colour and another shape) repeated `times` times in all (fit.data.lookalike_repeat)."""
+        targets, rows = self._targets, self._sample_rows
+        hard = np.array([any(r.lookalike for r in refs) for refs in targets.referrals] if targets else [], bool)
+        if not hard.any():
+            raise ConfigError(
+                f"{KEY}.lookalike_repeat={times} repeats the sub-tasks with a look-alike of a named object, and "
+                f"{root}'s have none (stage=segment's objects need names, colours and shapes); allowed: 1"
+            )
+        extra = rows[hard[targets.sub_of[rows]]]
+        return np.concatenate([rows, *([extra] * (times - 1))])
 
     def __len__(self) -> int:
         return len(self._sample_rows) * (len(self._views) if self._mode == "all" else 1)
@@ -338,7 +361,8 @@ class ChunkDataset(torch.utils.data.Dataset):
         augmenter = self._augmenter
         # A referral (fit.data.referral): on full views only, as the masked and crop views keep the target's objects.
         referral = self._draw_referral(sub, i) if self._referral > 0 and view == 0 else None
-        kept = [] if referral is None else [referral[0]]
+        # The objects the referral names that the sub-task does not: kept through the object augmentation as it is.
+        kept = [] if referral is None else [o for o in referral.slots if o > 0 and o not in targets.objects[sub]]
         if augmenter is not None:
             target = targets.objects[sub][0] if targets is not None else 0
             seen = [(self._frames.frame(self._view_keys[c][0], g), self._instances[c][g] == target)
@@ -362,7 +386,7 @@ class ChunkDataset(torch.utils.data.Dataset):
                     # The slots' masks, the referral's (when the set draws them) and, last, the robot's: every view and
                     # augmentation moves them alike.
                     # Without a referral drawn its slots are empty (id 0: no pixel), so the key's shape never varies.
-                    referred = ((kept[0], targets.objects[sub][1]) if kept else (0, 0)) if self._referral else ()
+                    referred = (referral.slots if referral is not None else (0, 0)) if self._referral else ()
                     focus = focus_masks(instances, (*targets.objects[sub], *referred, keys.ROBOT_INSTANCE))
                 if focus is not None and crop is None:
                     crop = object_crop(pixels if not hwc else pixels.transpose(2, 0, 1), focus[0])
@@ -388,7 +412,7 @@ class ChunkDataset(torch.utils.data.Dataset):
                 sample[keys.FOCUS_OBJECT_CROP_VALID] = torch.tensor(crop is not None)
                 sample[keys.FOCUS_OBJECT_NAME] = torch.tensor(targets.target_name[sub], dtype=torch.int64)
         if self._referral:
-            sample[keys.FOCUS_REFERRAL_TASK] = referral[1] if referral is not None else ""
+            sample[keys.FOCUS_REFERRAL_TASK] = referral.instruction if referral is not None else ""
         if self.train:  # where a warp, a shift or a cut view moved no frame (training only, like the augmentation)
             warped = augmenter is not None and "geometric" in augmenter.active
             sample[keys.FRAME_AS_RENDERED] = torch.tensor(view == 0 and not shift and not warped)

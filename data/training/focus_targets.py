@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -17,6 +18,16 @@ from data import keys
 from data.errors import DatasetError
 from data.segment.layout import EpisodeSegments, masks_path, read_episode_masks
 from data.segment.source import SourceDataset, is_unnamed
+
+
+class Referral(NamedTuple):
+    """One referral a training sample may carry (fit.data.referral): the instance ids its two focus slots' masks
+    come from, the instruction that names them, and whether the object it names instead looks alike (its colour and
+    another shape: fit.data.referral_lookalikes draws those first)."""
+
+    slots: tuple[int, int]
+    instruction: str
+    lookalike: bool
 
 
 @dataclass
@@ -33,10 +44,11 @@ class SubtaskTargets:
     # another shape and another colour than the target (so the instruction still names exactly one object); empty
     # where segment's objects carry no colour and shape.
     lookalikes: list[list[int]]
-    # Per sub-task, what `fit.data.referral` may name instead of its target: (instance id, instruction) for every other
-    # movable object with a name of its own in the scene, the instruction being the sub-task's with the target's name
-    # replaced by that object's; empty where the instruction does not contain the target's name.
-    referrals: list[list[tuple[int, str]]]
+    # Per sub-task, what `fit.data.referral` may name instead of its objects (Referral): every other movable object
+    # with a name of its own in the scene in place of the target, and (`related`) every other object of the related
+    # one's kind in place of it; the instruction is the sub-task's with that one name replaced; empty where the
+    # instruction does not contain the name.
+    referrals: list[list[Referral]]
 
 
 def subtask_targets(
@@ -45,14 +57,16 @@ def subtask_targets(
     episode_of: np.ndarray,
     subtask: np.ndarray,
     with_positions: bool,
+    related_referrals: bool = False,
 ) -> SubtaskTargets:
     """episode_of, subtask: (N,) per frame of the set, its episode and its sub-task's index in that episode's
-    segments (ChunkColumns). with_positions: read the focus slots' positions from ground_truth.object_positions."""
+    segments (ChunkColumns). with_positions: read the focus slots' positions from ground_truth.object_positions.
+    related_referrals: referrals also name other objects in place of the related one (fit.data.referral_related)."""
     objects: list[tuple[int, int]] = []
     relevant: list[list[int]] = []
     target_name: list[int] = []
     lookalikes: list[list[int]] = []
-    referrals: list[list[tuple[int, str]]] = []
+    referrals: list[list[Referral]] = []
     object_names: dict[str, int] = {}
     sub_of = np.empty(len(episode_of), np.int64)
     starts = np.flatnonzero(np.r_[True, episode_of[1:] != episode_of[:-1], True])
@@ -67,29 +81,50 @@ def subtask_targets(
             objects.append((int(sub.target_id), int(sub.related_id)))
             relevant.append([int(i) for i in sub.relevant_ids] or [int(sub.target_id)])
             lookalikes.append(_lookalikes(seg.objects, int(sub.target_id), relevant[-1]))
-            referrals.append(_referrals(seg.objects, sub.target_id, sub.related_id, sub.instruction))
+            referrals.append(
+                _referrals(seg.objects, int(sub.target_id), int(sub.related_id), sub.instruction, related_referrals)
+            )
     positions = _slot_positions(source, episode_of, sub_of, objects) if with_positions else None
     return SubtaskTargets(
         sub_of, objects, relevant, target_name, list(object_names), positions, lookalikes, referrals
     )
 
 
-def _referrals(scene: list[dict], target_id: int, related_id: int, instruction: str) -> list[tuple[int, str]]:
-    """(id, instruction naming it) for the scene's other movable objects; a name that two objects share would make
-    the referral ambiguous, and an unnamed object ("object 3") says nothing, so neither is named."""
+def _referrals(
+    scene: list[dict], target_id: int, related_id: int, instruction: str, related: bool
+) -> list[Referral]:
+    """The referrals of one sub-task: each other movable object in place of the target, and with `related` each
+    other object of the related one's kind in place of it (a place's other receptacles). A name that two objects
+    share would make the referral ambiguous, and an unnamed object ("object 3") says nothing, so neither is named."""
+    by_id = {int(o["instance_id"]): o for o in scene}
     names = [str(o.get("name", "")) for o in scene]
-    target = next((o for o in scene if int(o["instance_id"]) == int(target_id)), None)
-    name = str(target.get("name", "")) if target is not None else ""
-    if not name or is_unnamed({"name": name}) or name not in instruction:
-        return []
-    return [
-        (int(o["instance_id"]), instruction.replace(name, str(o["name"])))
-        for o in scene
-        if o.get("kind", "object") == "object"
-        and int(o["instance_id"]) not in (int(target_id), int(related_id))
-        and o.get("name") and not is_unnamed(o)
-        and names.count(str(o["name"])) == 1 and str(o["name"]) != name
-    ]  # fmt: skip
+
+    def named_instead(slot: int, kind: str | None) -> list[Referral]:
+        own = by_id.get((target_id, related_id)[slot])
+        name = str(own.get("name", "")) if own is not None else ""
+        if not name or is_unnamed({"name": name}) or name not in instruction:
+            return []
+        out = []
+        for o in scene:
+            oid = int(o["instance_id"])
+            if (o.get("kind", "object") != (kind or own.get("kind", "object")) or oid in (target_id, related_id)
+                    or not o.get("name") or is_unnamed(o) or names.count(str(o["name"])) != 1
+                    or str(o["name"]) == name):
+                continue
+            slots = (oid, related_id) if slot == 0 else (target_id, oid)
+            out.append(Referral(slots, instruction.replace(name, str(o["name"])), _looks_alike(own, o)))
+        return out
+
+    # The target's stand-ins are movable objects whatever the target is (its referral asks to move one); the
+    # related one's share its kind (a receptacle for a receptacle).
+    return named_instead(0, "object") + (named_instead(1, None) if related and related_id > 0 else [])
+
+
+def _looks_alike(own: dict, other: dict) -> bool:
+    """Same colour, another shape: the pair that only the shape word tells apart (issue 25's failures)."""
+    return bool(own.get("colour")) and own.get("colour") == other.get("colour") and own.get("shape") != other.get(
+        "shape"
+    )
 
 
 def _lookalikes(scene: list[dict], target_id: int, relevant: list[int]) -> list[int]:
