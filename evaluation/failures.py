@@ -1,6 +1,7 @@
 """Why did the failed episodes fail? Their first grasp estimate and their layouts against the successful episodes'.
 
     failure_breakdown(eval_dir) -> {preset: {"success": stats, "failure": stats}}
+    failure_causes(eval_dir) -> {preset: {"causes": {cause: n}, "layouts": {kind: {"episodes", "successes"}}}}
 
 Reads an evaluation folder written with `eval.localisation=true` (episodes.jsonl, localisation.jsonl, metrics.json)
 of the tabletop. Per preset and outcome, over the episodes' first grasp call (the one that sets the approach's
@@ -33,9 +34,10 @@ def _median(values: list[float]) -> float | None:
     return float(np.median(values)) if values else None
 
 
-def _look_alikes(task: str, n_distractors: int, seeds: set[int]) -> dict[int, tuple[int, int]]:
-    """seed -> (distractors of the first target's colour, of its shape) on that seed's layout. The layout is the
-    same under every preset (paired layouts; a preset's decoys are not task objects), so it is drawn once."""
+def _look_alikes(task: str, n_distractors: int, seeds: set[int]) -> dict[int, tuple[int, int, int]]:
+    """seed -> (distractor objects of the first target's colour, of its shape, distractor receptacles of the first
+    receptacle's colour) on that seed's layout. The layout is the same under every preset (paired layouts; a
+    preset's decoys are not task objects), so it is drawn once."""
     from data.sim import TabletopEnv
 
     env = TabletopEnv(task=task, n_distractors=n_distractors, shift="clean", render_masks=False)
@@ -47,7 +49,10 @@ def _look_alikes(task: str, n_distractors: int, seeds: set[int]) -> dict[int, tu
             target = next(o for o in env.objects if o.instance_id == target_id)
             others = [o for o in env.objects if o.role == "distractor" and o.kind == "object"]
             colour = sum(o.colour == target.colour for o in others)
-            out[seed] = (colour, sum(o.shape == target.shape for o in others))
+            receptacle = next((o for o in env.objects if o.role == "receptacle"), None)
+            bins = [o for o in env.objects if o.role == "distractor" and o.kind == "receptacle"]
+            bin_colour = sum(o.colour == receptacle.colour for o in bins) if receptacle is not None else 0
+            out[seed] = (colour, sum(o.shape == target.shape for o in others), bin_colour)
     finally:
         env.close()
     return out
@@ -67,31 +72,43 @@ def _stats(calls: list[list[dict[str, Any]]], look: list[tuple[int, int]]) -> di
         "approach_at_gripper": float(np.mean([off < cm for off, cm in offsets])) if offsets else None,
         "same_colour_distractors": float(np.mean([x[0] for x in look])) if look else None,
         "same_shape_distractors": float(np.mean([x[1] for x in look])) if look else None,
+        "same_colour_receptacles": float(np.mean([x[2] for x in look])) if look else None,
     }
 
 
-def failure_breakdown(eval_dir: Path, kind: str = "grasp") -> dict[str, dict[str, Any]]:
+def _read(eval_dir: Path) -> tuple[dict, list[dict[str, Any]], dict[tuple[str, int], list[dict[str, Any]]]]:
+    """(the evaluation's env settings, its episodes, each episode's policy calls in step order)."""
     eval_dir = Path(eval_dir)
     log = eval_dir / LOCALISATION_LOG
     if not log.is_file():
         raise FileNotFoundError(f"{log} does not exist: evaluate with eval.localisation=true first")
-    metrics = json.loads((eval_dir / METRICS).read_text())
-    env = metrics["env"]
+    env = json.loads((eval_dir / METRICS).read_text())["env"]
     if env.get("env_id"):
         raise ValueError(f"{eval_dir} evaluated env {env['env_id']!r}; the breakdown re-draws tabletop layouts only")
     calls: dict[tuple[str, int], list[dict[str, Any]]] = defaultdict(list)
     for line in log.read_text().splitlines():
         record = json.loads(line)
-        if record.get("kind") == kind and record["cm"][0] is not None and record.get("other_cm", [None])[0] is not None:
-            calls[(record["preset"], record["episode"])].append(record)
+        calls[(record["preset"], record["episode"])].append(record)
+    for records in calls.values():
+        records.sort(key=lambda r: r["t"])
     episodes = [json.loads(line) for line in (eval_dir / "episodes.jsonl").read_text().splitlines()]
+    return env, episodes, calls
+
+
+def failure_breakdown(eval_dir: Path, kind: str = "grasp") -> dict[str, dict[str, Any]]:
+    env, episodes, all_calls = _read(eval_dir)
+    calls = {
+        key: [r for r in records if r.get("kind") == kind and r["cm"][0] is not None
+              and r.get("other_cm", [None])[0] is not None]
+        for key, records in all_calls.items()
+    }  # fmt: skip
     look = _look_alikes(env["task"], env["n_distractors"], {e["seed"] for e in episodes})
     out: dict[str, dict[str, Any]] = {}
     for preset in dict.fromkeys(e["preset"] for e in episodes):
         mine = [e for e in episodes if e["preset"] == preset]
         out[preset] = {
             outcome: _stats(
-                [sorted(calls[(preset, e["episode"])], key=lambda r: r["t"]) for e in mine if e["success"] == ok],
+                [calls.get((preset, e["episode"]), []) for e in mine if e["success"] == ok],
                 [look[e["seed"]] for e in mine if e["success"] == ok],
             )
             for outcome, ok in (("success", True), ("failure", False))
@@ -99,4 +116,78 @@ def failure_breakdown(eval_dir: Path, kind: str = "grasp") -> dict[str, dict[str
     return out
 
 
-__all__ = ["failure_breakdown"]
+# A failed episode's cause, from its sub-tasks' outcome and its policy calls (the first sub-task a grasp, the second
+# a place onto the receptacle, as the tabletop's pick_place plans them):
+CAUSES = (
+    "wrong object",  # the grasp failed, and its estimate lay nearer another object than the target
+    "missed grasp",  # the grasp failed with the estimate on the target
+    "never placed",  # grasped, and no policy call ever acted on the place (the sub-task never switched)
+    "wrong receptacle",  # grasped, and the place's receptacle estimate lay nearer another object
+    "dropped",  # grasped, and the object left the gripper away from the receptacle with the estimate on it
+    "missed place",  # grasped, the estimate on the receptacle, the object not on it at the end
+)
+WRONG_SHARE = 0.3  # the share of a sub-task's calls nearer another object that makes it "wrong" (not one glance)
+DROP_CM = 4.0  # the gripper this far from the carried object: it has left the gripper
+AT_RECEPTACLE_CM = 5.0  # ... this near the receptacle when it did: a release, not a drop
+# The layouts a look-alike makes hard: another object of the target's colour, another receptacle of the
+# receptacle's colour (the colour that the instruction names, with another shape).
+LAYOUTS = ("no look-alike", "same-colour object", "same-colour receptacle")
+
+
+def _wrong(calls: list[dict[str, Any]], slot: int) -> bool:
+    near = [r["other_cm"][slot] < r["cm"][slot] for r in calls]
+    return bool(near) and float(np.mean(near)) > WRONG_SHARE
+
+
+def episode_cause(episode: dict[str, Any], calls: list[dict[str, Any]]) -> str | None:
+    """CAUSES' entry for a failed episode of the tabletop (None for a success), from its policy calls in step order
+    (localisation.jsonl's records: per focus slot the estimate's error `cm`, its distance to the nearest other object
+    `other_cm`, the gripper's distance to the slot's object `ee_cm`)."""
+    if episode["success"]:
+        return None
+    done = episode.get("subtask_success") or [False]
+    slot_calls = lambda kind, slot: [  # noqa: E731
+        r for r in calls if r.get("kind") == kind and len(r["cm"]) > slot and r["cm"][slot] is not None
+        and r["other_cm"][slot] is not None
+    ]  # fmt: skip
+    if not done[0]:
+        return "wrong object" if _wrong(slot_calls("grasp", 0), 0) else "missed grasp"
+    place = slot_calls("place", 1)
+    if not place:
+        return "never placed"
+    if _wrong(place, 1):
+        return "wrong receptacle"
+    left = next((r for r in place if r["ee_cm"][0] is not None and r["ee_cm"][0] > DROP_CM), None)
+    if left is not None and left["ee_cm"][1] is not None and left["ee_cm"][1] > AT_RECEPTACLE_CM:
+        return "dropped"
+    return "missed place"
+
+
+def layout_kind(look: tuple[int, int, int]) -> str:
+    """LAYOUTS' entry of a layout from _look_alikes' counts; a same-colour receptacle first (the rarer kind)."""
+    return LAYOUTS[2] if look[2] else LAYOUTS[1] if look[0] else LAYOUTS[0]
+
+
+def failure_causes(eval_dir: Path) -> dict[str, dict[str, Any]]:
+    """Per preset: how many failed episodes each cause (CAUSES) took, and per layout kind (LAYOUTS) how many
+    episodes and successes there were. A policy that finds the named colour and not the shape loses the look-alike
+    layouts and keeps the others."""
+    env, episodes, calls = _read(eval_dir)
+    look = _look_alikes(env["task"], env["n_distractors"], {e["seed"] for e in episodes})
+    out: dict[str, dict[str, Any]] = {}
+    for preset in dict.fromkeys(e["preset"] for e in episodes):
+        mine = [e for e in episodes if e["preset"] == preset]
+        causes = dict.fromkeys(CAUSES, 0)
+        layouts = {kind: {"episodes": 0, "successes": 0} for kind in LAYOUTS}
+        for e in mine:
+            cause = episode_cause(e, calls.get((preset, e["episode"]), []))
+            if cause is not None:
+                causes[cause] += 1
+            kind = layouts[layout_kind(look[e["seed"]])]
+            kind["episodes"] += 1
+            kind["successes"] += int(bool(e["success"]))
+        out[preset] = {"causes": causes, "layouts": layouts}
+    return out
+
+
+__all__ = ["CAUSES", "LAYOUTS", "episode_cause", "failure_breakdown", "failure_causes", "layout_kind"]

@@ -111,13 +111,13 @@ def only_if(value: Any, expected: Any, then: Any, otherwise: Any = None) -> Any:
 def referral_label(share: float, related: bool, lookalikes: float, repeat: int) -> float | str:
     """`${referral_label:...}`: a results cell's `referral` label (configs/experiment/_shift.yaml). The share alone,
     a number as every cell before fit.data.referral_related / referral_lookalikes / lookalike_repeat recorded it, so
-    a rerun of such a cell replaces its row; else the share with the draw's settings, e.g. `0.5 and related,
-    look-alikes 1.0 x3`."""
+    a rerun of such a cell replaces its row; else the share with the draw's settings, e.g. `0.5 + related +
+    look-alikes 1.0 x3` (no comma: the label is a cell of a YAML list in benchmarks/tables.yaml)."""
     if not related and not lookalikes and repeat == 1:
         return share
-    return f"{share}{' and related' if related else ''}{f', look-alikes {lookalikes}' if lookalikes else ''}" + (
-        f" x{repeat}" if repeat != 1 else ""
-    )
+    related_text = " + related" if related else ""
+    lookalike_text = f" + look-alikes {lookalikes}" if lookalikes else ""
+    return f"{share}{related_text}{lookalike_text}" + (f" x{repeat}" if repeat != 1 else "")
 
 
 def register_configs() -> None:

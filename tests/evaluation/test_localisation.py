@@ -11,7 +11,7 @@ import pytest
 from data.collect.demonstrations import CollectConfig, collect_demonstrations
 from data.sim.config import EnvConfig
 from evaluation.config import EvalConfig
-from evaluation.failures import failure_breakdown
+from evaluation.failures import failure_breakdown, failure_causes
 from evaluation.localisation import LOST_PX, FocusProbe, localisation_record, localisation_summary
 from evaluation.run import evaluate_policy
 from models.export import export_policy
@@ -186,6 +186,12 @@ def test_an_evaluation_with_localisation_checks_every_policy_call(focus_export, 
     )  # fmt: skip
     assert done.returncode == 0, done.stderr[-2000:]
     assert json.loads((tmp_path / "e" / "failures.json").read_text()) == {"clean": breakdown}
+    # Each failed episode's cause and the successes per layout kind, from the same records.
+    causes = failure_causes(tmp_path / "e")["clean"]
+    assert json.loads((tmp_path / "e" / "failure_causes.json").read_text()) == {"clean": causes}
+    assert sum(causes["causes"].values()) == 1 - metrics["presets"]["clean"]["successes"]
+    assert sum(v["episodes"] for v in causes["layouts"].values()) == 1
+    assert sum(v["successes"] for v in causes["layouts"].values()) == metrics["presets"]["clean"]["successes"]
     assert f"clean        {outcome:8s}        1" in done.stdout
     # The diagnostic never changes what the policy does: the same actions with and without it.
     a = np.load(tmp_path / "e" / "rollouts" / "clean.npz")["ep000/actions"]

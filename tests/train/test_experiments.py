@@ -14,7 +14,7 @@ from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
 from evaluation.report import TABLES, render_results
-from train.config import Config, register_configs
+from train.config import Config, referral_label, register_configs
 
 ROOT = Path(__file__).resolve().parents[2]
 PRESETS = sorted(p.stem for p in (ROOT / "configs" / "experiment").glob("*.yaml") if not p.stem.startswith("_"))
@@ -44,6 +44,16 @@ def _compose(preset: str, overrides: list[str]) -> Config:
         cfg = compose("config", overrides=[f"+experiment={preset}", *overrides])
     OmegaConf.resolve(cfg)
     return OmegaConf.to_object(cfg)
+
+
+def test_a_referral_label_is_the_plain_share_unless_the_draw_is_set():
+    # Every cell recorded before the draw's settings has the share as a number: a rerun keeps replacing its row.
+    assert referral_label(0.5, False, 0.0, 1) == 0.5 and isinstance(referral_label(0.0, False, 0.0, 1), float)
+    assert referral_label(0.5, True, 1.0, 3) == "0.5 + related + look-alikes 1.0 x3"
+    assert referral_label(0.5, False, 0.5, 1) == "0.5 + look-alikes 0.5"
+    cell = _compose("recipe_referral_window_top_swap_ray_lift_relative_gripper_window_robot_table_lookalikes", [])
+    assert cell.results.cell["referral"] == "0.5 + related + look-alikes 1.0 x3"
+    assert _compose("shift_all_referral", []).results.cell["referral"] == 0.5
 
 
 def test_every_preset_is_in_a_reproduce_command():

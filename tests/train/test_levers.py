@@ -5,6 +5,7 @@ from pathlib import Path
 import pytest
 from helpers.config import compose_config as _compose
 
+from data.training.config import validate_training_set
 from train.levers import data_feeds_the_levers, drop_levers
 
 
@@ -22,6 +23,18 @@ def test_dropping_the_levers_gives_the_full_view_job_but_the_appearance_augmenta
     assert any(c.startswith("policy.vision.table_lift top -> None") for c in changes)
     line = capsys.readouterr().out.strip()
     assert line.count("\n") == 0 and "(masks from dataset_key)" in line and "object_centric=none" in line
+
+
+def test_dropping_the_levers_turns_the_referral_draw_off_with_the_referrals(capsys):
+    # The look-alike draw needs referrals (fit.data.referral > 0) and named, coloured objects: off with them.
+    main = _compose("fit.data.referral_related=true", "fit.data.referral_lookalikes=1.0", "fit.data.lookalike_repeat=3")
+    fit_cfg, _, changes = drop_levers(main.fit, dict(main.policy), "act", "no ground_truth.object_positions")
+    data = fit_cfg.data
+    draw = (data.referral, data.referral_related, data.referral_lookalikes, data.lookalike_repeat)
+    assert draw == (0.0, False, 0.0, 1)
+    assert {"fit.data.referral_related True -> False", "fit.data.lookalike_repeat 3 -> 1"} <= set(changes)
+    validate_training_set(data)  # what is left is a valid training set
+    capsys.readouterr()
 
 
 def test_nothing_to_drop_without_the_levers(capsys):
