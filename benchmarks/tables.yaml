@@ -123,7 +123,7 @@
   order:
     views: [oracle, full, +masked, +crop, triplets]
     augment: [none, object, photo+geo, object+photo+geo, object+lookalikes+photo+geo, object+robot table+photo+geo]
-    collect: [clean, randomised, recorded misses 0.3]
+    collect: [clean, randomised, recorded misses 0.3, look-alike layouts 0.5]
   planned:
     - [oracle, none, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, none, 600, 3000]
     - [full, none, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, none, 600, 3000]
@@ -164,6 +164,7 @@
     - [full, object+robot table+photo+geo, clean, true, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5 gripper 13, wrist 0.3, wrist + top lift from the gripper with gripper swap 0.5, 600, 3000]
     - [full, object+robot table+photo+geo, recorded misses 0.3, true, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5 gripper 13, wrist 0.3, wrist + top lift from the gripper with gripper swap 0.5, 600, 3000]
     - [full, object+robot table+photo+geo, clean, true, all/slots, 1.0, 0.0, frozen, 96x128, 0.5 + related + look-alikes 1.0 x3, top 5 gripper 13, wrist 0.3, wrist + top lift from the gripper with gripper swap 0.5, 600, 3000]
+    - [full, object+robot table+photo+geo, look-alike layouts 0.5, true, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5 gripper 13, wrist 0.3, wrist + top lift from the gripper with gripper swap 0.5, 600, 3000]
     - [full, object+photo+geo, clean, true, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, wrist 0.3, wrist + top lift plain and from the gripper, 600, 3000]
     - [full, object+photo+geo, clean, true, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, wrist 0.3, wrist + top lift plain and from the gripper with gripper jitter 0.3, 600, 3000]
     - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, both 0.3, wrist, 600, 3000]
@@ -191,6 +192,7 @@
     - .venv/bin/python -m train -m +experiment=shift_all_referral_window_top_swap_ray_lift_relative_gripper_window_robot_table_gripper_swap_retry
     - .venv/bin/python -m train -m +experiment=recipe_referral_window_top_swap_ray_lift_relative_gripper_window_robot_table_lookalikes
     - .venv/bin/python -m train -m +experiment=shift_all_referral_window_top_swap_ray_lift_relative_gripper_window_robot_table_gripper_swap_lookalikes
+    - .venv/bin/python -m train -m +experiment=shift_all_referral_window_top_swap_ray_lift_relative_gripper_window_robot_table_gripper_swap_lookalike_layouts
     - .venv/bin/python -m train -m +experiment=recipe_randomised
   notes: |-
     The full-view main job's policy (the focus ACT with localisation supervision, configs/policy/act.yaml, with `object_centric=none`: the main job until it took this table's levers on 2026-12-25), data (600 `pick_place` demonstrations among 3 distractors) and budget (3000 steps, batch 32, lr 1e-3) unless a row says otherwise; per cell what the training samples look like. No training sample is rendered under a preset or reads its values. Every cell is evaluated on the same 50 layouts per preset, with align execution (offset 2, the default when they ran).
@@ -286,7 +288,7 @@
   order:
     views: [oracle, full, +masked, +crop, triplets]
     augment: [none, object, photo+geo, object+photo+geo, object+robot table+photo+geo]
-    collect: [clean, randomised, recorded misses 0.3]
+    collect: [clean, randomised, recorded misses 0.3, look-alike layouts 0.5]
   planned:
     - [oracle, none, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, none, 600, 3000]
     - [full, none, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.0, 0, 0.0, none, 600, 3000]
@@ -311,6 +313,7 @@
     - [full, object+robot table+photo+geo, clean, true, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5 gripper 13, wrist 0.3, wrist + top lift from the gripper with gripper swap 0.5, 600, 3000]
     - [full, object+robot table+photo+geo, recorded misses 0.3, true, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5 gripper 13, wrist 0.3, wrist + top lift from the gripper with gripper swap 0.5, 600, 3000]
     - [full, object+robot table+photo+geo, clean, true, all/slots, 1.0, 0.0, frozen, 96x128, 0.5 + related + look-alikes 1.0 x3, top 5 gripper 13, wrist 0.3, wrist + top lift from the gripper with gripper swap 0.5, 600, 3000]
+    - [full, object+robot table+photo+geo, look-alike layouts 0.5, true, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5 gripper 13, wrist 0.3, wrist + top lift from the gripper with gripper swap 0.5, 600, 3000]
     - [full, object+photo+geo, clean, true, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, wrist 0.3, wrist + top lift plain and from the gripper, 600, 3000]
     - [full, object+photo+geo, clean, true, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, wrist 0.3, wrist + top lift plain and from the gripper with gripper jitter 0.3, 600, 3000]
     - [full, object+photo+geo, clean, false, all/slots, 1.0, 0.0, frozen, 96x128, 0.5, top 5, both 0.3, wrist, 600, 3000]
@@ -330,6 +333,7 @@
     - .venv/bin/python -m train -m +experiment=shift_all_referral_window_top_swap_ray_lift_relative_gripper_window_robot_table_gripper_swap_retry
     - .venv/bin/python -m train -m +experiment=recipe_referral_window_top_swap_ray_lift_relative_gripper_window_robot_table_lookalikes
     - .venv/bin/python -m train -m +experiment=shift_all_referral_window_top_swap_ray_lift_relative_gripper_window_robot_table_gripper_swap_lookalikes
+    - .venv/bin/python -m train -m +experiment=shift_all_referral_window_top_swap_ray_lift_relative_gripper_window_robot_table_gripper_swap_lookalike_layouts
     - .venv/bin/python -m train -m +experiment=recipe_randomised
   notes: >-
     The cells of table 1 for the oracle, the full-view baseline, every augmentation at 6000 steps, the decoder that reads positions only and the second scale with referrals and windowed keypoints (on both cameras, on the top camera only, and with the wrist swap), and the two cells on domain-randomised demonstrations (`collect` randomised), one row per preset. Pixel columns: the focus

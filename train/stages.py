@@ -40,12 +40,14 @@ def check_collect(collect_cfg: CollectConfig, env_cfg) -> None:
 
 def collect_settings(cfg: Config) -> dict:
     """Everything that changes collect's dataset; `workers` does not (episodes are seeded by index). `world` is
-    recorded only when it is not the tabletop, which every output made before the setting existed is, and `retry`
-    with `miss_cm` only when there are misses."""
+    recorded only when it is not the tabletop, which every output made before the setting existed is, `retry`
+    with `miss_cm` only when there are misses, and `lookalikes` only when there are look-alike layouts."""
     collect_cfg = debug_collect(cfg.collect) if cfg.debug else cfg.collect
     ignored = ("workers",) if collect_cfg.world != "tabletop" else ("workers", "world")
     if not collect_cfg.retry:  # recorded misses: only where there are any, like `world`
         ignored = (*ignored, "retry", "miss_cm")
+    if not collect_cfg.lookalikes:  # look-alike layouts alike
+        ignored = (*ignored, "lookalikes")
     return {
         "seed": cfg.seed,
         "env": dataclasses.asdict(cfg.env),

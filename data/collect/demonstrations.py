@@ -38,6 +38,7 @@ WORLDS = ("tabletop", "aloha")
 # (1.2 + 2.25 cm) along x at the smallest miss, so the pads close beside the object rather than on it.
 MISS_TURN_DEG = 25.0
 MISS_STREAM = 7  # the recorded miss's random stream of an attempt, apart from the layout's and the expert's
+LOOKALIKE_STREAM = 8  # whether an attempt's layout gets a look-alike (collect.lookalikes), a stream of its own too
 
 
 @dataclass
@@ -63,6 +64,12 @@ class CollectConfig:
     # [min, max] cm of the miss from the object's centre, drawn uniformly, along the pads' width (x) turned by up to
     # MISS_TURN_DEG: a miss along the jaws' closing axis (y) would land a pad on the object instead of beside it.
     miss_cm: list[float] = field(default_factory=lambda: [4.0, 5.5])
+    # Look-alike layouts (issue 25): the share of episodes in which one distractor takes the colour of the named
+    # object of its kind (the target's for a movable one, the receptacle's for a receptacle), with another shape, so
+    # that only the shape word tells them apart (data/sim/tasks.py: add_lookalike). Why: every failure of the strong
+    # recipe was on such a layout, which the draw makes about a third of the time for an object and a fifteenth
+    # for a receptacle. The evaluation's layouts stay the draw's own. 0 = none.
+    lookalikes: float = 0.0
     # Attempts allowed per requested episode before collect gives up.
     max_attempts_per_episode: float = 2.0
     contact_sheet: bool = True
@@ -94,6 +101,12 @@ def validate_collect(cfg: CollectConfig) -> None:
     if cfg.retry and not tabletop:
         raise ConfigError(f"collect.retry={cfg.retry} records the tabletop expert's misses; collect.world="
                           f"'{cfg.world}' has no such expert; allowed there: 0")
+    la = cfg.lookalikes
+    if isinstance(la, bool) or not isinstance(la, int | float) or not 0 <= la <= 1:
+        raise ConfigError(f"collect.lookalikes={la!r} is out of range; allowed: a number in [0, 1] (0 = none)")
+    if la and not tabletop:
+        raise ConfigError(f"collect.lookalikes={la} recolours the tabletop's distractors; collect.world="
+                          f"'{cfg.world}' draws its own scene; allowed there: 0")
     if cfg.max_attempts_per_episode < 1:
         raise ConfigError(f"collect.max_attempts_per_episode={cfg.max_attempts_per_episode} must be >= 1")
 
@@ -112,6 +125,7 @@ class EpisodeRecord:
     subtask_success: list[bool]
     sim_seconds: float
     miss_offset: tuple[float, float] | None = None  # the recorded miss, m from the object (CollectConfig.retry)
+    lookalike: int | None = None  # the instance id of the distractor recoloured as a look-alike (.lookalikes)
 
     @property
     def length(self) -> int:
@@ -177,16 +191,25 @@ def miss_offset(seed: int, attempt: int, retry: float, miss_cm: list[float]) -> 
     return float(distance * np.cos(angle)), float(distance * np.sin(angle))
 
 
+def wants_lookalike(seed: int, attempt: int, lookalikes: float) -> bool:
+    """Whether the attempt's layout gets a look-alike (CollectConfig.lookalikes), on a stream of its own."""
+    if lookalikes <= 0:
+        return False
+    return bool(np.random.default_rng(np.random.SeedSequence([seed, attempt, LOOKALIKE_STREAM])).random() < lookalikes)
+
+
 def rollout_expert(env, attempt: int, seed: int, noise: float, retry: float = 0.0,
-                   miss_cm: list[float] | None = None) -> EpisodeRecord:
+                   miss_cm: list[float] | None = None, lookalikes: float = 0.0) -> EpisodeRecord:
     """Run the scripted expert for one episode and record every frame (observation before its action); with
-    `retry` > 0 some attempts record a miss first (CollectConfig.retry), marked per frame in keys.EXPERT_MISS."""
+    `retry` > 0 some attempts record a miss first (CollectConfig.retry), marked per frame in keys.EXPERT_MISS; with
+    `lookalikes` > 0 some layouts get a look-alike distractor (CollectConfig.lookalikes)."""
     from data.sim import ScriptedExpert
 
     seq = episode_seed(seed, attempt)
     env_seed = int(seq.generate_state(1)[0])
     started = time.perf_counter()
-    obs, info = env.reset(seed=env_seed)
+    lookalike = wants_lookalike(seed, attempt, lookalikes)
+    obs, info = env.reset(seed=env_seed, options={"lookalike": True} if lookalike else None)
     offset = miss_offset(seed, attempt, retry, miss_cm or CollectConfig().miss_cm)
     expert = ScriptedExpert(env, rng=np.random.default_rng(seq.spawn(1)[0]), noise=noise, miss_offset=offset)
     expert.reset()
@@ -249,6 +272,7 @@ def rollout_expert(env, attempt: int, seed: int, noise: float, retry: float = 0.
         subtask_success=[bool(s) for s in info["subtask_success"]],
         sim_seconds=time.perf_counter() - started,
         miss_offset=offset,
+        lookalike=env.lookalike.instance_id if lookalike and env.lookalike is not None else None,
     )
 
 
@@ -261,12 +285,12 @@ def _init_worker(env_cfg: EnvConfig, cfg: CollectConfig, seed: int) -> None:
 
     ensure_gl()
     _WORKER.update(env=make_env(env_cfg, cfg.task, cfg.shift), seed=seed, noise=cfg.noise, retry=cfg.retry,
-                   miss_cm=list(cfg.miss_cm))
+                   miss_cm=list(cfg.miss_cm), lookalikes=cfg.lookalikes)
 
 
 def _worker_rollout(attempt: int) -> EpisodeRecord:
     w = _WORKER
-    return rollout_expert(w["env"], attempt, w["seed"], w["noise"], w["retry"], w["miss_cm"])
+    return rollout_expert(w["env"], attempt, w["seed"], w["noise"], w["retry"], w["miss_cm"], w["lookalikes"])
 
 
 def _rollouts(cfg: CollectConfig, env_cfg: EnvConfig, seed: int, max_attempts: int) -> Iterator[EpisodeRecord]:
@@ -320,6 +344,7 @@ def _sidecar_info(cfg: CollectConfig, env_cfg: EnvConfig, seed: int) -> dict[str
         "seed": seed,
         "noise": cfg.noise,
         **({"retry": cfg.retry, "miss_cm": list(cfg.miss_cm)} if cfg.retry > 0 else {}),
+        **({"lookalikes": cfg.lookalikes} if cfg.lookalikes > 0 else {}),
         "env": asdict(env_cfg),
         "max_objects": MAX_OBJECTS,
         "state": "end-effector position x, y, z (m, world frame) + gripper closure (0 open .. 1 closed)",
@@ -450,6 +475,7 @@ def episode_metadata(episode_index: int, record: EpisodeRecord) -> dict[str, Any
         "subtask_success": record.subtask_success,
         "objects": record.objects,
         **({"miss_offset": list(record.miss_offset)} if record.miss_offset is not None else {}),
+        **({"lookalike": record.lookalike} if record.lookalike is not None else {}),
     }
 
 

@@ -16,7 +16,7 @@ from data.sim.render import SceneRenderer
 from data.sim.scene import EE_Z_MIN, FINGER_OPEN, TIMESTEP, body_name, build_scene_xml
 from data.sim.shifts import check_preset, sample_appearance
 from data.sim.success import SuccessChecker
-from data.sim.tasks import SceneObject, TaskSpec, check_family, check_n_distractors, sample_task
+from data.sim.tasks import SceneObject, TaskSpec, add_lookalike, check_family, check_n_distractors, sample_task
 
 # End-effector targets are clipped to this box (m); z_min keeps the pads off the table.
 EE_LOW = np.array([-0.30, -0.25, EE_Z_MIN])
@@ -29,6 +29,7 @@ MAX_EE_SPEED = 1.0
 # Episode budgets in seconds (converted with control_hz): ~2x the expert's typical duration.
 EPISODE_SECONDS = {"pick_place": 15.0, "stack": 15.0, "two_pick_place": 30.0}
 SETTLE_SECONDS = 0.1  # physics run after a reset so objects start at rest
+LOOKALIKE_STREAM = 3  # reset(options={'lookalike': True})'s draw, beside the layout and shift streams
 
 
 class TabletopEnv(gym.Env):
@@ -98,11 +99,14 @@ class TabletopEnv(gym.Env):
         self.objects: list[SceneObject] = []
         self.appearance = None  # shifts.Appearance of the current episode
         self.episode_seed: int | None = None
+        self.lookalike: SceneObject | None = None  # the distractor a reset recoloured (options['lookalike'])
 
     # ------------------------------------------------------------------ gymnasium API
     def reset(self, *, seed: int | None = None, options: dict | None = None):
+        options = dict(options or {})
+        lookalike = bool(options.pop("lookalike", False))
         if options:
-            raise ValueError(f"options={options!r} is not supported; allowed: None or {{}}")
+            raise ValueError(f"options={options!r} is not supported; allowed: None, {{}} or {{'lookalike': bool}}")
         super().reset(seed=seed)
         # Without a seed, continue the env's own stream (gymnasium semantics), still through one
         # integer so that every episode can be replayed from `episode_seed`.
@@ -111,6 +115,12 @@ class TabletopEnv(gym.Env):
         layout_rng, shift_rng = np.random.default_rng(layout_seq), np.random.default_rng(shift_seq)
 
         self.task_spec, self.objects = sample_task(self.task, self.n_distractors, layout_rng)
+        # A look-alike (collect.lookalikes): one distractor recoloured, from a stream of its own, so that everything
+        # else of the layout, its looks and the expert's plan are those of the same seed without it.
+        self.lookalike = None
+        if lookalike:
+            lookalike_rng = np.random.default_rng(np.random.SeedSequence([self.episode_seed, LOOKALIKE_STREAM]))
+            self.lookalike = add_lookalike(self.objects, lookalike_rng)
         home = HOME + layout_rng.uniform(-HOME_JITTER, HOME_JITTER, 3)
         self.appearance = sample_appearance(self.shift, shift_rng, self.objects)
         xml = build_scene_xml(self.objects, self.appearance, home, self.height, self.width)

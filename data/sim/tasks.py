@@ -100,6 +100,34 @@ def sample_task(task: str, n_distractors: int, rng: np.random.Generator
     return _spec(task, pairs), objects
 
 
+def add_lookalike(objects: list[SceneObject], rng: np.random.Generator) -> SceneObject | None:
+    """Recolours one distractor in the colour of the first pair's object of its kind (the target for a movable one,
+    the receptacle for a receptacle) and returns it; None where none can. The kind is drawn first, uniformly among
+    the kinds that have a distractor that can, so a receptacle (a scene holds at most one distractor receptacle) is
+    drawn about as often as an object; then one distractor of that kind.
+    It keeps its shape, which must differ from that object's, and its new name must be free: the instruction still
+    names exactly one object, and only the shape word tells the two apart (collect.lookalikes; issue 25). Colour
+    is not a physical property here, so positions, sizes and the expert's plan stay those of the layout drawn."""
+    first = {}
+    for o in objects:
+        if o.role in ("target", "receptacle", "base"):
+            first.setdefault(o.kind, o)
+    names = {o.name for o in objects}
+    candidates = [
+        (d, first[d.kind]) for d in objects
+        if d.role == "distractor" and d.kind in first and d.shape != first[d.kind].shape
+        and f"{first[d.kind].colour} {d.shape}" not in names
+    ]  # fmt: skip
+    if not candidates:
+        return None
+    kinds = sorted({d.kind for d, _ in candidates})
+    kind = kinds[int(rng.integers(len(kinds)))]
+    candidates = [c for c in candidates if c[0].kind == kind]
+    distractor, named = candidates[int(rng.integers(len(candidates)))]
+    distractor.colour, distractor.name = named.colour, f"{named.colour} {distractor.shape}"
+    return distractor
+
+
 def place_phrase(destination: SceneObject) -> str:
     """"in the blue bowl" / "on the green cube"."""
     word = RECEPTACLES[destination.shape].preposition if destination.kind == "receptacle" else "on"
