@@ -97,11 +97,7 @@ def _read(eval_dir: Path) -> tuple[dict, list[dict[str, Any]], dict[tuple[str, i
 
 def failure_breakdown(eval_dir: Path, kind: str = "grasp") -> dict[str, dict[str, Any]]:
     env, episodes, all_calls = _read(eval_dir)
-    calls = {
-        key: [r for r in records if r.get("kind") == kind and r["cm"][0] is not None
-              and r.get("other_cm", [None])[0] is not None]
-        for key, records in all_calls.items()
-    }  # fmt: skip
+    calls = {key: _slot_calls(records, kind, 0) for key, records in all_calls.items()}
     look = _look_alikes(env["task"], env["n_distractors"], {e["seed"] for e in episodes})
     out: dict[str, dict[str, Any]] = {}
     for preset in dict.fromkeys(e["preset"] for e in episodes):
@@ -134,6 +130,15 @@ AT_RECEPTACLE_CM = 5.0  # ... this near the receptacle when it did: a release, n
 LAYOUTS = ("no look-alike", "same-colour object", "same-colour receptacle")
 
 
+def _slot_calls(calls: list[dict[str, Any]], kind: str, slot: int) -> list[dict[str, Any]]:
+    """The calls of sub-tasks of `kind` whose focus slot `slot` has an estimate and a nearest other object (logs
+    written before `other_cm` have none)."""
+    return [
+        r for r in calls if r.get("kind") == kind and len(r["cm"]) > slot and r["cm"][slot] is not None
+        and r.get("other_cm", [None] * (slot + 1))[slot] is not None
+    ]  # fmt: skip
+
+
 def _wrong(calls: list[dict[str, Any]], slot: int) -> bool:
     near = [r["other_cm"][slot] < r["cm"][slot] for r in calls]
     return bool(near) and float(np.mean(near)) > WRONG_SHARE
@@ -146,13 +151,9 @@ def episode_cause(episode: dict[str, Any], calls: list[dict[str, Any]]) -> str |
     if episode["success"]:
         return None
     done = episode.get("subtask_success") or [False]
-    slot_calls = lambda kind, slot: [  # noqa: E731
-        r for r in calls if r.get("kind") == kind and len(r["cm"]) > slot and r["cm"][slot] is not None
-        and r["other_cm"][slot] is not None
-    ]  # fmt: skip
     if not done[0]:
-        return "wrong object" if _wrong(slot_calls("grasp", 0), 0) else "missed grasp"
-    place = slot_calls("place", 1)
+        return "wrong object" if _wrong(_slot_calls(calls, "grasp", 0), 0) else "missed grasp"
+    place = _slot_calls(calls, "place", 1)
     if not place:
         return "never placed"
     if _wrong(place, 1):

@@ -272,7 +272,7 @@ def rollout_expert(env, attempt: int, seed: int, noise: float, retry: float = 0.
         subtask_success=[bool(s) for s in info["subtask_success"]],
         sim_seconds=time.perf_counter() - started,
         miss_offset=offset,
-        lookalike=env.lookalike.instance_id if lookalike and env.lookalike is not None else None,
+        lookalike=env.lookalike.instance_id if env.lookalike is not None else None,
     )
 
 

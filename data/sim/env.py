@@ -29,7 +29,7 @@ MAX_EE_SPEED = 1.0
 # Episode budgets in seconds (converted with control_hz): ~2x the expert's typical duration.
 EPISODE_SECONDS = {"pick_place": 15.0, "stack": 15.0, "two_pick_place": 30.0}
 SETTLE_SECONDS = 0.1  # physics run after a reset so objects start at rest
-LOOKALIKE_STREAM = 3  # reset(options={'lookalike': True})'s draw, beside the layout and shift streams
+RECOLOUR_STREAM = 3  # which distractor reset(options={'lookalike': True}) recolours (beside layout, shift)
 
 
 class TabletopEnv(gym.Env):
@@ -119,7 +119,7 @@ class TabletopEnv(gym.Env):
         # else of the layout, its looks and the expert's plan are those of the same seed without it.
         self.lookalike = None
         if lookalike:
-            lookalike_rng = np.random.default_rng(np.random.SeedSequence([self.episode_seed, LOOKALIKE_STREAM]))
+            lookalike_rng = np.random.default_rng(np.random.SeedSequence([self.episode_seed, RECOLOUR_STREAM]))
             self.lookalike = add_lookalike(self.objects, lookalike_rng)
         home = HOME + layout_rng.uniform(-HOME_JITTER, HOME_JITTER, 3)
         self.appearance = sample_appearance(self.shift, shift_rng, self.objects)

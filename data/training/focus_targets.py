@@ -122,9 +122,8 @@ def _referrals(
 
 def _looks_alike(own: dict, other: dict) -> bool:
     """Same colour, another shape: the pair that only the shape word tells apart (issue 25's failures)."""
-    return bool(own.get("colour")) and own.get("colour") == other.get("colour") and own.get("shape") != other.get(
-        "shape"
-    )
+    same_colour = bool(own.get("colour")) and own.get("colour") == other.get("colour")
+    return same_colour and own.get("shape") != other.get("shape")
 
 
 def _lookalikes(scene: list[dict], target_id: int, relevant: list[int]) -> list[int]:
